@@ -1,1 +1,51 @@
-fn main() {}
+//! `sonarmap`: the native command line over sonarmap-core.
+//!
+//! Every command prints one JSON object on stdout when it succeeds; progress goes to stderr;
+//! errors are one line on stderr with a non-zero exit, and output files are written atomically
+//! (never a partial file).
+
+mod common;
+mod explore_cmd;
+mod import_cmd;
+mod render_cmd;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser, Debug)]
+#[command(name = "sonarmap", version, about = "Behaviour-based statistical maps for a sonar-ring robot")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Explore a world with the simulated robot and write the dataset of sonar sequences (CSV).
+    Explore(explore_cmd::ExploreArgs),
+    /// Draw a world (and optionally the trajectories of a dataset) to a PNG.
+    Render(render_cmd::RenderArgs),
+    /// Turn a CSV log of ring readings (one snapshot per row) into a dataset.
+    Import(import_cmd::ImportArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Explore(a) => explore_cmd::run(a),
+        Command::Render(a) => render_cmd::run(a),
+        Command::Import(a) => import_cmd::run(a),
+    };
+    match result {
+        Ok(json) => {
+            println!("{json}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            // One line: the error and its causes.
+            let msg = format!("{e:#}").replace('\n', " ");
+            eprintln!("sonarmap: error: {msg}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,332 @@
+//! Import a raw ring log: a CSV with one snapshot per row, in time order (for example the UCI
+//! wall-following robot log), into a [`Dataset`] of sequences.
+//!
+//! Sequences are windows of `steps` consecutive rows starting every `stride` rows (default: the
+//! window length, i.e. disjoint windows); a sequence's action is the action column of its last
+//! row; consecutive windows are consecutive sequences of one episode. Readings above the maximum
+//! range are clamped to it and counted. Rows that do not parse are skipped and reported with their
+//! line number, never silently.
+
+use super::{ActionDef, Dataset, DatasetError, SequenceMeta};
+
+/// Unit of the range columns in the log.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RangeUnit {
+    M,
+    Cm,
+    Mm,
+}
+
+impl RangeUnit {
+    fn to_cm(self) -> f64 {
+        match self {
+            RangeUnit::M => 100.0,
+            RangeUnit::Cm => 1.0,
+            RangeUnit::Mm => 0.1,
+        }
+    }
+}
+
+impl std::str::FromStr for RangeUnit {
+    type Err = DatasetError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "m" => Ok(RangeUnit::M),
+            "cm" => Ok(RangeUnit::Cm),
+            "mm" => Ok(RangeUnit::Mm),
+            other => Err(DatasetError::Options {
+                what: "range unit".into(),
+                message: format!("expected m, cm or mm, found {other:?}"),
+            }),
+        }
+    }
+}
+
+/// How to read a ring log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImportOptions {
+    /// Range columns, by header name: a list (`S1,S2,S3`) or a numbered span (`S1-S24`).
+    pub range_columns: String,
+    pub range_unit: RangeUnit,
+    /// Maximum range, in `range_unit`.
+    pub max_range: f64,
+    /// Bearing of the first listed sensor and the step between neighbours, degrees in our frame
+    /// (counter-clockwise positive).
+    pub first_bearing_deg: f64,
+    pub bearing_step_deg: f64,
+    /// The column holding the action label.
+    pub action_column: String,
+    /// Snapshots per sequence (m).
+    pub steps: u32,
+    /// Rows between the starts of consecutive windows (defaults to `steps`).
+    pub stride: Option<u32>,
+    /// Distance between snapshots, if known (cm); only recorded.
+    pub step_cm: f64,
+}
+
+/// A row of the log that could not be used.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SkippedRow {
+    pub line: u32,
+    pub reason: String,
+}
+
+/// The imported dataset and what happened on the way.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ImportOutcome {
+    pub dataset: Dataset,
+    pub rows: u32,
+    pub skipped: Vec<SkippedRow>,
+    pub clamped: u64,
+}
+
+/// Expand `S1-S24` or `a,b,c` into column names.
+fn expand_columns(spec: &str) -> Result<Vec<String>, DatasetError> {
+    let bad = |m: String| DatasetError::Options {
+        what: "range columns".into(),
+        message: m,
+    };
+    let spec = spec.trim();
+    if spec.is_empty() {
+        return Err(bad("expected a list like S1,S2 or a span like S1-S24".into()));
+    }
+    if let Some((a, b)) = spec.split_once('-').filter(|_| !spec.contains(',')) {
+        let split = |s: &str| {
+            let i = s.find(|c: char| c.is_ascii_digit())?;
+            let n: u32 = s[i..].parse().ok()?;
+            Some((s[..i].to_string(), n))
+        };
+        let ((pa, na), (pb, nb)) = match (split(a.trim()), split(b.trim())) {
+            (Some(x), Some(y)) => (x, y),
+            _ => return Err(bad(format!("expected a span like S1-S24, found {spec:?}"))),
+        };
+        if pa != pb || nb < na {
+            return Err(bad(format!("expected a span like S1-S24, found {spec:?}")));
+        }
+        return Ok((na..=nb).map(|n| format!("{pa}{n}")).collect());
+    }
+    Ok(spec.split(',').map(|s| s.trim().to_string()).collect())
+}
+
+/// Turn a ring log into a dataset.
+pub fn import_ring_log(text: &str, opts: &ImportOptions) -> Result<ImportOutcome, DatasetError> {
+    let opt_err = |what: &str, message: String| DatasetError::Options {
+        what: what.into(),
+        message,
+    };
+    if opts.steps == 0 {
+        return Err(opt_err("steps", "expected at least 1".into()));
+    }
+    let stride = opts.stride.unwrap_or(opts.steps);
+    if stride == 0 {
+        return Err(opt_err("stride", "expected at least 1".into()));
+    }
+    if !(opts.max_range.is_finite() && opts.max_range > 0.0) {
+        return Err(opt_err(
+            "max range",
+            format!("expected a positive number, found {}", opts.max_range),
+        ));
+    }
+    let names = expand_columns(&opts.range_columns)?;
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(true)
+        .from_reader(text.as_bytes());
+    let header = rdr.headers().map_err(|e| DatasetError::Header {
+        line: 1,
+        message: e.to_string(),
+    })?;
+    let find = |name: &str| header.iter().position(|h| h.trim() == name);
+    let mut range_idx = Vec::with_capacity(names.len());
+    for n in &names {
+        range_idx.push(find(n).ok_or_else(|| DatasetError::Header {
+            line: 1,
+            message: format!("no column named {n:?} (range columns)"),
+        })?);
+    }
+    let action_idx = find(&opts.action_column).ok_or_else(|| DatasetError::Header {
+        line: 1,
+        message: format!("no column named {:?} (action column)", opts.action_column),
+    })?;
+
+    let scale = opts.range_unit.to_cm();
+    let max_range_cm = opts.max_range * scale;
+    let r = names.len();
+    let bearings: Vec<f64> = (0..r)
+        .map(|i| {
+            let b = opts.first_bearing_deg + opts.bearing_step_deg * i as f64;
+            // keep in (-180, 180]
+            let w = (b + 180.0).rem_euclid(360.0) - 180.0;
+            if w == -180.0 {
+                180.0
+            } else {
+                w
+            }
+        })
+        .collect();
+
+    let mut actions: Vec<ActionDef> = Vec::new();
+    let mut snapshots: Vec<(Vec<f64>, u32)> = Vec::new();
+    let mut skipped = Vec::new();
+    let mut clamped = 0u64;
+    let mut rows = 0u32;
+    for (k, rec) in rdr.records().enumerate() {
+        let line = k as u32 + 2;
+        rows += 1;
+        let rec = match rec {
+            Ok(r) => r,
+            Err(e) => {
+                skipped.push(SkippedRow {
+                    line,
+                    reason: e.to_string(),
+                });
+                continue;
+            }
+        };
+        let mut snap = Vec::with_capacity(r);
+        let mut bad = None;
+        for (&c, name) in range_idx.iter().zip(&names) {
+            let raw = rec.get(c).unwrap_or("").trim();
+            match raw.parse::<f64>() {
+                Ok(v) if v.is_finite() && v >= 0.0 => {
+                    let cm = v * scale;
+                    if cm > max_range_cm {
+                        clamped += 1;
+                        snap.push(max_range_cm);
+                    } else {
+                        snap.push(cm);
+                    }
+                }
+                _ => {
+                    bad = Some(format!("column {name}: expected a non-negative number, found {raw:?}"));
+                    break;
+                }
+            }
+        }
+        let label = rec.get(action_idx).unwrap_or("").trim();
+        if bad.is_none() && label.is_empty() {
+            bad = Some(format!("column {}: empty action", opts.action_column));
+        }
+        if let Some(reason) = bad {
+            skipped.push(SkippedRow { line, reason });
+            continue;
+        }
+        let id = match actions.iter().position(|a| a.label == label) {
+            Some(i) => i as u32,
+            None => {
+                actions.push(ActionDef {
+                    id: actions.len() as u32,
+                    label: label.to_string(),
+                    turn_deg: None,
+                });
+                actions.len() as u32 - 1
+            }
+        };
+        snapshots.push((snap, id));
+    }
+    if snapshots.is_empty() {
+        return Err(DatasetError::Empty);
+    }
+    let mut d = Dataset::new(
+        bearings,
+        opts.steps,
+        opts.step_cm,
+        max_range_cm,
+        actions,
+        "imported ring log",
+    );
+    let m = opts.steps as usize;
+    let mut seq = Vec::with_capacity(r * m);
+    let mut start = 0usize;
+    while start + m <= snapshots.len() {
+        seq.clear();
+        for (snap, _) in &snapshots[start..start + m] {
+            seq.extend_from_slice(snap);
+        }
+        let action = snapshots[start + m - 1].1;
+        d.push(
+            &seq,
+            SequenceMeta {
+                episode: 0,
+                action,
+                avoid: false,
+                start_pose: None,
+                region: None,
+            },
+        )?;
+        start += stride as usize;
+    }
+    Ok(ImportOutcome {
+        dataset: d,
+        rows,
+        skipped,
+        clamped,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn opts() -> ImportOptions {
+        ImportOptions {
+            range_columns: "S1-S3".into(),
+            range_unit: RangeUnit::M,
+            max_range: 5.0,
+            first_bearing_deg: 0.0,
+            bearing_step_deg: -120.0,
+            action_column: "OUTPUT".into(),
+            steps: 2,
+            stride: None,
+            step_cm: 0.0,
+        }
+    }
+
+    const LOG: &str = "S1,S2,S3,OUTPUT\n\
+        1.0,2.0,3.0,Go\n\
+        1.1,2.1,6.0,Go\n\
+        oops,2.2,3.2,Go\n\
+        1.3,2.3,3.3,Left\n\
+        1.4,2.4,3.4,Go\n\
+        1.5,2.5,3.5,Left\n";
+
+    #[test]
+    fn windows_actions_clamping_and_skips() {
+        let out = import_ring_log(LOG, &opts()).expect("imports");
+        let d = &out.dataset;
+        assert_eq!(out.rows, 6);
+        assert_eq!(out.skipped.len(), 1);
+        assert_eq!(out.skipped[0].line, 4);
+        assert!(out.skipped[0].reason.contains("S1"), "{:?}", out.skipped);
+        assert_eq!(out.clamped, 1);
+        assert_eq!(d.len(), 2, "5 good rows -> 2 disjoint windows of 2");
+        assert_eq!(d.bearings_deg, vec![0.0, -120.0, 120.0]);
+        assert_eq!(d.sequence(0), &[100.0, 200.0, 300.0, 110.0, 210.0, 500.0]);
+        assert_eq!(d.action_label(d.meta()[0].action), "Go");
+        assert_eq!(d.action_label(d.meta()[1].action), "Go", "last row of window 2 is 1.4");
+        let strided = import_ring_log(
+            LOG,
+            &ImportOptions {
+                stride: Some(1),
+                ..opts()
+            },
+        )
+        .expect("imports");
+        assert_eq!(strided.dataset.len(), 4);
+        assert_eq!(strided.dataset.action_label(strided.dataset.meta()[1].action), "Left");
+    }
+
+    #[test]
+    fn bad_options_are_named() {
+        let e = import_ring_log(
+            LOG,
+            &ImportOptions {
+                range_columns: "S1-S9".into(),
+                ..opts()
+            },
+        )
+        .expect_err("missing column");
+        assert_eq!(e.to_string(), "line 1: no column named \"S4\" (range columns)");
+        assert_eq!(expand_columns("A,B").expect("list"), vec!["A", "B"]);
+    }
+}

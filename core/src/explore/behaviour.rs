@@ -1,0 +1,255 @@
+//! The turn behaviours: random turn and sonar-only collision avoidance.
+//!
+//! This is the same code for the simulated and the real robot: it sees only the latest scan (one
+//! range per sensor) and decides a turn.
+//!
+//! ## When is the way ahead clear?
+//! Our sonar model (see [`crate::robot::sonar`]) returns an echo only from a surface the sensor
+//! faces within the critical angle, at the distance of the nearest ray of its cone that hits it. So
+//! a reading `r` from sensor `j` says: there is a surface roughly perpendicular to that sensor's
+//! axis (its normal within `normal_tolerance_deg`) at least `r · cos(half beam)` from the sensor.
+//! For a candidate heading, every such surface is treated as an infinite line, and the way is
+//! clear when the body (radius + `margin_cm`) can travel the next sequence's path
+//! (`(steps - 1) · step_cm + lookahead_cm`) along the heading without reaching any of them.
+//! Readings at max range say nothing and are ignored. Treating surfaces as infinite lines is
+//! conservative: it also catches a wall converging with the path at a shallow angle, which no
+//! forward sensor can see (it is faced only by a side sensor).
+
+use super::RobotConfig;
+use serde::{Deserialize, Serialize};
+
+/// Collision avoidance settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct AvoidParams {
+    /// Extra clearance kept between the body and any surface, cm. Default 8.
+    pub margin_cm: f64,
+    /// Distance looked ahead beyond the next sequence's path, cm. Default 10.
+    pub lookahead_cm: f64,
+    /// Assumed spread of a seen surface's orientation around the sensor axis, degrees. Default 15
+    /// (half the angle between neighbouring sensors: a surface turned further is faced better by
+    /// the neighbour).
+    pub normal_tolerance_deg: f64,
+}
+
+impl Default for AvoidParams {
+    fn default() -> Self {
+        Self {
+            margin_cm: 8.0,
+            lookahead_cm: 10.0,
+            normal_tolerance_deg: 15.0,
+        }
+    }
+}
+
+/// What to do after a sequence.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TurnDecision {
+    /// Turn by this much and record the next sequence. `avoided` when the random choice was
+    /// overridden.
+    Go { turn_deg: i32, avoided: bool },
+    /// Nothing within ±90° clears: turn by this (±90) first, scan again and decide again.
+    Chain { turn_deg: i32 },
+}
+
+/// The behaviour, prepared from the robot's layout.
+#[derive(Debug, Clone)]
+pub struct Behaviour {
+    bearings_rad: Vec<f64>,
+    offsets_cm: Vec<f64>,
+    max_range_cm: f64,
+    cos_half_beam: f64,
+    radius_cm: f64,
+    path_cm: f64,
+    tolerance_rad: f64,
+    margin_cm: f64,
+    /// Candidate avoidance turns in the order tried: 0, ±30, ±60, ±90.
+    magnitudes: [i32; 4],
+}
+
+impl Behaviour {
+    pub fn new(
+        config: &RobotConfig,
+        steps: u32,
+        step_cm: f64,
+        _random_turns_deg: &[i32],
+        avoid: AvoidParams,
+    ) -> Behaviour {
+        Behaviour {
+            bearings_rad: config.ring.mounts.iter().map(|m| m.bearing_rad).collect(),
+            offsets_cm: config.ring.mounts.iter().map(|m| m.offset_cm).collect(),
+            max_range_cm: config.sonar.max_range_cm,
+            cos_half_beam: libm::cos(0.5 * config.sonar.beam_width_deg.to_radians()),
+            radius_cm: config.body_radius_cm,
+            path_cm: (steps.saturating_sub(1)) as f64 * step_cm + avoid.lookahead_cm,
+            tolerance_rad: avoid.normal_tolerance_deg.to_radians(),
+            margin_cm: avoid.margin_cm,
+            magnitudes: [0, 30, 60, 90],
+        }
+    }
+
+    /// How far (cm) the body can go along `turn_deg` (robot frame) before it may reach a surface
+    /// seen in `scan`.
+    pub fn free_run_cm(&self, scan: &[f64], turn_deg: i32) -> f64 {
+        let h = (turn_deg as f64).to_radians();
+        let mut best = f64::INFINITY;
+        for ((&b, &off), &r) in self.bearings_rad.iter().zip(&self.offsets_cm).zip(scan) {
+            if r >= self.max_range_cm - 1e-9 {
+                continue;
+            }
+            let rel = crate::robot::normalize_angle_rad(b - h).abs();
+            let approach = (rel - self.tolerance_rad).max(0.0);
+            if approach >= std::f64::consts::FRAC_PI_2 {
+                continue;
+            }
+            let gap = off + r * self.cos_half_beam - self.radius_cm - self.margin_cm;
+            let rate = libm::cos(approach);
+            let run = if gap <= 0.0 { 0.0 } else { gap / rate };
+            best = best.min(run);
+        }
+        best
+    }
+
+    /// Whether the next sequence's path along `turn_deg` is clear.
+    pub fn clears(&self, scan: &[f64], turn_deg: i32) -> bool {
+        self.free_run_cm(scan, turn_deg) > self.path_cm
+    }
+
+    /// Sum of readings on the left (positive bearings) minus the right: > 0 means more room left.
+    fn left_bias(&self, scan: &[f64]) -> f64 {
+        let mut s = 0.0;
+        for (&b, &r) in self.bearings_rad.iter().zip(scan) {
+            let b = crate::robot::normalize_angle_rad(b);
+            if b > 1e-9 && b < std::f64::consts::PI - 1e-9 {
+                s += r;
+            } else if b < -1e-9 && b > -std::f64::consts::PI + 1e-9 {
+                s -= r;
+            }
+        }
+        s
+    }
+
+    /// Decide the turn after a sequence. `wanted_deg` is the random choice; `chained` tells that
+    /// avoidance already turned the robot, so the random choice no longer applies.
+    pub fn decide(&self, scan: &[f64], wanted_deg: i32, chained: bool) -> TurnDecision {
+        if !chained && self.clears(scan, wanted_deg) {
+            return TurnDecision::Go {
+                turn_deg: wanted_deg,
+                avoided: false,
+            };
+        }
+        let left_first = self.left_bias(scan) >= 0.0;
+        for &m in &self.magnitudes {
+            let order = if m == 0 {
+                [0, 0]
+            } else if left_first {
+                [m, -m]
+            } else {
+                [-m, m]
+            };
+            for t in order {
+                if self.clears(scan, t) {
+                    return TurnDecision::Go {
+                        turn_deg: t,
+                        avoided: true,
+                    };
+                }
+            }
+        }
+        TurnDecision::Chain {
+            turn_deg: if left_first { 90 } else { -90 },
+        }
+    }
+
+    /// The candidate turn (multiple of 30 in (-180, 180]) with the longest free run.
+    pub fn most_open_turn(&self, scan: &[f64]) -> i32 {
+        let mut best = (f64::NEG_INFINITY, 0);
+        for t in [0, 30, -30, 60, -60, 90, -90, 120, -120, 150, -150, 180] {
+            let run = self.free_run_cm(scan, t);
+            if run > best.0 {
+                best = (run, t);
+            }
+        }
+        best.1
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn behaviour() -> Behaviour {
+        Behaviour::new(
+            &RobotConfig::default(),
+            4,
+            20.0,
+            &[0, 30, -30, 60, -60, 90, -90],
+            AvoidParams::default(),
+        )
+    }
+
+    #[test]
+    fn open_space_keeps_the_random_turn() {
+        let b = behaviour();
+        let scan = vec![250.0; 12];
+        assert_eq!(
+            b.decide(&scan, 60, false),
+            TurnDecision::Go {
+                turn_deg: 60,
+                avoided: false
+            }
+        );
+    }
+
+    #[test]
+    fn wall_ahead_is_avoided_by_the_smallest_clearing_turn() {
+        let b = behaviour();
+        // A wall 40 cm ahead: sensor 0 (forward) sees it; everything else open.
+        let mut scan = vec![250.0; 12];
+        scan[0] = 40.0;
+        assert!(!b.clears(&scan, 0));
+        // ±30 still approaches the wall at cos(15°); ±60 does not reach it within the path.
+        let d = b.decide(&scan, 0, false);
+        match d {
+            TurnDecision::Go { turn_deg, avoided } => {
+                assert!(avoided);
+                assert!(turn_deg.abs() <= 90 && turn_deg != 0, "{d:?}");
+                assert!(b.clears(&scan, turn_deg));
+                // nothing smaller clears
+                for smaller in [0, 30, -30, 60, -60, 90, -90] {
+                    if (smaller as i32).abs() < turn_deg.abs() {
+                        assert!(!b.clears(&scan, smaller), "{smaller} would clear");
+                    }
+                }
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn dead_end_chains_ninety_degree_turns() {
+        let b = behaviour();
+        // Close walls ahead, left and right (sensors 0..=3 and 9..=11), open behind.
+        let mut scan = vec![250.0; 12];
+        for i in [0, 1, 2, 3, 9, 10, 11] {
+            scan[i] = 35.0;
+        }
+        scan[3] = 30.0; // left a bit closer -> more room to the right
+        match b.decide(&scan, 0, false) {
+            TurnDecision::Chain { turn_deg } => assert_eq!(turn_deg, -90),
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(b.most_open_turn(&scan), 180);
+    }
+
+    #[test]
+    fn side_wall_at_safe_distance_does_not_block() {
+        let b = behaviour();
+        let mut scan = vec![250.0; 12];
+        scan[3] = 70.0; // left wall, 70 cm
+        scan[9] = 70.0; // right wall
+        assert!(b.clears(&scan, 0));
+        scan[9] = 30.0; // right wall close: a heading toward it is blocked
+        assert!(!b.clears(&scan, -30));
+    }
+}

@@ -1,0 +1,10 @@
+//! Worlds: the raw file format ([`spec`]), the checked [`World`] and its [`FreeSpace`].
+
+pub mod free_space;
+pub mod spec;
+#[allow(clippy::module_inception)]
+mod world;
+
+pub use free_space::FreeSpace;
+pub use spec::{PointSpec, RegionSpec, StartSpec, WorldSpec, SCHEMA_VERSION};
+pub use world::{Region, World, WorldError};

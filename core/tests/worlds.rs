@@ -1,0 +1,92 @@
+//! Pins down the bundled worlds and exploration on them: every world parses and is explored for
+//! 100,000 moves with zero bumps at the default noise; the same seed gives a byte-identical
+//! dataset CSV and a different seed different data.
+
+use sonarmap_core::explore::{explore, ExploreParams, Explorer, RobotConfig};
+use sonarmap_core::world::World;
+
+const WORLDS: [&str; 4] = ["corridors", "lab", "loop", "office"];
+
+fn load(name: &str) -> World {
+    let path = format!("{}/../worlds/{name}.json", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    World::from_json(&text).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+#[test]
+fn bundled_worlds_parse_with_labelled_regions() {
+    for name in WORLDS {
+        let w = load(name);
+        assert_eq!(w.name, name);
+        assert!(!w.regions.is_empty(), "{name} has labelled regions");
+        assert!(w.free_space().area_m2() > 5.0, "{name}: {} m²", w.free_space().area_m2());
+        assert_eq!(w.region_at(w.start.position()).is_some(), true, "{name}: start is labelled");
+    }
+    let c = load("corridors");
+    let labels = c.region_labels();
+    for l in ["corridor", "corner", "T-junction", "cross", "dead-end", "room"] {
+        assert!(labels.iter().any(|x| x == l), "corridors.json has a {l} region");
+    }
+    let (lo, hi) = c.bounds();
+    let span = hi - lo;
+    assert!((1000.0..=1500.0).contains(&span.x.max(span.y)), "corridors is 10-15 m across");
+}
+
+#[test]
+fn every_bundled_world_explores_100000_moves_without_a_bump() {
+    for name in WORLDS {
+        let w = load(name);
+        let params = ExploreParams {
+            sequences: 33_334, // 3 moves per sequence at m = 4: 100,002 moves
+            ..ExploreParams::default()
+        };
+        let mut e = Explorer::new(&w, RobotConfig::default(), params, 11).expect("valid params");
+        e.run(|_, _| {});
+        let s = e.stats();
+        assert!(s.moves >= 100_000, "{name}: {s:?}");
+        assert_eq!(s.bumps, 0, "{name}: {s:?}");
+        assert!(s.avoidances > 0, "{name}: avoidance is exercised");
+        // every visited point stays in free space (within a hair of it)
+        for p in e.trail().iter().filter(|p| p.is_finite()) {
+            let d = w.index().nearest_distance(*p, 100.0).unwrap_or(100.0);
+            assert!(d >= w.body_radius_cm() - 1e-6, "{name}: body overlaps a wall at {p:?}");
+        }
+    }
+}
+
+#[test]
+fn same_seed_same_csv_different_seed_different_data() {
+    let w = load("corridors");
+    let params = ExploreParams {
+        sequences: 300,
+        ..ExploreParams::default()
+    };
+    let run = |seed| {
+        explore(&w, RobotConfig::default(), params.clone(), seed)
+            .expect("explores")
+            .0
+            .to_csv()
+    };
+    let a = run(7);
+    assert_eq!(a, run(7));
+    let b = run(8);
+    assert_ne!(a, b);
+    assert_eq!(a.lines().count(), 302, "comment + header + 300 rows");
+}
+
+#[test]
+fn snapshots_are_sequences_times_steps_and_ranges_in_bounds() {
+    let w = load("lab");
+    for steps in [1, 4, 6] {
+        let params = ExploreParams {
+            sequences: 200,
+            steps,
+            ..ExploreParams::default()
+        };
+        let (d, s) = explore(&w, RobotConfig::default(), params, 3).expect("explores");
+        assert_eq!(s.snapshots, 200 * steps as u64);
+        assert_eq!(d.dims(), 12 * steps as usize);
+        assert!(d.readings().iter().all(|&r| (0.0..=250.0).contains(&r)));
+        assert!(d.meta().iter().all(|m| m.start_pose.is_some()));
+    }
+}

@@ -1,0 +1,44 @@
+//! `cargo xtask test`: everything CI runs, from a fresh Debian machine.
+//!
+//! 1. set-up: the wasm32 rustup target (installed when missing);
+//! 2. `cargo fmt --check`;
+//! 3. clippy `-D warnings` on the workspace (all targets) and on the wasm32 crates;
+//! 4. every native test (`cargo test --workspace`; dependencies are optimised in dev builds);
+//! 5. `cargo check -p sonarmap-core --target wasm32-unknown-unknown`.
+
+use crate::util::{self, output, Result};
+
+pub fn ensure_wasm_target() -> Result<()> {
+    let installed = output("rustup", &["target", "list", "--installed"]).unwrap_or_default();
+    if !installed.lines().any(|l| l.trim() == "wasm32-unknown-unknown") {
+        util::run("rustup", &["target", "add", "wasm32-unknown-unknown"])?;
+    }
+    Ok(())
+}
+
+pub fn run(args: &[String]) -> Result<()> {
+    let _quick = args.iter().any(|a| a == "--quick");
+    ensure_wasm_target()?;
+    util::run("cargo", &["fmt", "--all", "--", "--check"])?;
+    util::run(
+        "cargo",
+        &["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"],
+    )?;
+    util::run(
+        "cargo",
+        &[
+            "clippy",
+            "-p",
+            "sonarmap-core",
+            "--target",
+            "wasm32-unknown-unknown",
+            "--",
+            "-D",
+            "warnings",
+        ],
+    )?;
+    util::run("cargo", &["check", "-p", "sonarmap-core", "--target", "wasm32-unknown-unknown"])?;
+    util::run("cargo", &["test", "--workspace"])?;
+    eprintln!("\nxtask test: all checks passed");
+    Ok(())
+}
