@@ -1,0 +1,818 @@
+//! A uniform-grid spatial index over segments: exact ray casts, nearest-wall distances, disc
+//! sweeps and line-of-sight checks.
+//!
+//! ## Layout
+//! The grid covers the segments' bounding box (padded slightly). Each cell lists the segments
+//! that come within a small margin of it, in a flat CSR array (`cell_start[c]..cell_start[c + 1]`
+//! indexes `cell_items`, `u32` segment indices in ascending order). Segments are stored once more
+//! as `(a, b - a)` pairs for the hot loops.
+//!
+//! ## Cell size
+//! Chosen at build time from a cost model evaluated on the real rasterisation for cell sizes
+//! `extent / 2^k`: the expected work of a ray that runs one mean free path
+//! (`pi * area / (2 * total wall length)`) is `cells visited * (1 + tests per cell)`; the cheapest
+//! size wins (at most `max(16 n, 4096)` cells, never more than 2^22).
+//!
+//! ## Exactness
+//! Every query computes per-segment quantities through the same kernels as its brute-force
+//! reference ([`SegmentIndex::cast_brute`], a loop over all segments), so results are
+//! bit-identical, not merely close: the grid only decides *which* segments to look at. Segments
+//! are registered in every cell they come within `margin` of (far larger than the rounding of a
+//! ray's position), and a cast stops only once its best hit is no further than the exit of the
+//! current cell, so no nearer segment can be left untested. Ties in distance go to the lower
+//! segment index, in both the grid and the reference. The one theoretical exception is a ray
+//! grazing a segment at an angle so small (below about 1e-9 rad) that the intersection distance
+//! itself is ill-conditioned.
+//!
+//! Segments with non-finite coordinates are kept in [`SegmentIndex::segments`] (indices stay
+//! stable) but ignored by every query.
+
+use std::fmt;
+
+use glam::DVec2;
+
+use super::segment::{distance_ad, ray_t, sweep_disc_segment, RayHit, Segment, END_SLACK};
+
+/// A segment as start point and direction (`b - a`); NaN for non-finite input segments, which
+/// makes every test on it fail.
+#[derive(Debug, Clone, Copy)]
+struct SegData {
+    a: DVec2,
+    d: DVec2,
+}
+
+/// Hard cap on the number of grid cells (16 MiB of cell offsets).
+const MAX_CELLS: usize = 1 << 22;
+
+/// A uniform grid over a fixed set of segments, built once.
+#[derive(Clone)]
+pub struct SegmentIndex {
+    segments: Vec<Segment>,
+    data: Vec<SegData>,
+    bounds_min: DVec2,
+    bounds_max: DVec2,
+    /// Lower corner of the grid.
+    lo: DVec2,
+    /// Upper corner of the grid (`lo + (nx, ny) * cell`).
+    hi: DVec2,
+    cell_cm: f64,
+    inv_cell: f64,
+    nx: usize,
+    ny: usize,
+    cell_start: Vec<u32>,
+    cell_items: Vec<u32>,
+}
+
+impl fmt::Debug for SegmentIndex {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("SegmentIndex")
+            .field("segments", &self.segments.len())
+            .field("bounds", &(self.bounds_min, self.bounds_max))
+            .field("cell_cm", &self.cell_cm)
+            .field("cells", &(self.nx, self.ny))
+            .field("items", &self.cell_items.len())
+            .finish()
+    }
+}
+
+/// The geometry of one candidate grid.
+#[derive(Debug, Clone, Copy)]
+struct GridShape {
+    lo: DVec2,
+    cell: f64,
+    nx: usize,
+    ny: usize,
+    margin: f64,
+}
+
+impl GridShape {
+    fn cells(&self) -> usize {
+        self.nx * self.ny
+    }
+
+    /// Calls `f(cell)` for every cell the segment `a + s d` comes within `margin` of.
+    fn for_each_cell(&self, a: DVec2, d: DVec2, mut f: impl FnMut(usize)) {
+        let b = a + d;
+        let m = self.margin;
+        let inv = 1.0 / self.cell;
+        let col = |x: f64| {
+            ((x - self.lo.x) * inv)
+                .floor()
+                .clamp(0.0, (self.nx - 1) as f64) as usize
+        };
+        let row = |y: f64| {
+            ((y - self.lo.y) * inv)
+                .floor()
+                .clamp(0.0, (self.ny - 1) as f64) as usize
+        };
+        let (c0, c1) = (col(a.x.min(b.x) - m), col(a.x.max(b.x) + m));
+        for cx in c0..=c1 {
+            // The part of the segment inside this column (inflated by the margin).
+            let xl = self.lo.x + cx as f64 * self.cell - m;
+            let xr = self.lo.x + (cx + 1) as f64 * self.cell + m;
+            let (s0, s1) = if d.x != 0.0 {
+                let sa = (xl - a.x) / d.x;
+                let sb = (xr - a.x) / d.x;
+                (sa.min(sb).max(0.0), sa.max(sb).min(1.0))
+            } else {
+                (0.0, 1.0)
+            };
+            if s0 > s1 {
+                continue;
+            }
+            let (y0, y1) = (a.y + d.y * s0, a.y + d.y * s1);
+            let (r0, r1) = (row(y0.min(y1) - m), row(y0.max(y1) + m));
+            for cy in r0..=r1 {
+                f(cy * self.nx + cx);
+            }
+        }
+    }
+}
+
+impl SegmentIndex {
+    /// Builds the index (see the module docs for how the cell size is chosen).
+    pub fn new(segments: Vec<Segment>) -> Self {
+        let nan = DVec2::splat(f64::NAN);
+        let data: Vec<SegData> = segments
+            .iter()
+            .map(|s| {
+                if s.is_finite() && (s.b - s.a).is_finite() {
+                    SegData {
+                        a: s.a,
+                        d: s.b - s.a,
+                    }
+                } else {
+                    SegData { a: nan, d: nan }
+                }
+            })
+            .collect();
+        let finite: Vec<usize> = (0..data.len()).filter(|&i| data[i].a.is_finite()).collect();
+        let (mut bmin, mut bmax) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+        let mut total_len = 0.0;
+        let mut max_len: f64 = 0.0;
+        for &i in &finite {
+            let s = data[i];
+            bmin = bmin.min(s.a).min(s.a + s.d);
+            bmax = bmax.max(s.a).max(s.a + s.d);
+            let len = s.d.length();
+            total_len += len;
+            max_len = max_len.max(len);
+        }
+        if finite.is_empty() {
+            bmin = DVec2::ZERO;
+            bmax = DVec2::ZERO;
+        }
+
+        let extent = (bmax - bmin).max_element();
+        let pad = extent * 1e-6 + 1e-6;
+        let lo = bmin - DVec2::splat(pad);
+        let size = (bmax - bmin) + DVec2::splat(2.0 * pad);
+        let shape_for = |cell: f64| {
+            let nx = ((size.x / cell).ceil() as usize).max(1);
+            let ny = ((size.y / cell).ceil() as usize).max(1);
+            GridShape {
+                lo,
+                cell,
+                nx,
+                ny,
+                margin: 1e-6 * cell + 2.0 * END_SLACK * max_len + 1e-8,
+            }
+        };
+
+        // Pick the cell size by the cost model in the module docs.
+        let n = finite.len();
+        let cell_cap = (16 * n).clamp(4096, MAX_CELLS);
+        let area = size.x * size.y;
+        let free_path = if total_len > 0.0 {
+            std::f64::consts::PI * area / (2.0 * total_len)
+        } else {
+            size.max_element()
+        };
+        let mut best = shape_for(size.max_element());
+        let mut best_cost = f64::INFINITY;
+        if n > 0 {
+            let mut cell = size.max_element();
+            loop {
+                let shape = shape_for(cell);
+                if shape.cells() > cell_cap {
+                    break;
+                }
+                let mut items = 0usize;
+                for &i in &finite {
+                    shape.for_each_cell(data[i].a, data[i].d, |_| items += 1);
+                }
+                let per_cell = items as f64 / shape.cells() as f64;
+                let visited = 1.0 + 4.0 / std::f64::consts::PI * free_path / cell;
+                let cost = visited * (1.0 + per_cell);
+                if cost < best_cost {
+                    best_cost = cost;
+                    best = shape;
+                }
+                cell *= 0.5;
+            }
+        }
+
+        // Fill the CSR arrays (two passes: count, then place).
+        let shape = best;
+        let mut cell_start = vec![0u32; shape.cells() + 1];
+        for &i in &finite {
+            shape.for_each_cell(data[i].a, data[i].d, |c| cell_start[c + 1] += 1);
+        }
+        for c in 0..shape.cells() {
+            cell_start[c + 1] += cell_start[c];
+        }
+        let mut fill: Vec<u32> = cell_start[..shape.cells()].to_vec();
+        let mut cell_items = vec![0u32; cell_start[shape.cells()] as usize];
+        for &i in &finite {
+            shape.for_each_cell(data[i].a, data[i].d, |c| {
+                cell_items[fill[c] as usize] = i as u32;
+                fill[c] += 1;
+            });
+        }
+
+        Self {
+            segments,
+            data,
+            bounds_min: bmin,
+            bounds_max: bmax,
+            lo: shape.lo,
+            hi: shape.lo + DVec2::new(shape.nx as f64, shape.ny as f64) * shape.cell,
+            cell_cm: shape.cell,
+            inv_cell: 1.0 / shape.cell,
+            nx: shape.nx,
+            ny: shape.ny,
+            cell_start,
+            cell_items,
+        }
+    }
+
+    /// The segments, in the order given to [`SegmentIndex::new`] (hit indices refer to it).
+    pub fn segments(&self) -> &[Segment] {
+        &self.segments
+    }
+
+    /// Number of segments.
+    pub fn len(&self) -> usize {
+        self.segments.len()
+    }
+
+    /// Whether there are no segments.
+    pub fn is_empty(&self) -> bool {
+        self.segments.is_empty()
+    }
+
+    /// The bounding box `(min, max)` of all finite segments (`(0, 0), (0, 0)` when there are none).
+    pub fn bounds(&self) -> (DVec2, DVec2) {
+        (self.bounds_min, self.bounds_max)
+    }
+
+    /// Edge length of a grid cell (cm) and the grid's size in cells `(nx, ny)`.
+    pub fn grid_shape(&self) -> (f64, usize, usize) {
+        (self.cell_cm, self.nx, self.ny)
+    }
+
+    fn cell_items(&self, cx: usize, cy: usize) -> &[u32] {
+        let c = cy * self.nx + cx;
+        let (s, e) = (self.cell_start[c] as usize, self.cell_start[c + 1] as usize);
+        &self.cell_items[s..e]
+    }
+
+    fn hit(&self, origin: DVec2, dir: DVec2, t: f64, id: u32) -> RayHit {
+        RayHit::new(origin, dir, t, &self.segments[id as usize], id)
+    }
+
+    /// The nearest hit of the ray `origin + t * dir_unit`, `0 <= t <= max_dist_cm`, found by
+    /// walking the grid cells along the ray (Amanatides-Woo) and stopping as soon as the best
+    /// hit so far lies within the current cell. Identical to [`SegmentIndex::cast_brute`]
+    /// (distance and segment; ties go to the lower segment index).
+    pub fn cast(&self, origin: DVec2, dir_unit: DVec2, max_dist_cm: f64) -> Option<RayHit> {
+        if (max_dist_cm.is_nan() || max_dist_cm < 0.0)
+            || !origin.is_finite()
+            || !dir_unit.is_finite()
+        {
+            return None;
+        }
+        if self.cell_items.is_empty() {
+            return None;
+        }
+        // Clip the ray to the grid box.
+        let (mut t0, mut t1) = (0.0f64, max_dist_cm);
+        for k in 0..2 {
+            let (o, d, lo, hi) = (origin[k], dir_unit[k], self.lo[k], self.hi[k]);
+            if d == 0.0 {
+                if o < lo || o > hi {
+                    return None;
+                }
+            } else {
+                let (ta, tb) = ((lo - o) / d, (hi - o) / d);
+                t0 = t0.max(ta.min(tb));
+                t1 = t1.min(ta.max(tb));
+            }
+        }
+        if t0 > t1 {
+            return None;
+        }
+        let p = origin + dir_unit * t0;
+        let last_x = (self.nx - 1) as f64;
+        let last_y = (self.ny - 1) as f64;
+        let mut cx = ((p.x - self.lo.x) * self.inv_cell)
+            .floor()
+            .clamp(0.0, last_x) as usize;
+        let mut cy = ((p.y - self.lo.y) * self.inv_cell)
+            .floor()
+            .clamp(0.0, last_y) as usize;
+
+        // Distance along the ray to the next column / row boundary, computed afresh from the
+        // boundary coordinate at every step (no accumulated rounding).
+        let h = self.cell_cm;
+        let (inv_dx, inv_dy) = (1.0 / dir_unit.x, 1.0 / dir_unit.y);
+        let next_x = |cx: usize| -> f64 {
+            if dir_unit.x > 0.0 {
+                (self.lo.x + (cx + 1) as f64 * h - origin.x) * inv_dx
+            } else if dir_unit.x < 0.0 {
+                (self.lo.x + cx as f64 * h - origin.x) * inv_dx
+            } else {
+                f64::INFINITY
+            }
+        };
+        let next_y = |cy: usize| -> f64 {
+            if dir_unit.y > 0.0 {
+                (self.lo.y + (cy + 1) as f64 * h - origin.y) * inv_dy
+            } else if dir_unit.y < 0.0 {
+                (self.lo.y + cy as f64 * h - origin.y) * inv_dy
+            } else {
+                f64::INFINITY
+            }
+        };
+        let mut tx = next_x(cx);
+        let mut ty = next_y(cy);
+
+        let mut best_t = f64::INFINITY;
+        let mut best_id = u32::MAX;
+        loop {
+            for &id in self.cell_items(cx, cy) {
+                let s = &self.data[id as usize];
+                if let Some(t) = ray_t(origin, dir_unit, s.a, s.d) {
+                    if t <= max_dist_cm && (t < best_t || (t == best_t && id < best_id)) {
+                        best_t = t;
+                        best_id = id;
+                    }
+                }
+            }
+            let exit = tx.min(ty);
+            if best_t <= exit || exit >= t1 {
+                break;
+            }
+            if tx < ty {
+                if dir_unit.x > 0.0 {
+                    if cx + 1 >= self.nx {
+                        break;
+                    }
+                    cx += 1;
+                } else {
+                    if cx == 0 {
+                        break;
+                    }
+                    cx -= 1;
+                }
+                tx = next_x(cx);
+            } else {
+                if dir_unit.y > 0.0 {
+                    if cy + 1 >= self.ny {
+                        break;
+                    }
+                    cy += 1;
+                } else {
+                    if cy == 0 {
+                        break;
+                    }
+                    cy -= 1;
+                }
+                ty = next_y(cy);
+            }
+        }
+        (best_id != u32::MAX).then(|| self.hit(origin, dir_unit, best_t, best_id))
+    }
+
+    /// The reference for [`SegmentIndex::cast`]: every segment tested in index order.
+    pub fn cast_brute(&self, origin: DVec2, dir_unit: DVec2, max_dist_cm: f64) -> Option<RayHit> {
+        if (max_dist_cm.is_nan() || max_dist_cm < 0.0)
+            || !origin.is_finite()
+            || !dir_unit.is_finite()
+        {
+            return None;
+        }
+        let mut best_t = f64::INFINITY;
+        let mut best_id = u32::MAX;
+        for (id, s) in self.data.iter().enumerate() {
+            if let Some(t) = ray_t(origin, dir_unit, s.a, s.d) {
+                if t <= max_dist_cm && t < best_t {
+                    best_t = t;
+                    best_id = id as u32;
+                }
+            }
+        }
+        (best_id != u32::MAX).then(|| self.hit(origin, dir_unit, best_t, best_id))
+    }
+
+    /// The clamped cell containing `p` (which may lie outside the grid).
+    fn cell_of(&self, p: DVec2) -> (usize, usize) {
+        let cx = ((p.x - self.lo.x) * self.inv_cell)
+            .floor()
+            .clamp(0.0, (self.nx - 1) as f64) as usize;
+        let cy = ((p.y - self.lo.y) * self.inv_cell)
+            .floor()
+            .clamp(0.0, (self.ny - 1) as f64) as usize;
+        (cx, cy)
+    }
+
+    /// Distance from `p` to the nearest segment, if it is at most `max_dist_cm`
+    /// (`f64::INFINITY` for no limit). Searches rings of cells outwards from `p`'s cell.
+    pub fn nearest_distance(&self, p: DVec2, max_dist_cm: f64) -> Option<f64> {
+        if (max_dist_cm.is_nan() || max_dist_cm < 0.0)
+            || !p.is_finite()
+            || self.cell_items.is_empty()
+        {
+            return None;
+        }
+        let (cx, cy) = self.cell_of(p);
+        let (cx, cy) = (cx as isize, cy as isize);
+        let (nx, ny) = (self.nx as isize, self.ny as isize);
+        let mut best = f64::INFINITY;
+        let visit = |x: isize, y: isize, best: &mut f64| {
+            if x < 0 || y < 0 || x >= nx || y >= ny {
+                return;
+            }
+            for &id in self.cell_items(x as usize, y as usize) {
+                let s = &self.data[id as usize];
+                let d = distance_ad(s.a, s.d, p);
+                if d < *best {
+                    *best = d;
+                }
+            }
+        };
+        let max_ring = nx.max(ny);
+        for r in 0..=max_ring {
+            // Every cell of ring r is at least (r - 1) cells away from p.
+            let lower = (r - 1).max(0) as f64 * self.cell_cm;
+            if lower > best.min(max_dist_cm) {
+                break;
+            }
+            if r == 0 {
+                visit(cx, cy, &mut best);
+                continue;
+            }
+            for x in (cx - r)..=(cx + r) {
+                visit(x, cy - r, &mut best);
+                visit(x, cy + r, &mut best);
+            }
+            for y in (cy - r + 1)..=(cy + r - 1) {
+                visit(cx - r, y, &mut best);
+                visit(cx + r, y, &mut best);
+            }
+        }
+        (best <= max_dist_cm).then_some(best)
+    }
+
+    /// The reference for [`SegmentIndex::nearest_distance`]: every segment measured.
+    pub fn nearest_distance_brute(&self, p: DVec2, max_dist_cm: f64) -> Option<f64> {
+        if (max_dist_cm.is_nan() || max_dist_cm < 0.0) || !p.is_finite() {
+            return None;
+        }
+        let mut best = f64::INFINITY;
+        for s in &self.data {
+            let d = distance_ad(s.a, s.d, p);
+            if d < best {
+                best = d;
+            }
+        }
+        (best <= max_dist_cm).then_some(best)
+    }
+
+    /// How far a disc of `radius_cm` centred at `from` can move along `dir_unit`, up to
+    /// `dist_cm`, before it touches any segment: the exact first contact of the disc's centre
+    /// with the segments grown by the radius (their bodies offset by `radius_cm` on both sides,
+    /// and circles of `radius_cm` around their end points). Returns `dist_cm` when nothing is in
+    /// the way, and 0 if the disc already overlaps a segment (distance below `radius_cm`) or
+    /// `from`, `dir_unit`, `dist_cm` or `radius_cm` is NaN. A negative radius counts as 0.
+    pub fn sweep_circle(&self, from: DVec2, dir_unit: DVec2, dist_cm: f64, radius_cm: f64) -> f64 {
+        if (dist_cm.is_nan() || dist_cm <= 0.0)
+            || !from.is_finite()
+            || !dir_unit.is_finite()
+            || radius_cm.is_nan()
+        {
+            return 0.0;
+        }
+        if self.cell_items.is_empty() {
+            return dist_cm;
+        }
+        let radius = radius_cm.max(0.0);
+        // No contact can happen beyond the far side of the grid.
+        let reach = (from - (self.lo + self.hi) * 0.5).length()
+            + (self.hi - self.lo).length()
+            + radius
+            + self.cell_cm;
+        let travel = dist_cm.min(reach);
+        let to = from + dir_unit * travel;
+        let grow = DVec2::splat(radius + self.cell_cm * 1e-6 + 1e-8);
+        let (bmin, bmax) = (from.min(to) - grow, from.max(to) + grow);
+        if bmax.x < self.lo.x || bmax.y < self.lo.y || bmin.x > self.hi.x || bmin.y > self.hi.y {
+            return dist_cm;
+        }
+        let (x0, y0) = self.cell_of(bmin);
+        let (x1, y1) = self.cell_of(bmax);
+        let mut best = dist_cm;
+        for cy in y0..=y1 {
+            for cx in x0..=x1 {
+                for &id in self.cell_items(cx, cy) {
+                    let s = &self.data[id as usize];
+                    if let Some(t) = sweep_disc_segment(from, dir_unit, radius, s.a, s.d) {
+                        if t < best {
+                            best = t;
+                            if best == 0.0 {
+                                return 0.0;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    /// The reference for [`SegmentIndex::sweep_circle`]: every segment swept against.
+    pub fn sweep_circle_brute(
+        &self,
+        from: DVec2,
+        dir_unit: DVec2,
+        dist_cm: f64,
+        radius_cm: f64,
+    ) -> f64 {
+        if (dist_cm.is_nan() || dist_cm <= 0.0)
+            || !from.is_finite()
+            || !dir_unit.is_finite()
+            || radius_cm.is_nan()
+        {
+            return 0.0;
+        }
+        let radius = radius_cm.max(0.0);
+        let mut best = dist_cm;
+        for s in &self.data {
+            if let Some(t) = sweep_disc_segment(from, dir_unit, radius, s.a, s.d) {
+                best = best.min(t);
+            }
+        }
+        best
+    }
+
+    /// Whether the straight path from `a` to `b` crosses or touches any segment. A zero-length
+    /// path is blocked only if `a` lies on a segment; non-finite points count as blocked.
+    pub fn segment_blocked(&self, a: DVec2, b: DVec2) -> bool {
+        if !a.is_finite() || !b.is_finite() {
+            return true;
+        }
+        let d = b - a;
+        let len = d.length();
+        if len == 0.0 {
+            return self.nearest_distance(a, 0.0).is_some();
+        }
+        self.cast(a, d / len, len).is_some()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn v(x: f64, y: f64) -> DVec2 {
+        DVec2::new(x, y)
+    }
+
+    fn square_room(side: f64) -> Vec<Segment> {
+        vec![
+            Segment::from_coords(0.0, 0.0, side, 0.0),
+            Segment::from_coords(side, 0.0, side, side),
+            Segment::from_coords(side, side, 0.0, side),
+            Segment::from_coords(0.0, side, 0.0, 0.0),
+        ]
+    }
+
+    #[test]
+    fn casts_inside_a_square_room() {
+        let idx = SegmentIndex::new(square_room(100.0));
+        let h = idx.cast(v(30.0, 40.0), v(1.0, 0.0), 1000.0);
+        let h = h.expect("hits the east wall");
+        assert_eq!(h.distance_cm, 70.0);
+        assert_eq!(h.segment, 1);
+        assert_eq!(h.point, v(100.0, 40.0));
+        assert_eq!(h.normal, v(-1.0, 0.0));
+        let h = idx.cast(v(30.0, 40.0), v(0.0, -1.0), 1000.0);
+        assert_eq!(h.map(|h| (h.distance_cm, h.segment)), Some((40.0, 0)));
+        // Out of range.
+        assert!(idx.cast(v(30.0, 40.0), v(1.0, 0.0), 69.0).is_none());
+        // From outside, through the room.
+        let h = idx.cast(v(-50.0, 50.0), v(1.0, 0.0), 1000.0);
+        assert_eq!(h.map(|h| (h.distance_cm, h.segment)), Some((50.0, 3)));
+        // Missing the room.
+        assert!(idx.cast(v(-50.0, 150.0), v(1.0, 0.0), 1000.0).is_none());
+        // Into the corner: both walls at the same distance, the lower index wins.
+        let d = v(1.0, 1.0).normalize();
+        let h = idx.cast(v(50.0, 50.0), d, 1000.0).expect("corner");
+        assert!((h.distance_cm - 50.0 * 2f64.sqrt()).abs() < 1e-9);
+        assert_eq!(Some(h), idx.cast_brute(v(50.0, 50.0), d, 1000.0));
+    }
+
+    #[test]
+    fn empty_and_non_finite_segments_are_ignored() {
+        let idx = SegmentIndex::new(Vec::new());
+        assert!(idx.cast(v(0.0, 0.0), v(1.0, 0.0), 10.0).is_none());
+        assert_eq!(idx.nearest_distance(v(0.0, 0.0), f64::INFINITY), None);
+        assert_eq!(idx.sweep_circle(v(0.0, 0.0), v(1.0, 0.0), 10.0, 1.0), 10.0);
+        assert_eq!(idx.bounds(), (DVec2::ZERO, DVec2::ZERO));
+        let idx = SegmentIndex::new(vec![
+            Segment::from_coords(f64::NAN, 0.0, 1.0, 0.0),
+            Segment::from_coords(10.0, -1.0, 10.0, 1.0),
+        ]);
+        let h = idx.cast(v(0.0, 0.0), v(1.0, 0.0), 100.0);
+        assert_eq!(h.map(|h| h.segment), Some(1));
+        assert_eq!(idx.bounds(), (v(10.0, -1.0), v(10.0, 1.0)));
+    }
+
+    #[test]
+    fn nearest_distance_and_blocking() {
+        let idx = SegmentIndex::new(square_room(100.0));
+        assert_eq!(
+            idx.nearest_distance(v(30.0, 40.0), f64::INFINITY),
+            Some(30.0)
+        );
+        assert_eq!(idx.nearest_distance(v(30.0, 40.0), 29.0), None);
+        assert_eq!(
+            idx.nearest_distance(v(-30.0, -40.0), f64::INFINITY),
+            Some(50.0)
+        );
+        assert!(!idx.segment_blocked(v(10.0, 10.0), v(90.0, 90.0)));
+        assert!(idx.segment_blocked(v(10.0, 10.0), v(110.0, 90.0)));
+        assert!(idx.segment_blocked(v(50.0, 0.0), v(50.0, 0.0)));
+        assert!(!idx.segment_blocked(v(50.0, 1.0), v(50.0, 1.0)));
+    }
+
+    #[test]
+    fn sweeps_a_disc_in_a_room() {
+        let idx = SegmentIndex::new(square_room(100.0));
+        assert_eq!(
+            idx.sweep_circle(v(50.0, 50.0), v(1.0, 0.0), 100.0, 10.0),
+            40.0
+        );
+        assert_eq!(
+            idx.sweep_circle(v(50.0, 50.0), v(1.0, 0.0), 20.0, 10.0),
+            20.0
+        );
+        assert_eq!(idx.sweep_circle(v(5.0, 50.0), v(1.0, 0.0), 20.0, 10.0), 0.0);
+        // Sliding along a wall at exactly the radius does not count as contact.
+        assert_eq!(
+            idx.sweep_circle(v(50.0, 10.0), v(1.0, 0.0), 20.0, 10.0),
+            20.0
+        );
+        // Towards a free-standing post: touches its end cap.
+        let idx = SegmentIndex::new(vec![Segment::from_coords(100.0, 0.0, 100.0, -50.0)]);
+        let t = idx.sweep_circle(v(0.0, 6.0), v(1.0, 0.0), 500.0, 10.0);
+        assert!((t - (100.0 - 8.0)).abs() < 1e-12, "{t}");
+    }
+
+    #[test]
+    fn grid_is_fine_enough_for_many_segments() {
+        let segs: Vec<Segment> = (0..400)
+            .map(|i| {
+                let x = (i % 20) as f64 * 50.0;
+                let y = (i / 20) as f64 * 50.0;
+                Segment::from_coords(x, y, x + 20.0, y + 10.0)
+            })
+            .collect();
+        let idx = SegmentIndex::new(segs);
+        let (_, nx, ny) = idx.grid_shape();
+        assert!(nx * ny >= 100, "{idx:?}");
+    }
+
+    /// A coordinate in `[0, 1000]`, often on a 50 cm lattice (cell boundaries, shared corners).
+    fn coord() -> impl Strategy<Value = f64> {
+        prop_oneof![0.0..1000.0f64, (0..=20i32).prop_map(|k| k as f64 * 50.0)]
+    }
+
+    fn segment() -> impl Strategy<Value = Segment> {
+        prop_oneof![
+            6 => (coord(), coord(), coord(), coord())
+                .prop_map(|(ax, ay, bx, by)| Segment::from_coords(ax, ay, bx, by)),
+            3 => (coord(), coord(), -60.0..60.0f64, -60.0..60.0f64)
+                .prop_map(|(ax, ay, dx, dy)| Segment::from_coords(ax, ay, ax + dx, ay + dy)),
+            1 => (coord(), coord(), coord(), any::<bool>()).prop_map(|(a, b, c, vertical)| {
+                if vertical {
+                    Segment::from_coords(a, b, a, c)
+                } else {
+                    Segment::from_coords(b, a, c, a)
+                }
+            }),
+        ]
+    }
+
+    fn direction() -> impl Strategy<Value = DVec2> {
+        prop_oneof![
+            4 => (0.0..std::f64::consts::TAU).prop_map(|a| v(libm::cos(a), libm::sin(a))),
+            1 => prop::sample::select(vec![
+                v(1.0, 0.0),
+                v(-1.0, 0.0),
+                v(0.0, 1.0),
+                v(0.0, -1.0),
+                v(1.0, 1.0).normalize(),
+                v(-1.0, 1.0).normalize(),
+            ]),
+        ]
+    }
+
+    fn point() -> impl Strategy<Value = DVec2> {
+        prop_oneof![
+            4 => (-200.0..1200.0f64, -200.0..1200.0f64).prop_map(|(x, y)| v(x, y)),
+            1 => (coord(), coord()).prop_map(|(x, y)| v(x, y)),
+        ]
+    }
+
+    fn max_dist() -> impl Strategy<Value = f64> {
+        prop_oneof![0.0..2000.0f64, Just(f64::INFINITY), Just(250.0)]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        #[test]
+        fn cast_equals_brute_force(
+            segs in prop::collection::vec(segment(), 1..200),
+            rays in prop::collection::vec((point(), direction(), max_dist()), 32),
+        ) {
+            let idx = SegmentIndex::new(segs);
+            for (o, d, m) in rays {
+                let g = idx.cast(o, d, m);
+                let b = idx.cast_brute(o, d, m);
+                prop_assert_eq!(g, b, "origin {:?} dir {:?} max {} in {:?}", o, d, m, idx);
+            }
+        }
+
+        #[test]
+        fn nearest_distance_equals_brute_force(
+            segs in prop::collection::vec(segment(), 1..200),
+            queries in prop::collection::vec((point(), max_dist()), 32),
+        ) {
+            let idx = SegmentIndex::new(segs);
+            for (p, m) in queries {
+                prop_assert_eq!(idx.nearest_distance(p, m), idx.nearest_distance_brute(p, m));
+            }
+        }
+
+        #[test]
+        fn sweep_is_safe_tight_and_equals_brute_force(
+            segs in prop::collection::vec(segment(), 1..200),
+            sweeps in prop::collection::vec((point(), direction(), 0.0..400.0f64, 0.0..30.0f64), 16),
+        ) {
+            let idx = SegmentIndex::new(segs);
+            for (from, dir, dist, radius) in sweeps {
+                let t = idx.sweep_circle(from, dir, dist, radius);
+                prop_assert_eq!(t, idx.sweep_circle_brute(from, dir, dist, radius));
+                prop_assert!((0.0..=dist).contains(&t));
+                let start = idx.nearest_distance_brute(from, f64::INFINITY).unwrap_or(f64::INFINITY);
+                if start < radius {
+                    prop_assert_eq!(t, 0.0);
+                    continue;
+                }
+                // Safe: nowhere along the way does the disc overlap a segment.
+                for k in 0..=64 {
+                    let c = from + dir * (t * k as f64 / 64.0);
+                    let gap = idx.nearest_distance_brute(c, f64::INFINITY).unwrap_or(f64::INFINITY);
+                    prop_assert!(gap >= radius - 1e-9, "overlap {} at {}/64 of {}", radius - gap, k, t);
+                }
+                // Tight: stopping short of `dist` means touching a segment.
+                if t < dist {
+                    let c = from + dir * t;
+                    let gap = idx.nearest_distance_brute(c, f64::INFINITY).unwrap_or(f64::INFINITY);
+                    prop_assert!(gap <= radius + 1e-7, "gap {} above radius {}", gap, radius);
+                }
+            }
+        }
+
+        #[test]
+        fn blocked_paths_agree_with_brute_force(
+            segs in prop::collection::vec(segment(), 1..100),
+            paths in prop::collection::vec((point(), point()), 32),
+        ) {
+            let idx = SegmentIndex::new(segs);
+            for (a, b) in paths {
+                let d = b - a;
+                let len = d.length();
+                let brute = if len == 0.0 {
+                    idx.nearest_distance_brute(a, 0.0).is_some()
+                } else {
+                    idx.cast_brute(a, d / len, len).is_some()
+                };
+                prop_assert_eq!(idx.segment_blocked(a, b), brute);
+            }
+        }
+    }
+}
