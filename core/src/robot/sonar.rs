@@ -1,0 +1,881 @@
+//! The sonar ring and its physical model.
+//!
+//! ## The ring
+//! A [`SonarRing`] is a list of [`SonarMount`]s: each sensor sits on the body rim `offset_cm` from
+//! the centre in the direction `bearing_rad` (robot frame, counter-clockwise, 0 = forward) and
+//! faces outwards along that bearing. The paper's robot has 12 sensors 30° apart
+//! ([`SonarRing::default_ring`], sensor 0 forward).
+//!
+//! ## The physical model ([`SonarModel`])
+//! Each sensor sends a cone of `beam_width_deg` (full width), sampled by `rays_per_beam` rays
+//! spread evenly across it, both edges included. A ray returns an echo only from a surface that
+//! the **transducer faces** within `critical_angle_deg`: the angle of incidence is measured between
+//! the hit surface's normal and the **sensor's beam axis**, not the individual ray. A returning
+//! ray's range is that ray's own hit distance, and the reading is the nearest returning ray;
+//! with no returning ray the sensor reads `max_range_cm`.
+//!
+//! Why the axis and not the ray: with per-ray incidence, a 30° cone facing a wall at 30° would
+//! still hear it through its edge ray (15° off the wall's normal), so the critical angle would in
+//! effect be 35°. The paper's sensor "has high accuracy for incident angle less than 20° from
+//! the surface normal": a wall faced at 10° returns its range (the distance along the ray of the
+//! cone nearest to the perpendicular) and a wall faced at 30° returns nothing.
+//!
+//! ### Multipath (optional, `multipath = true`)
+//! A ray whose surface is not faced reflects specularly once: its direction is mirrored about the
+//! surface normal and it continues from the hit point with the remaining range budget
+//! (`max_range_cm - d1`). If the reflected ray hits a surface it meets within the critical angle
+//! of *its own* direction (so the pulse can come back along the same path), the echo's range is
+//! `d1 + d2`: a false range longer than the distance to the first surface, never above max range.
+//! The reading is the nearest of all direct and multipath returns.
+//!
+//! ### Noise and dropouts ([`SonarModel::scan`])
+//! A sensor with an echo of range `r` reads `r + (noise_const_cm + noise_proportional * r) * z`
+//! with `z` standard normal, clamped to `[min_range_cm, max_range_cm]`; with probability
+//! `dropout_probability` a sensor reads `max_range_cm` whatever it hears. Random numbers are drawn
+//! in a fixed order: for each sensor in ring order, one uniform (the dropout draw), then, if the
+//! sensor has an echo, one normal (drawn even when the reading is dropped). So a seed reproduces
+//! the readings exactly, natively and in the browser (all trigonometry goes through `libm`).
+//! [`SonarModel::scan_noiseless`] is the exact model without any of this (echo range clamped to
+//! `[min_range_cm, max_range_cm]`, or max range).
+
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::geom::{DVec2, SegmentIndex};
+use crate::rng::SimRng;
+use crate::robot::Pose;
+
+/// Largest accepted [`SonarModel::rays_per_beam`].
+pub const MAX_RAYS_PER_BEAM: u32 = 1024;
+
+/// How far a reflected ray starts off the reflecting surface (cm), so it cannot hit it again.
+const REFLECTION_LIFT_CM: f64 = 1e-6;
+
+/// Angles in files are degrees; inside they are radians. Degrees are written rounded to 1e-9° so
+/// a bearing made from whole degrees is written as whole degrees (and reads back bit-exact).
+mod degrees {
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    pub fn serialize<S: Serializer>(rad: &f64, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_f64(super::rad_to_clean_deg(*rad))
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        f64::deserialize(d).map(f64::to_radians)
+    }
+}
+
+/// Radians to degrees, rounded to 1e-9° (so `30f64.to_radians()` gives back exactly 30).
+fn rad_to_clean_deg(rad: f64) -> f64 {
+    let deg = rad.to_degrees();
+    let rounded = (deg * 1e9).round() / 1e9;
+    if rounded.is_finite() {
+        rounded
+    } else {
+        deg
+    }
+}
+
+/// One sensor: on the body rim `offset_cm` from the centre in the direction `bearing_rad` (robot
+/// frame, counter-clockwise, 0 = forward), facing outwards along that bearing. Serialized as
+/// `{"bearing_deg": .., "offset_cm": ..}`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SonarMount {
+    #[serde(rename = "bearing_deg", with = "degrees")]
+    pub bearing_rad: f64,
+    pub offset_cm: f64,
+}
+
+/// The ring of sensors, in reading order.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SonarRing {
+    pub mounts: Vec<SonarMount>,
+}
+
+impl SonarRing {
+    /// `count` sensors at bearings `first_bearing_rad + i * step_rad`, all `offset_cm` from the
+    /// centre.
+    pub fn uniform(count: usize, first_bearing_rad: f64, step_rad: f64, offset_cm: f64) -> Self {
+        Self {
+            mounts: (0..count)
+                .map(|i| SonarMount {
+                    bearing_rad: first_bearing_rad + i as f64 * step_rad,
+                    offset_cm,
+                })
+                .collect(),
+        }
+    }
+
+    /// Like [`SonarRing::uniform`] with angles in degrees; each bearing is converted from
+    /// `first_deg + i * step_deg`, so whole-degree bearings stay exact in files.
+    pub fn uniform_deg(count: usize, first_deg: f64, step_deg: f64, offset_cm: f64) -> Self {
+        Self {
+            mounts: (0..count)
+                .map(|i| SonarMount {
+                    bearing_rad: (first_deg + i as f64 * step_deg).to_radians(),
+                    offset_cm,
+                })
+                .collect(),
+        }
+    }
+
+    /// The paper's ring: 12 sensors 30° apart on the rim, sensor 0 forward, counter-clockwise.
+    pub fn default_ring(body_radius_cm: f64) -> Self {
+        Self::uniform_deg(12, 0.0, 30.0, body_radius_cm)
+    }
+
+    /// Number of sensors.
+    pub fn len(&self) -> usize {
+        self.mounts.len()
+    }
+
+    /// Whether the ring has no sensors.
+    pub fn is_empty(&self) -> bool {
+        self.mounts.is_empty()
+    }
+
+    /// The bearings in degrees, rounded to 1e-9° (`[0, 30, ..., 330]` for the default ring).
+    pub fn bearings_deg(&self) -> Vec<f64> {
+        self.mounts
+            .iter()
+            .map(|m| rad_to_clean_deg(m.bearing_rad))
+            .collect()
+    }
+
+    /// Checks that every mount is finite with a non-negative offset.
+    pub fn validate(&self) -> Result<(), SonarError> {
+        for (index, m) in self.mounts.iter().enumerate() {
+            if !m.bearing_rad.is_finite() || !m.offset_cm.is_finite() || m.offset_cm < 0.0 {
+                return Err(SonarError::Mount {
+                    index: index as u32,
+                    bearing_rad: m.bearing_rad,
+                    offset_cm: m.offset_cm,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// An invalid sonar model or ring.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum SonarError {
+    #[error("sonar {field}: expected a finite number, found {value}")]
+    NotFinite { field: &'static str, value: f64 },
+    #[error("sonar {field}: expected a value >= 0, found {value}")]
+    Negative { field: &'static str, value: f64 },
+    #[error("sonar beam_width_deg: expected 0 to 180 degrees, found {beam_width_deg}")]
+    BeamWidth { beam_width_deg: f64 },
+    #[error("sonar rays_per_beam: expected 1 to {max}, found {rays_per_beam}")]
+    RaysPerBeam { rays_per_beam: u32, max: u32 },
+    #[error(
+        "sonar range: expected max_range_cm > min_range_cm, found min {min_range_cm}, max {max_range_cm}"
+    )]
+    RangeOrder {
+        min_range_cm: f64,
+        max_range_cm: f64,
+    },
+    #[error(
+        "sonar critical_angle_deg: expected more than 0 and at most 90 degrees, found {critical_angle_deg}"
+    )]
+    CriticalAngle { critical_angle_deg: f64 },
+    #[error("sonar {field}: expected a probability in [0, 1], found {value}")]
+    Probability { field: &'static str, value: f64 },
+    #[error(
+        "sonar mount {index}: expected a finite bearing and a finite offset >= 0, found bearing {bearing_rad} rad, offset {offset_cm} cm"
+    )]
+    Mount {
+        index: u32,
+        bearing_rad: f64,
+        offset_cm: f64,
+    },
+}
+
+/// The sensor's physics (see the module docs). Every parameter is public; the defaults are the
+/// paper's sensor with mild noise.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SonarModel {
+    /// Full width of the beam cone, degrees. Default 30.
+    pub beam_width_deg: f64,
+    /// Rays sampled evenly across the cone, both edges included (1 = the axis only). Default 7.
+    pub rays_per_beam: u32,
+    /// Longest range, also the reading without an echo, cm. Default 250 (the paper's sensor).
+    pub max_range_cm: f64,
+    /// Shortest range; nearer echoes read this, cm. Default 0.
+    pub min_range_cm: f64,
+    /// Largest angle between the beam axis and a surface normal that still echoes, degrees.
+    /// Default 20 (the paper's sensor).
+    pub critical_angle_deg: f64,
+    /// One specular bounce for unfaced surfaces (false, longer ranges). Default false.
+    pub multipath: bool,
+    /// Constant part of the noise standard deviation, cm. Default 1.
+    pub noise_const_cm: f64,
+    /// Part of the noise standard deviation proportional to the range. Default 0.01 (1 %).
+    pub noise_proportional: f64,
+    /// Probability that a reading is lost (reads max range). Default 0.002.
+    pub dropout_probability: f64,
+}
+
+impl Default for SonarModel {
+    fn default() -> Self {
+        Self {
+            beam_width_deg: 30.0,
+            rays_per_beam: 7,
+            max_range_cm: 250.0,
+            min_range_cm: 0.0,
+            critical_angle_deg: 20.0,
+            multipath: false,
+            noise_const_cm: 1.0,
+            noise_proportional: 0.01,
+            dropout_probability: 0.002,
+        }
+    }
+}
+
+/// The exact echo of one sensor, before noise and clamping.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Echo {
+    /// The echo's range (`d1` direct, `d1 + d2` multipath), cm.
+    pub range_cm: f64,
+    /// Which ray of the cone returned it (0 = the clockwise edge).
+    pub ray: u32,
+    /// Where the returning path last met a surface (world frame).
+    pub hit_in_world: DVec2,
+    /// For a multipath echo, where the ray was reflected first (world frame).
+    pub bounce_in_world: Option<DVec2>,
+}
+
+/// One sensor's origin and beam axis in the world frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Beam {
+    pub origin_in_world: DVec2,
+    /// Unit vector along the beam axis.
+    pub axis_in_world: DVec2,
+}
+
+/// Rotates `v` by the angle whose cosine and sine are `(c, s)`.
+#[inline]
+fn rotate(v: DVec2, c: f64, s: f64) -> DVec2 {
+    DVec2::new(c * v.x - s * v.y, s * v.x + c * v.y)
+}
+
+/// The cosines and sines of a model's ray offsets, computed once per scan.
+struct RayFan {
+    small: [(f64, f64); 16],
+    len: usize,
+    /// Offsets when there are more than fit in `small` (computed per ray).
+    first_rad: f64,
+    step_rad: f64,
+}
+
+impl RayFan {
+    fn new(model: &SonarModel) -> Self {
+        let len = model.rays_per_beam.clamp(1, MAX_RAYS_PER_BEAM) as usize;
+        let width = model.beam_width_deg.to_radians();
+        let (first_rad, step_rad) = if len > 1 {
+            (-0.5 * width, width / (len - 1) as f64)
+        } else {
+            (0.0, 0.0)
+        };
+        let mut small = [(1.0, 0.0); 16];
+        if len <= small.len() {
+            for (i, cs) in small.iter_mut().enumerate().take(len) {
+                let a = first_rad + i as f64 * step_rad;
+                *cs = (libm::cos(a), libm::sin(a));
+            }
+        }
+        Self {
+            small,
+            len,
+            first_rad,
+            step_rad,
+        }
+    }
+
+    fn cos_sin(&self, i: usize) -> (f64, f64) {
+        if self.len <= self.small.len() {
+            self.small[i]
+        } else {
+            let a = self.first_rad + i as f64 * self.step_rad;
+            (libm::cos(a), libm::sin(a))
+        }
+    }
+}
+
+impl SonarModel {
+    /// Checks every parameter: finite numbers, non-negative ranges and noise, `max > min`,
+    /// beam width in `[0, 180]`, 1 to [`MAX_RAYS_PER_BEAM`] rays, critical angle in `(0, 90]`,
+    /// dropout probability in `[0, 1]`.
+    pub fn validate(&self) -> Result<(), SonarError> {
+        let finite = [
+            ("beam_width_deg", self.beam_width_deg),
+            ("max_range_cm", self.max_range_cm),
+            ("min_range_cm", self.min_range_cm),
+            ("critical_angle_deg", self.critical_angle_deg),
+            ("noise_const_cm", self.noise_const_cm),
+            ("noise_proportional", self.noise_proportional),
+            ("dropout_probability", self.dropout_probability),
+        ];
+        for (field, value) in finite {
+            if !value.is_finite() {
+                return Err(SonarError::NotFinite { field, value });
+            }
+        }
+        let non_negative = [
+            ("min_range_cm", self.min_range_cm),
+            ("noise_const_cm", self.noise_const_cm),
+            ("noise_proportional", self.noise_proportional),
+        ];
+        for (field, value) in non_negative {
+            if value < 0.0 {
+                return Err(SonarError::Negative { field, value });
+            }
+        }
+        if !(0.0..=180.0).contains(&self.beam_width_deg) {
+            return Err(SonarError::BeamWidth {
+                beam_width_deg: self.beam_width_deg,
+            });
+        }
+        if !(1..=MAX_RAYS_PER_BEAM).contains(&self.rays_per_beam) {
+            return Err(SonarError::RaysPerBeam {
+                rays_per_beam: self.rays_per_beam,
+                max: MAX_RAYS_PER_BEAM,
+            });
+        }
+        if self.max_range_cm <= self.min_range_cm {
+            return Err(SonarError::RangeOrder {
+                min_range_cm: self.min_range_cm,
+                max_range_cm: self.max_range_cm,
+            });
+        }
+        if !(self.critical_angle_deg > 0.0 && self.critical_angle_deg <= 90.0) {
+            return Err(SonarError::CriticalAngle {
+                critical_angle_deg: self.critical_angle_deg,
+            });
+        }
+        if !(0.0..=1.0).contains(&self.dropout_probability) {
+            return Err(SonarError::Probability {
+                field: "dropout_probability",
+                value: self.dropout_probability,
+            });
+        }
+        Ok(())
+    }
+
+    /// The ray offsets from the beam axis, radians, clockwise edge first.
+    pub fn ray_offsets_rad(&self) -> Vec<f64> {
+        let fan = RayFan::new(self);
+        (0..fan.len)
+            .map(|i| fan.first_rad + i as f64 * fan.step_rad)
+            .collect()
+    }
+
+    /// Where sensor `mount` sits and points when the robot is at `pose` (world frame).
+    pub fn beam(mount: &SonarMount, pose: &Pose) -> Beam {
+        let (ch, sh) = (libm::cos(pose.heading_rad), libm::sin(pose.heading_rad));
+        Self::beam_with(mount, pose, ch, sh)
+    }
+
+    fn beam_with(mount: &SonarMount, pose: &Pose, ch: f64, sh: f64) -> Beam {
+        let (cb, sb) = (libm::cos(mount.bearing_rad), libm::sin(mount.bearing_rad));
+        let axis = rotate(DVec2::new(cb, sb), ch, sh);
+        Beam {
+            origin_in_world: pose.position() + axis * mount.offset_cm,
+            axis_in_world: axis,
+        }
+    }
+
+    /// The rays of sensor `mount`'s cone at `pose`: `(origin, unit direction)` in the world frame,
+    /// clockwise edge first (for drawing cones; the model casts exactly these).
+    pub fn beam_rays(&self, mount: &SonarMount, pose: &Pose) -> Vec<(DVec2, DVec2)> {
+        let beam = Self::beam(mount, pose);
+        let fan = RayFan::new(self);
+        (0..fan.len)
+            .map(|i| {
+                let (c, s) = fan.cos_sin(i);
+                (beam.origin_in_world, rotate(beam.axis_in_world, c, s))
+            })
+            .collect()
+    }
+
+    /// The exact echo of sensor `mount` at `pose` (no noise, no clamping), or `None` if nothing
+    /// returns within max range.
+    pub fn echo(&self, mount: &SonarMount, index: &SegmentIndex, pose: &Pose) -> Option<Echo> {
+        let (ch, sh) = (libm::cos(pose.heading_rad), libm::sin(pose.heading_rad));
+        let beam = Self::beam_with(mount, pose, ch, sh);
+        let fan = RayFan::new(self);
+        let cos_critical = libm::cos(self.critical_angle_deg.to_radians());
+        self.echo_of_beam(&beam, &fan, cos_critical, index)
+    }
+
+    fn echo_of_beam(
+        &self,
+        beam: &Beam,
+        fan: &RayFan,
+        cos_critical: f64,
+        index: &SegmentIndex,
+    ) -> Option<Echo> {
+        let max = self.max_range_cm;
+        let mut best: Option<Echo> = None;
+        for i in 0..fan.len {
+            let (c, s) = fan.cos_sin(i);
+            let dir = rotate(beam.axis_in_world, c, s);
+            let limit = best.map_or(max, |b| b.range_cm.min(max));
+            let Some(hit) = index.cast(beam.origin_in_world, dir, limit) else {
+                continue;
+            };
+            let candidate = if hit.cos_incidence(beam.axis_in_world) >= cos_critical {
+                Some(Echo {
+                    range_cm: hit.distance_cm,
+                    ray: i as u32,
+                    hit_in_world: hit.point,
+                    bounce_in_world: None,
+                })
+            } else if self.multipath {
+                let n = hit.normal;
+                let reflected = dir - n * (2.0 * dir.dot(n));
+                let budget = limit - hit.distance_cm;
+                let from = hit.point + n * REFLECTION_LIFT_CM;
+                index
+                    .cast(from, reflected, budget)
+                    .filter(|h2| h2.cos_incidence(reflected) >= cos_critical)
+                    .map(|h2| Echo {
+                        range_cm: (hit.distance_cm + h2.distance_cm).min(max),
+                        ray: i as u32,
+                        hit_in_world: h2.point,
+                        bounce_in_world: Some(hit.point),
+                    })
+            } else {
+                None
+            };
+            if let Some(e) = candidate {
+                if best.is_none_or(|b| e.range_cm < b.range_cm) {
+                    best = Some(e);
+                }
+            }
+        }
+        best
+    }
+
+    /// Clamps a range to `[min_range_cm, max_range_cm]` (never panics, even on a bad model).
+    fn clamp_range(&self, r: f64) -> f64 {
+        r.max(self.min_range_cm).min(self.max_range_cm)
+    }
+
+    /// The exact model: for each sensor of `ring` (in order) its echo range clamped to
+    /// `[min_range_cm, max_range_cm]`, or max range without an echo. `out_cm` has one entry per
+    /// sensor (`ring.len()`); extra entries are left alone.
+    pub fn scan_noiseless(
+        &self,
+        ring: &SonarRing,
+        index: &SegmentIndex,
+        pose: &Pose,
+        out_cm: &mut [f64],
+    ) {
+        debug_assert_eq!(out_cm.len(), ring.len(), "one output per sensor");
+        let (ch, sh) = (libm::cos(pose.heading_rad), libm::sin(pose.heading_rad));
+        let fan = RayFan::new(self);
+        let cos_critical = libm::cos(self.critical_angle_deg.to_radians());
+        for (mount, out) in ring.mounts.iter().zip(out_cm.iter_mut()) {
+            let beam = Self::beam_with(mount, pose, ch, sh);
+            *out = match self.echo_of_beam(&beam, &fan, cos_critical, index) {
+                Some(e) => self.clamp_range(e.range_cm),
+                None => self.max_range_cm,
+            };
+        }
+    }
+
+    /// A noisy scan: the exact model plus Gaussian noise and dropouts, drawing from `rng` in the
+    /// fixed order described in the module docs. `out_cm` has one entry per sensor
+    /// (`ring.len()`); extra entries are left alone.
+    pub fn scan(
+        &self,
+        ring: &SonarRing,
+        index: &SegmentIndex,
+        pose: &Pose,
+        rng: &mut SimRng,
+        out_cm: &mut [f64],
+    ) {
+        debug_assert_eq!(out_cm.len(), ring.len(), "one output per sensor");
+        let (ch, sh) = (libm::cos(pose.heading_rad), libm::sin(pose.heading_rad));
+        let fan = RayFan::new(self);
+        let cos_critical = libm::cos(self.critical_angle_deg.to_radians());
+        for (mount, out) in ring.mounts.iter().zip(out_cm.iter_mut()) {
+            let dropped = rng.uniform() < self.dropout_probability;
+            let beam = Self::beam_with(mount, pose, ch, sh);
+            let echo = self.echo_of_beam(&beam, &fan, cos_critical, index);
+            let reading = match echo {
+                Some(e) => {
+                    let z = rng.normal();
+                    let sd = self.noise_const_cm + self.noise_proportional * e.range_cm;
+                    self.clamp_range(e.range_cm + sd * z)
+                }
+                None => self.max_range_cm,
+            };
+            *out = if dropped { self.max_range_cm } else { reading };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geom::Segment;
+    use proptest::prelude::*;
+
+    fn v(x: f64, y: f64) -> DVec2 {
+        DVec2::new(x, y)
+    }
+
+    /// A long wall whose normal makes `incidence_deg` with the +x axis, at perpendicular distance
+    /// `dist` from (x0, 0).
+    fn tilted_wall(x0: f64, dist: f64, incidence_deg: f64) -> SegmentIndex {
+        let a = incidence_deg.to_radians();
+        let n = v(libm::cos(a), libm::sin(a));
+        let foot = v(x0, 0.0) + n * dist;
+        let along = n.perp();
+        SegmentIndex::new(vec![Segment::new(
+            foot - along * 1000.0,
+            foot + along * 1000.0,
+        )])
+    }
+
+    fn one_sensor() -> SonarRing {
+        SonarRing::uniform(1, 0.0, 0.0, 20.0)
+    }
+
+    fn quiet() -> SonarModel {
+        SonarModel {
+            noise_const_cm: 0.0,
+            noise_proportional: 0.0,
+            dropout_probability: 0.0,
+            ..SonarModel::default()
+        }
+    }
+
+    /// A regular `sides`-gon of circumradius `r` around the origin.
+    fn polygon_room(sides: usize, r: f64) -> SegmentIndex {
+        let p = |i: usize| {
+            let a = std::f64::consts::TAU * i as f64 / sides as f64;
+            v(r * libm::cos(a), r * libm::sin(a))
+        };
+        SegmentIndex::new((0..sides).map(|i| Segment::new(p(i), p(i + 1))).collect())
+    }
+
+    #[test]
+    fn defaults_are_valid_and_documented() {
+        let m = SonarModel::default();
+        assert_eq!(m.validate(), Ok(()));
+        assert_eq!(m.beam_width_deg, 30.0);
+        assert_eq!(m.rays_per_beam, 7);
+        assert_eq!(m.max_range_cm, 250.0);
+        assert_eq!(m.critical_angle_deg, 20.0);
+        let ring = SonarRing::default_ring(20.0);
+        assert_eq!(ring.len(), 12);
+        let expected: Vec<f64> = (0..12).map(|i| i as f64 * 30.0).collect();
+        assert_eq!(ring.bearings_deg(), expected);
+        assert_eq!(ring.validate(), Ok(()));
+        let offsets = m.ray_offsets_rad();
+        assert_eq!(offsets.len(), 7);
+        assert!((offsets[0] + 15f64.to_radians()).abs() < 1e-15);
+        assert!((offsets[6] - 15f64.to_radians()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn validation_rejects_bad_parameters() {
+        let bad = |f: fn(&mut SonarModel)| {
+            let mut m = SonarModel::default();
+            f(&mut m);
+            m.validate()
+        };
+        assert!(matches!(
+            bad(|m| m.max_range_cm = f64::NAN),
+            Err(SonarError::NotFinite {
+                field: "max_range_cm",
+                ..
+            })
+        ));
+        assert!(matches!(
+            bad(|m| m.noise_const_cm = -1.0),
+            Err(SonarError::Negative {
+                field: "noise_const_cm",
+                ..
+            })
+        ));
+        assert!(matches!(
+            bad(|m| m.rays_per_beam = 0),
+            Err(SonarError::RaysPerBeam {
+                rays_per_beam: 0,
+                ..
+            })
+        ));
+        assert!(matches!(
+            bad(|m| m.min_range_cm = 250.0),
+            Err(SonarError::RangeOrder { .. })
+        ));
+        assert!(matches!(
+            bad(|m| m.critical_angle_deg = 0.0),
+            Err(SonarError::CriticalAngle { .. })
+        ));
+        assert!(matches!(
+            bad(|m| m.critical_angle_deg = 91.0),
+            Err(SonarError::CriticalAngle { .. })
+        ));
+        assert!(bad(|m| m.critical_angle_deg = 90.0).is_ok());
+        assert!(matches!(
+            bad(|m| m.beam_width_deg = 200.0),
+            Err(SonarError::BeamWidth { .. })
+        ));
+        assert!(matches!(
+            bad(|m| m.dropout_probability = 1.5),
+            Err(SonarError::Probability { .. })
+        ));
+        let ring = SonarRing::uniform(2, 0.0, 1.0, -3.0);
+        assert!(matches!(
+            ring.validate(),
+            Err(SonarError::Mount { index: 0, .. })
+        ));
+        let msg = bad(|m| m.rays_per_beam = 0).map_err(|e| e.to_string());
+        assert_eq!(
+            msg,
+            Err("sonar rays_per_beam: expected 1 to 1024, found 0".to_string())
+        );
+    }
+
+    #[test]
+    fn serde_round_trip_with_degrees_in_files() {
+        let ring = SonarRing::default_ring(20.0);
+        let json = serde_json::to_string(&ring).unwrap_or_default();
+        assert!(json.contains("\"bearing_deg\":30.0"), "{json}");
+        let back: SonarRing = serde_json::from_str(&json).unwrap_or(SonarRing { mounts: vec![] });
+        assert_eq!(back, ring);
+        let model = SonarModel {
+            multipath: true,
+            ..SonarModel::default()
+        };
+        let json = serde_json::to_string(&model).unwrap_or_default();
+        let back: SonarModel = serde_json::from_str(&json).unwrap_or_default();
+        assert_eq!(back, model);
+        // Missing fields take their defaults; unknown fields are refused.
+        let partial: Result<SonarModel, _> = serde_json::from_str(r#"{"max_range_cm": 300}"#);
+        assert_eq!(partial.ok().map(|m| m.max_range_cm), Some(300.0));
+        let typo: Result<SonarModel, _> = serde_json::from_str(r#"{"max_range": 300}"#);
+        assert!(typo.is_err());
+    }
+
+    #[test]
+    fn wall_faced_at_10_degrees_returns_its_range() {
+        // The sensor sits at (20, 0) facing +x; the wall's normal is 10° off the axis and its
+        // foot is 80 cm from the sensor, exactly along the cone's +10° ray.
+        let index = tilted_wall(20.0, 80.0, 10.0);
+        let ring = one_sensor();
+        let pose = Pose::new(0.0, 0.0, 0.0);
+        let mut out = [0.0];
+        quiet().scan_noiseless(&ring, &index, &pose, &mut out);
+        assert!((out[0] - 80.0).abs() < 1e-9, "{out:?}");
+        let echo = quiet().echo(&ring.mounts[0], &index, &pose);
+        assert_eq!(echo.map(|e| e.ray), Some(5));
+        // With the default noise: within 5 sd of the range, and unbiased on average.
+        let model = SonarModel {
+            dropout_probability: 0.0,
+            ..SonarModel::default()
+        };
+        let mut rng = SimRng::seed_from_u64(10);
+        let sd = 1.0 + 0.01 * 80.0;
+        let mut sum = 0.0;
+        for _ in 0..2000 {
+            model.scan(&ring, &index, &pose, &mut rng, &mut out);
+            assert!((out[0] - 80.0).abs() < 5.0 * sd, "{out:?}");
+            sum += out[0];
+        }
+        assert!((sum / 2000.0 - 80.0).abs() < 0.2);
+    }
+
+    #[test]
+    fn wall_faced_at_30_degrees_is_silent_though_an_edge_ray_meets_it_at_15() {
+        let index = tilted_wall(20.0, 80.0, 30.0);
+        let ring = one_sensor();
+        let pose = Pose::new(0.0, 0.0, 0.0);
+        // The +15° edge ray does hit it, 15° off its normal.
+        let rays = quiet().beam_rays(&ring.mounts[0], &pose);
+        let (o, d) = rays[6];
+        let hit = index.cast(o, d, 250.0);
+        assert!(
+            hit.is_some_and(|h| (h.cos_incidence(d) - libm::cos(15f64.to_radians())).abs() < 1e-9)
+        );
+        let mut out = [0.0];
+        quiet().scan_noiseless(&ring, &index, &pose, &mut out);
+        assert_eq!(out[0], 250.0);
+        let mut rng = SimRng::seed_from_u64(1);
+        SonarModel::default().scan(&ring, &index, &pose, &mut rng, &mut out);
+        assert_eq!(out[0], 250.0);
+        // The critical angle is a sharp limit on the axis: 19° echoes, 21° does not.
+        let mut at = |deg: f64| {
+            quiet().scan_noiseless(&ring, &tilted_wall(20.0, 80.0, deg), &pose, &mut out);
+            out[0]
+        };
+        assert!(at(19.0) < 81.0);
+        assert_eq!(at(21.0), 250.0);
+        assert!(at(-19.0) < 81.0);
+        assert_eq!(at(-21.0), 250.0);
+    }
+
+    #[test]
+    fn nothing_in_range_reads_max_range() {
+        let index = tilted_wall(20.0, 300.0, 0.0);
+        let mut out = [0.0];
+        quiet().scan_noiseless(&one_sensor(), &index, &Pose::new(0.0, 0.0, 0.0), &mut out);
+        assert_eq!(out[0], 250.0);
+        // Behind the sensor.
+        let index = tilted_wall(20.0, 50.0, 0.0);
+        quiet().scan_noiseless(
+            &one_sensor(),
+            &index,
+            &Pose::new(0.0, 0.0, std::f64::consts::PI),
+            &mut out,
+        );
+        assert_eq!(out[0], 250.0);
+    }
+
+    /// A mirror at 45° 100 cm ahead of the sensor and a reflector 80 cm above the mirror point.
+    fn mirror_world() -> SegmentIndex {
+        SegmentIndex::new(vec![
+            Segment::from_coords(50.0, -50.0, 150.0, 50.0),
+            Segment::from_coords(50.0, 80.0, 150.0, 80.0),
+        ])
+    }
+
+    #[test]
+    fn multipath_gives_a_longer_false_range() {
+        let index = mirror_world();
+        let ring = SonarRing::uniform(1, 0.0, 0.0, 0.0);
+        let pose = Pose::new(0.0, 0.0, 0.0);
+        let mut out = [0.0];
+        quiet().scan_noiseless(&ring, &index, &pose, &mut out);
+        assert_eq!(out[0], 250.0, "the mirror is faced at 45°: no direct echo");
+        let model = SonarModel {
+            multipath: true,
+            ..quiet()
+        };
+        model.scan_noiseless(&ring, &index, &pose, &mut out);
+        // The axis ray travels 100 to the mirror and 80 up to the reflector; an edge ray of the
+        // cone may find a slightly shorter path, but the range is far beyond the true 100.
+        assert!(out[0] > 150.0 && out[0] <= 180.0 + 1e-9, "{out:?}");
+        let echo = model.echo(&ring.mounts[0], &index, &pose);
+        assert!(echo.is_some_and(|e| e.bounce_in_world.is_some()));
+        // The budget is the max range: with a 170 cm sensor the path is out of reach.
+        let short = SonarModel {
+            max_range_cm: 150.0,
+            ..model.clone()
+        };
+        short.scan_noiseless(&ring, &index, &pose, &mut out);
+        assert_eq!(out[0], 150.0);
+        // A faced surface on the way is a direct echo and wins when nearer.
+        let mut segs = index.segments().to_vec();
+        segs.push(Segment::from_coords(40.0, -30.0, 40.0, 30.0));
+        model.scan_noiseless(&ring, &SegmentIndex::new(segs), &pose, &mut out);
+        assert!((out[0] - 40.0).abs() < 1e-9, "{out:?}");
+    }
+
+    #[test]
+    fn dropout_rate_is_as_configured() {
+        let index = polygon_room(72, 100.0);
+        let ring = SonarRing::default_ring(20.0);
+        let model = SonarModel {
+            dropout_probability: 0.05,
+            ..SonarModel::default()
+        };
+        let pose = Pose::new(0.0, 0.0, 0.3);
+        let mut exact = [0.0; 12];
+        model.scan_noiseless(&ring, &index, &pose, &mut exact);
+        assert!(exact.iter().all(|&r| r < 100.0), "{exact:?}");
+        let mut rng = SimRng::seed_from_u64(5);
+        let mut out = [0.0; 12];
+        let mut dropped = 0;
+        let scans = 5000;
+        for _ in 0..scans {
+            model.scan(&ring, &index, &pose, &mut rng, &mut out);
+            dropped += out.iter().filter(|&&r| r == 250.0).count();
+        }
+        let rate = dropped as f64 / (scans * 12) as f64;
+        assert!((rate - 0.05).abs() < 0.005, "{rate}");
+    }
+
+    #[test]
+    fn same_seed_same_readings() {
+        let index = polygon_room(7, 180.0);
+        let ring = SonarRing::default_ring(20.0);
+        let model = SonarModel {
+            multipath: true,
+            dropout_probability: 0.1,
+            ..SonarModel::default()
+        };
+        let run = |seed: u64| {
+            let mut rng = SimRng::seed_from_u64(seed);
+            let mut all = Vec::new();
+            for k in 0..50 {
+                let pose = Pose::new(k as f64 - 25.0, 10.0, k as f64 * 0.37);
+                let mut out = [0.0; 12];
+                model.scan(&ring, &index, &pose, &mut rng, &mut out);
+                all.extend(out.map(f64::to_bits));
+            }
+            all
+        };
+        assert_eq!(run(3), run(3));
+        assert_ne!(run(3), run(4));
+    }
+
+    fn room_with_boxes() -> SegmentIndex {
+        let mut segs = Vec::new();
+        let mut rect = |x0: f64, y0: f64, x1: f64, y1: f64| {
+            segs.push(Segment::from_coords(x0, y0, x1, y0));
+            segs.push(Segment::from_coords(x1, y0, x1, y1));
+            segs.push(Segment::from_coords(x1, y1, x0, y1));
+            segs.push(Segment::from_coords(x0, y1, x0, y0));
+        };
+        rect(0.0, 0.0, 600.0, 400.0);
+        rect(100.0, 100.0, 180.0, 160.0);
+        rect(350.0, 220.0, 420.0, 330.0);
+        segs.push(Segment::from_coords(250.0, 0.0, 300.0, 150.0));
+        SegmentIndex::new(segs)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+
+        #[test]
+        fn readings_stay_within_range(
+            x in -50.0..650.0f64,
+            y in -50.0..450.0f64,
+            heading in -7.0..7.0f64,
+            seed in any::<u64>(),
+            multipath in any::<bool>(),
+            min_range in 0.0..30.0f64,
+            noise in 0.0..20.0f64,
+        ) {
+            let index = room_with_boxes();
+            let ring = SonarRing::default_ring(20.0);
+            let model = SonarModel {
+                multipath,
+                min_range_cm: min_range,
+                noise_const_cm: noise,
+                dropout_probability: 0.1,
+                ..SonarModel::default()
+            };
+            let pose = Pose::new(x, y, heading);
+            let mut rng = SimRng::seed_from_u64(seed);
+            let mut out = [f64::NAN; 12];
+            model.scan(&ring, &index, &pose, &mut rng, &mut out);
+            for r in out {
+                prop_assert!(r.is_finite() && (min_range..=250.0).contains(&r), "{:?}", out);
+            }
+            model.scan_noiseless(&ring, &index, &pose, &mut out);
+            for r in out {
+                prop_assert!(r.is_finite() && (min_range..=250.0).contains(&r), "{:?}", out);
+            }
+        }
+    }
+}
