@@ -16,6 +16,9 @@
 //! - Core knows nothing of files, clocks, threads or the browser: it takes `&str`, bytes and values
 //!   and returns values.
 
+pub mod dataset;
+pub mod explore;
 pub mod geom;
 pub mod rng;
 pub mod robot;
+pub mod world;

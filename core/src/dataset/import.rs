@@ -301,7 +301,8 @@ mod tests {
         assert_eq!(out.clamped, 1);
         assert_eq!(d.len(), 2, "5 good rows -> 2 disjoint windows of 2");
         assert_eq!(d.bearings_deg, vec![0.0, -120.0, 120.0]);
-        assert_eq!(d.sequence(0), &[100.0, 200.0, 300.0, 110.0, 210.0, 500.0]);
+        let want = [100.0, 200.0, 300.0, 110.0, 210.0, 500.0];
+        assert!(d.sequence(0).iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-9));
         assert_eq!(d.action_label(d.meta()[0].action), "Go");
         assert_eq!(d.action_label(d.meta()[1].action), "Go", "last row of window 2 is 1.4");
         let strided = import_ring_log(

@@ -7,4 +7,4 @@ mod world;
 
 pub use free_space::FreeSpace;
 pub use spec::{PointSpec, RegionSpec, StartSpec, WorldSpec, SCHEMA_VERSION};
-pub use world::{Region, World, WorldError};
+pub use world::{parse_spec, point_in_polygon, Region, World, WorldError, DEFAULT_BODY_RADIUS_CM};

@@ -4,9 +4,8 @@
 //! world. Unknown keys are rejected by name, and a malformed point is reported with its JSON path
 //! and what was expected (`walls[3][1]: expected [x, y] numbers`).
 
-use serde::de::{self, SeqAccess, Visitor};
+use serde::de;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
-use std::fmt;
 
 /// The schema version this build reads and writes.
 pub const SCHEMA_VERSION: u32 = 1;
@@ -22,33 +21,25 @@ impl Serialize for PointSpec {
 }
 
 impl<'de> Deserialize<'de> for PointSpec {
+    /// Reads the point as one JSON value, so an error names the point's own path
+    /// (`walls[3][1]`), not a coordinate inside it.
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct PointVisitor;
-        impl<'de> Visitor<'de> for PointVisitor {
-            type Value = PointSpec;
-            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
-                f.write_str("[x, y] numbers")
-            }
-            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<PointSpec, A::Error> {
-                let x: f64 = seq
-                    .next_element()
-                    .map_err(|_| de::Error::custom("expected [x, y] numbers"))?
-                    .ok_or_else(|| de::Error::invalid_length(0, &self))?;
-                let y: f64 = seq
-                    .next_element()
-                    .map_err(|_| de::Error::custom("expected [x, y] numbers"))?
-                    .ok_or_else(|| de::Error::invalid_length(1, &self))?;
-                if seq
-                    .next_element::<de::IgnoredAny>()
-                    .map_err(|_| de::Error::custom("expected [x, y] numbers"))?
-                    .is_some()
-                {
-                    return Err(de::Error::invalid_length(3, &self));
+        let v = serde_json::Value::deserialize(d)?;
+        let found = match &v {
+            serde_json::Value::Array(a) if a.len() == 2 => {
+                if let (Some(x), Some(y)) = (a[0].as_f64(), a[1].as_f64()) {
+                    return Ok(PointSpec([x, y]));
                 }
-                Ok(PointSpec([x, y]))
+                "an array with non-numbers".to_string()
             }
-        }
-        d.deserialize_seq(PointVisitor)
+            serde_json::Value::Array(a) => format!("an array of {} values", a.len()),
+            serde_json::Value::Null => "null".into(),
+            serde_json::Value::Bool(_) => "a boolean".into(),
+            serde_json::Value::Number(_) => "a number".into(),
+            serde_json::Value::String(_) => "a string".into(),
+            serde_json::Value::Object(_) => "an object".into(),
+        };
+        Err(de::Error::custom(format!("expected [x, y] numbers, found {found}")))
     }
 }
 

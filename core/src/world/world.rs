@@ -31,8 +31,8 @@ pub enum WorldError {
     #[error("walls/obstacles: expected at least one wall or obstacle")]
     Empty,
     #[error(
-        "start: the pose ({x_cm}, {y_cm}) is not in free space (nearest wall {clearance_cm:.1} cm, \
-         body radius {radius_cm} cm)"
+        "start: the pose ({x_cm}, {y_cm}) is not in free space (inside an obstacle, or nearest \
+         edge {clearance_cm:.1} cm, body radius {radius_cm} cm)"
     )]
     StartNotFree {
         x_cm: f64,
@@ -146,7 +146,10 @@ impl World {
         let clearance = index
             .nearest_distance(start.position(), f64::INFINITY)
             .unwrap_or(f64::INFINITY);
-        if clearance < body_radius_cm {
+        let inside_obstacle = obstacles
+            .iter()
+            .any(|o| point_in_polygon(start.position(), o));
+        if clearance < body_radius_cm || inside_obstacle {
             return Err(WorldError::StartNotFree {
                 x_cm,
                 y_cm,
@@ -401,8 +404,10 @@ mod tests {
 
     #[test]
     fn checks_start_polygons_and_units() {
-        let e = err(&ROOM.replace("\"x_cm\": 100", "\"x_cm\": 250"));
-        assert!(e.starts_with("start: the pose (250, 100)"), "{e}");
+        let e = err(&ROOM.replace("\"x_cm\": 100, \"y_cm\": 100", "\"x_cm\": 250, \"y_cm\": 200"));
+        assert!(e.starts_with("start: the pose (250, 200) is not in free space"), "{e}");
+        let e = err(&ROOM.replace("\"x_cm\": 100", "\"x_cm\": 10"));
+        assert!(e.contains("nearest edge 10.0 cm"), "{e}");
         let e = err(&ROOM.replace(
             "[[200,150],[300,150],[300,250],[200,250]]",
             "[[200,150],[300,150],[200,150]]",

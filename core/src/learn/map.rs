@@ -1,0 +1,326 @@
+//! The map: the learned artefact (PCA model + states + transition graph + the settings that made
+//! it), one versioned JSON file. Loading it gives back a classifier and planner input identical to
+//! the one that was saved.
+
+use super::graph::{GraphError, TransitionGraph};
+use super::isodata::{self, CheckedIsodataParams, Clustering, IsodataError, IsodataParams};
+use super::pca::{ComponentSelection, Normalize, PcaError, PcaModel};
+use crate::dataset::{ActionDef, Dataset};
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// The map file's format tag and version.
+pub const MAP_FORMAT: &str = "sonarmap-map";
+pub const MAP_VERSION: u32 = 1;
+
+/// Everything that decides a learned map.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct LearnSettings {
+    /// Standardization before PCA. Default `columns`.
+    pub normalize: Normalize,
+    /// How many components: a cumulative-proportion threshold (default 0.80) or a fixed count.
+    pub selection: ComponentSelection,
+    /// Divide each score by √λ before clustering. Default off (the paper's plain Euclidean
+    /// distance on scores, section 4).
+    pub whiten: bool,
+    pub isodata: IsodataParams,
+    /// Additive smoothing of transition rows (0 = the paper's plain MLE, eq. 3).
+    pub smoothing: f64,
+    /// A next state is a peak of an (s, a) row when its probability is at least this.
+    pub peak_threshold: f64,
+    /// Exemplar sequences kept per state (the members nearest its centre).
+    pub exemplars: u32,
+}
+
+impl Default for LearnSettings {
+    fn default() -> Self {
+        Self {
+            normalize: Normalize::Columns,
+            selection: ComponentSelection::Variance(0.80),
+            whiten: false,
+            isodata: IsodataParams::default(),
+            smoothing: 0.0,
+            peak_threshold: 0.2,
+            exemplars: 8,
+        }
+    }
+}
+
+/// One state: a cluster of score patterns (a local structure seen from one posture).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct State {
+    pub id: u32,
+    /// Centre in (possibly whitened) score space, length k.
+    pub centre: Vec<f64>,
+    /// Number of training sequences assigned to it.
+    pub members: u32,
+    /// RMS distance of its members to the centre.
+    pub spread: f64,
+    /// Ids (row numbers in the training dataset) of the members nearest the centre.
+    pub exemplars: Vec<u32>,
+}
+
+/// The layout of the data the map was learned from (a new sequence must match it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MapLayout {
+    pub bearings_deg: Vec<f64>,
+    pub steps: u32,
+    pub step_cm: f64,
+    pub max_range_cm: f64,
+    pub actions: Vec<ActionDef>,
+}
+
+/// The learned map.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Map {
+    pub format: String,
+    pub version: u32,
+    pub settings: LearnSettings,
+    pub layout: MapLayout,
+    /// Where the training data came from, and how many sequences.
+    pub source: String,
+    pub sequences: u64,
+    pub pca: PcaModel,
+    pub states: Vec<State>,
+    pub graph: TransitionGraph,
+}
+
+/// Errors of learning or loading a map.
+#[derive(Debug, Error)]
+pub enum MapError {
+    #[error("the dataset is empty")]
+    EmptyDataset,
+    #[error("PCA: {0}")]
+    Pca(#[from] PcaError),
+    #[error("ISODATA: {0}")]
+    Isodata(#[from] IsodataError),
+    #[error("transition graph: {0}")]
+    Graph(#[from] GraphError),
+    #[error("{path}: {message}")]
+    Json { path: String, message: String },
+    #[error("not a map file: expected format {expected:?} version {version}, found {found:?} version {found_version}")]
+    Format {
+        expected: &'static str,
+        version: u32,
+        found: String,
+        found_version: u32,
+    },
+    #[error("the map is inconsistent: {0}")]
+    Inconsistent(String),
+    #[error("sequence has {found} values, the map expects {expected}")]
+    WrongLength { expected: u32, found: u32 },
+    #[error("smoothing: expected a finite number >= 0, found {0}")]
+    BadSmoothing(f64),
+    #[error("peak threshold: expected a number in (0, 1], found {0}")]
+    BadPeakThreshold(f64),
+}
+
+/// The result of learning: the map plus per-sequence outputs that are not stored in it.
+#[derive(Debug, Clone)]
+pub struct Learned {
+    pub map: Map,
+    /// State of every training sequence.
+    pub assignments: Vec<u32>,
+    /// Scores used for clustering (n × k, whitened when the settings say so).
+    pub scores: Vec<f64>,
+    pub clustering: Clustering,
+}
+
+/// Learn a map from a dataset: PCA → scores → ISODATA → transition graph (DESIGN.md data flow).
+pub fn learn(dataset: &Dataset, settings: &LearnSettings) -> Result<Learned, MapError> {
+    if dataset.is_empty() {
+        return Err(MapError::EmptyDataset);
+    }
+    if !(settings.smoothing.is_finite() && settings.smoothing >= 0.0) {
+        return Err(MapError::BadSmoothing(settings.smoothing));
+    }
+    if !(settings.peak_threshold > 0.0 && settings.peak_threshold <= 1.0) {
+        return Err(MapError::BadPeakThreshold(settings.peak_threshold));
+    }
+    let checked: CheckedIsodataParams = settings.isodata.clone().check()?;
+    let p = dataset.dims();
+    let pca = PcaModel::fit(dataset.readings(), p, settings.normalize, settings.selection)?;
+    let k = pca.kept();
+    let mut scores = pca.transform(dataset.readings())?;
+    if settings.whiten {
+        super::scale_scores(&mut scores, k, &pca.eigenvalues);
+    }
+    let clustering = isodata::fit(&scores, k, &checked)?;
+    let assignments = clustering.assignments.clone();
+    let (actions, episodes) = dataset.actions_and_episodes();
+    let graph = TransitionGraph::from_sequences(
+        &assignments,
+        &actions,
+        &episodes,
+        clustering.len() as u32,
+        dataset.actions.len() as u32,
+    )?;
+    let states = make_states(&clustering, &scores, k, settings.exemplars as usize);
+    let map = Map {
+        format: MAP_FORMAT.into(),
+        version: MAP_VERSION,
+        settings: settings.clone(),
+        layout: MapLayout {
+            bearings_deg: dataset.bearings_deg.clone(),
+            steps: dataset.steps,
+            step_cm: dataset.step_cm,
+            max_range_cm: dataset.max_range_cm,
+            actions: dataset.actions.clone(),
+        },
+        source: dataset.source.clone(),
+        sequences: dataset.len() as u64,
+        pca,
+        states,
+        graph,
+    };
+    Ok(Learned {
+        map,
+        assignments,
+        scores,
+        clustering,
+    })
+}
+
+fn make_states(c: &Clustering, scores: &[f64], k: usize, exemplars: usize) -> Vec<State> {
+    let mut members: Vec<Vec<(f64, u32)>> = vec![Vec::new(); c.len()];
+    for (i, &s) in c.assignments.iter().enumerate() {
+        let x = &scores[i * k..(i + 1) * k];
+        let d2: f64 = x
+            .iter()
+            .zip(&c.centres[s as usize])
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum();
+        members[s as usize].push((d2, i as u32));
+    }
+    members
+        .into_iter()
+        .enumerate()
+        .map(|(j, mut m)| {
+            // nearest first; ties by sequence id, so the order is defined
+            m.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            State {
+                id: j as u32,
+                centre: c.centres[j].clone(),
+                members: c.sizes[j],
+                spread: c.spread[j],
+                exemplars: m.iter().take(exemplars).map(|x| x.1).collect(),
+            }
+        })
+        .collect()
+}
+
+impl Map {
+    /// Pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Parse and check a map file.
+    pub fn from_json(text: &str) -> Result<Map, MapError> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        let map: Map = serde_path_to_error::deserialize(de).map_err(|e| MapError::Json {
+            path: e.path().to_string(),
+            message: e.into_inner().to_string(),
+        })?;
+        if map.format != MAP_FORMAT || map.version != MAP_VERSION {
+            return Err(MapError::Format {
+                expected: MAP_FORMAT,
+                version: MAP_VERSION,
+                found: map.format,
+                found_version: map.version,
+            });
+        }
+        let k = map.pca.kept();
+        let p = map.layout.bearings_deg.len() * map.layout.steps as usize;
+        if map.pca.dims as usize != p {
+            return Err(MapError::Inconsistent(format!(
+                "pca.dims is {}, the layout has {p} values per sequence",
+                map.pca.dims
+            )));
+        }
+        if let Some(s) = map.states.iter().find(|s| s.centre.len() != k) {
+            return Err(MapError::Inconsistent(format!(
+                "state {} has a centre of {} values, expected {k}",
+                s.id,
+                s.centre.len()
+            )));
+        }
+        if map.graph.n_states() as usize != map.states.len() {
+            return Err(MapError::Inconsistent(format!(
+                "the graph has {} states, the map {}",
+                map.graph.n_states(),
+                map.states.len()
+            )));
+        }
+        Ok(map)
+    }
+
+    /// Scores of one sequence (k values), whitened when the map was learned that way.
+    pub fn scores(&self, readings_cm: &[f64]) -> Result<Vec<f64>, MapError> {
+        if readings_cm.len() != self.pca.dims as usize {
+            return Err(MapError::WrongLength {
+                expected: self.pca.dims,
+                found: readings_cm.len() as u32,
+            });
+        }
+        let k = self.pca.kept();
+        let mut out = vec![0.0; k];
+        self.pca.scores(readings_cm, &mut out)?;
+        if self.settings.whiten {
+            super::scale_scores(&mut out, k, &self.pca.eigenvalues);
+        }
+        Ok(out)
+    }
+
+    /// The nearest state of a sequence.
+    pub fn classify(&self, readings_cm: &[f64]) -> Result<u32, MapError> {
+        let x = self.scores(readings_cm)?;
+        Ok(nearest(&self.states, &x))
+    }
+
+    /// Squared distance from scores `x` to every state centre.
+    pub fn distances2(&self, x: &[f64]) -> Vec<f64> {
+        self.states
+            .iter()
+            .map(|s| s.centre.iter().zip(x).map(|(c, v)| (c - v) * (c - v)).sum())
+            .collect()
+    }
+
+    /// Summary numbers (the `learn` command's JSON keys).
+    pub fn summary(&self) -> MapSummary {
+        MapSummary {
+            sequences: self.sequences,
+            dims: self.pca.dims,
+            components: self.pca.kept() as u32,
+            cumulative: self.pca.cumulative_kept(),
+            states: self.states.len() as u32,
+            mean_entropy_bits: self.graph.mean_entropy_bits(),
+            normalize: self.settings.normalize.name().to_string(),
+        }
+    }
+}
+
+fn nearest(states: &[State], x: &[f64]) -> u32 {
+    let mut best = (f64::INFINITY, 0u32);
+    for s in states {
+        let d: f64 = s.centre.iter().zip(x).map(|(c, v)| (c - v) * (c - v)).sum();
+        if d < best.0 {
+            best = (d, s.id);
+        }
+    }
+    best.1
+}
+
+/// The headline numbers of a map.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct MapSummary {
+    pub sequences: u64,
+    pub dims: u32,
+    pub components: u32,
+    pub cumulative: f64,
+    pub states: u32,
+    pub mean_entropy_bits: f64,
+    pub normalize: String,
+}
