@@ -18,4 +18,5 @@
 
 pub mod geom;
 pub mod rng;
+pub mod render;
 pub mod robot;
