@@ -205,8 +205,7 @@ pub fn fig6_components(
         .filter(|&j| j < components.len())
         .collect();
     let n = chosen.len();
-    let cols = n.clamp(1, 4);
-    let rows = n.div_ceil(cols).max(1);
+    let (rows, cols) = plot::grid_shape(n.max(1), 4);
     let limit = chosen
         .iter()
         .flat_map(|&j| components[j].iter())
@@ -240,7 +239,7 @@ pub fn fig6_components(
     let cells = plot::grid_cells(panels_area, n, cols, 14.0);
     let mut first_cells = None;
     for (&j, rect) in chosen.iter().zip(cells) {
-        let content = c.panel(rect, &format!("PC {}", j + 1));
+        let (head, content) = rect.split_top(Canvas::panel_title_height());
         let comp = &components[j];
         let values: Vec<Vec<Option<f64>>> = (0..sensors)
             .map(|s| {
@@ -263,6 +262,7 @@ pub fn fig6_components(
                 max_cell_px: Some((44.0, cell_h)),
             },
         );
+        c.panel_title_over(head, layout.cells, &format!("PC {}", j + 1));
         first_cells.get_or_insert(layout.cells);
     }
     let bar_area = match first_cells {
@@ -277,6 +277,9 @@ pub fn fig6_components(
     plot::colorbar(&mut c, bar_area, scale, cb_label);
     Ok(c.into_pixmap())
 }
+
+/// Fill of an unknown (never tried) state-action row in [`fig8_transitions`].
+pub const UNKNOWN_FILL: Rgba = [205, 205, 205, 255];
 
 /// One state's transition probabilities for [`fig8_transitions`].
 #[derive(Debug, Clone, PartialEq)]
@@ -317,8 +320,7 @@ pub fn fig8_transitions(panels: &[TransitionPanel]) -> Result<Pixmap, RenderErro
         .fold(0.0f32, f32::max);
     let panel_w = (label_w + 40.0 + cell_w * max_next as f32).max(240.0);
     let panel_h = 30.0 + cell_h * max_actions as f32 + 50.0;
-    let cols = ((1500.0 / panel_w) as usize).clamp(1, 3).min(n.max(1));
-    let rows = n.div_ceil(cols).max(1);
+    let (rows, cols) = plot::grid_shape(n.max(1), ((1500.0 / panel_w) as usize).clamp(1, 3));
     let scale = ColorScale::Sequential { max: 1.0 };
     let cb_label = "transition probability";
     let cb_w = plot::colorbar_width(scale, cb_label);
@@ -336,9 +338,11 @@ pub fn fig8_transitions(panels: &[TransitionPanel]) -> Result<Pixmap, RenderErro
     }
     let cells = plot::grid_cells(panels_area, n, cols, 18.0);
     for (panel, rect) in panels.iter().zip(cells) {
-        let content = c.panel(rect, &format!("State {}", panel.state));
+        let title = format!("State {}", panel.state);
+        let (head, content) = rect.split_top(Canvas::panel_title_height());
         if panel.next_states.is_empty() && panel.probs.iter().all(|r| r.iter().all(Option::is_none))
         {
+            c.panel_title_over(head, content, &title);
             c.note(content, "no transitions observed");
             continue;
         }
@@ -393,12 +397,25 @@ pub fn fig8_transitions(panels: &[TransitionPanel]) -> Result<Pixmap, RenderErro
         let pm = c.pixmap_mut();
         for (a, _) in unknown.iter().enumerate().filter(|(_, u)| **u) {
             let r = layout.row(a);
-            draw::fill_rect_crisp(pm, r, draw::GREY);
+            draw::fill_rect_crisp(pm, r, UNKNOWN_FILL);
             let size = text::fit_size("unknown", plot::NOTE_PX, r.w - 4.0, 6.0);
             let (cx, cy) = r.center();
-            text::draw_text(pm, "unknown", cx, cy, size, draw::WHITE, Anchor::Center);
+            text::draw_text(
+                pm,
+                "unknown",
+                cx,
+                cy,
+                size,
+                draw::TEXT_MUTED,
+                Anchor::Center,
+            );
         }
-        draw::stroke_rect(pm, layout.cells, Pen::solid([150, 150, 150, 255], 1.0));
+        draw::stroke_rect(
+            pm,
+            plot::snap(layout.cells),
+            Pen::solid([150, 150, 150, 255], 1.0),
+        );
+        c.panel_title_over(head, layout.cells, &title);
     }
     let bar_area = PxRect::new(
         cb_area.x + 6.0,
@@ -423,8 +440,7 @@ pub fn ring_pattern(
     max_range_cm: f64,
 ) -> Result<Pixmap, RenderError> {
     let n = panels.len();
-    let cols = n.clamp(1, 4);
-    let rows = n.div_ceil(cols).max(1);
+    let (rows, cols) = plot::grid_shape(n.max(1), 4);
     let panel = 250.0f32;
     let legend_h = 34.0;
     let width = 2.0 * MARGIN + cols as f32 * panel + 12.0 * (cols - 1) as f32;
@@ -474,6 +490,7 @@ pub fn ring_pattern(
             let (pen, fill) = snapshot_style(t, m);
             ring.ring(&mut c, &bearings_rad, ranges, pen, Some(fill));
         }
+        ring.finish(&mut c);
         if m == 0 {
             c.note(content, "no data");
         }
@@ -624,7 +641,7 @@ mod tests {
         let grey = pm
             .pixels()
             .iter()
-            .filter(|p| p.red() == 190 && p.green() == 190 && p.blue() == 190)
+            .filter(|p| [p.red(), p.green(), p.blue(), 255] == UNKNOWN_FILL)
             .count();
         assert!(grey > 1000, "{grey}");
         fig8_transitions(&[])?;

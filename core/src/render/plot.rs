@@ -135,6 +135,24 @@ impl Canvas {
         rest
     }
 
+    /// Height of the title strip [`Canvas::panel`] reserves.
+    pub fn panel_title_height() -> f32 {
+        text::line_height(PANEL_TITLE_PX) + 8.0
+    }
+
+    /// Draws a panel title in the strip `head`, centred horizontally over `over` (for example a
+    /// heatmap's cells, so the title sits over the data rather than over the labels).
+    pub fn panel_title_over(&mut self, head: PxRect, over: PxRect, title: &str) -> PxRect {
+        let size = text::fit_size(title, PANEL_TITLE_PX, head.w - 4.0, 8.0);
+        let w = text::text_width(title, size);
+        let cx = (over.x + 0.5 * over.w).clamp(
+            head.x + 0.5 * w,
+            (head.right() - 0.5 * w).max(head.x + 0.5 * w),
+        );
+        let cy = head.y + 0.5 * head.h;
+        self.text(title, cx, cy, size, draw::TEXT, Anchor::Center)
+    }
+
     /// A muted note centred in `area` (for example "no data").
     pub fn note(&mut self, area: PxRect, s: &str) -> PxRect {
         let (cx, cy) = area.center();
@@ -621,8 +639,8 @@ fn crisp(v: f32) -> f32 {
     v.floor() + 0.5
 }
 
-/// Snaps a rectangle's edges onto pixel centres.
-fn snap(r: PxRect) -> PxRect {
+/// Snaps a rectangle's edges onto pixel centres (so a 1 px outline is crisp).
+pub fn snap(r: PxRect) -> PxRect {
     let x0 = crisp(r.x);
     let y0 = crisp(r.y);
     let x1 = crisp(r.right());
@@ -792,8 +810,8 @@ pub struct Heatmap<'a> {
     pub y_label: &'a str,
     /// Print each value in its cell with this many decimals.
     pub annotate: Option<usize>,
-    /// Largest cell size `(width, height)` in pixels; the grid is centred if it is smaller than
-    /// the area.
+    /// Largest cell size `(width, height)` in pixels; a smaller grid is centred horizontally and
+    /// kept at the top of the area, with its labels next to it.
     pub max_cell_px: Option<(f32, f32)>,
 }
 
@@ -882,7 +900,7 @@ pub fn heatmap(canvas: &mut Canvas, area: PxRect, h: &Heatmap) -> HeatmapLayout 
     let gh = ch * rows as f32;
     let cells = PxRect::new(
         (inner.x + 0.5 * (inner.w - gw)).round(),
-        (inner.y + 0.5 * (inner.h - gh)).round(),
+        inner.y.round(),
         gw,
         gh,
     );
@@ -967,18 +985,17 @@ pub fn heatmap(canvas: &mut Canvas, area: PxRect, h: &Heatmap) -> HeatmapLayout 
     if !h.x_label.is_empty() {
         let cx = cells.x + 0.5 * cells.w;
         let size = text::fit_size(h.x_label, LABEL_PX, area.w, 8.0);
-        text::draw_text(
-            pm,
-            h.x_label,
-            cx,
-            area.bottom() - 3.0,
-            size,
-            draw::TEXT,
-            Anchor::Bottom,
-        );
+        let y = cells.bottom()
+            + 4.0
+            + if h.col_labels.is_empty() {
+                0.0
+            } else {
+                tick_h + 4.0
+            };
+        text::draw_text(pm, h.x_label, cx, y, size, draw::TEXT, Anchor::Top);
     }
     if !h.y_label.is_empty() {
-        let x = area.x + 2.0 + 0.5 * label_h;
+        let x = cells.x - 5.0 - row_w - 6.0 - 0.5 * label_h;
         let cy = cells.y + 0.5 * cells.h;
         let size = text::fit_size(h.y_label, LABEL_PX, cells.h.max(area.h * 0.8), 8.0);
         text::draw_text_rotated(pm, h.y_label, x, cy, size, draw::TEXT, Anchor::Center);
@@ -1051,12 +1068,15 @@ pub struct RingAxes {
     pub radius_px: f32,
     /// Value at the outer circle.
     pub max_value: f64,
+    /// Spacing of the range circles.
+    pub circle_step: f64,
 }
 
 impl RingAxes {
     /// Lays out a ring plot inside `area` and draws its grid: spokes at `bearings_rad`, circles
-    /// every `circle_step` (labelled), bearing labels 0°, 90°, 180°, −90° outside, and a small
-    /// heading arrow at the centre.
+    /// every `circle_step` (a nice step if not positive) and the bearing labels 0°, 90°, 180°,
+    /// −90° outside. Draw the data next, then call [`RingAxes::finish`] for the range labels and
+    /// the heading arrow on top.
     pub fn new(
         canvas: &mut Canvas,
         area: PxRect,
@@ -1069,6 +1089,11 @@ impl RingAxes {
         } else {
             1.0
         };
+        let circle_step = if circle_step.is_finite() && circle_step > 0.0 {
+            circle_step
+        } else {
+            nice_step(max_value, 4)
+        };
         let margin_x = text::text_width("\u{2212}90°", TICK_PX) + 6.0;
         let margin_y = text::line_height(TICK_PX) + 4.0;
         let radius_px = (0.5 * area.w - margin_x)
@@ -1078,6 +1103,7 @@ impl RingAxes {
             center: area.center(),
             radius_px,
             max_value,
+            circle_step,
         };
         let pm = canvas.pixmap_mut();
         let (cx, cy) = ring.center;
@@ -1086,47 +1112,19 @@ impl RingAxes {
             let (x, y) = ring.px(b, max_value);
             draw::line(pm, cx, cy, x, y, grid);
         }
-        let step = if circle_step.is_finite() && circle_step > 0.0 {
-            circle_step
-        } else {
-            nice_step(max_value, 4)
-        };
-        let circles = ticks_with_step(step, max_value, step);
-        let label_bearing = -std::f64::consts::PI / 12.0;
-        for (i, &v) in circles.iter().enumerate() {
+        for v in ring.circles() {
             let r = ring.radius_px * (v / max_value) as f32;
-            let outer = i + 1 == circles.len() && (v - max_value).abs() < 1e-9 * max_value;
-            let pen = if outer {
-                Pen::solid([160, 160, 160, 255], 1.0)
-            } else {
-                Pen::solid([215, 215, 215, 255], 1.0)
-            };
-            draw::circle(pm, cx, cy, r, None, Some(pen));
-            let (lx, ly) = ring.px(label_bearing, v);
-            let s = format_number(v, step);
-            text::draw_text(
-                pm,
-                &s,
-                lx + 2.0,
-                ly,
-                NOTE_PX - 1.5,
-                [140, 140, 140, 255],
-                Anchor::BottomLeft,
-            );
-        }
-        if circles
-            .last()
-            .is_none_or(|&v| (v - max_value).abs() > 1e-9 * max_value)
-        {
             draw::circle(
                 pm,
                 cx,
                 cy,
-                ring.radius_px,
+                r,
                 None,
-                Some(Pen::solid([160, 160, 160, 255], 1.0)),
+                Some(Pen::solid([215, 215, 215, 255], 1.0)),
             );
         }
+        let outer = Pen::solid([160, 160, 160, 255], 1.0);
+        draw::circle(pm, cx, cy, ring.radius_px, None, Some(outer));
         let r = ring.radius_px + 3.0;
         let labels = [
             ("0°", cx, cy - r, Anchor::Bottom),
@@ -1137,15 +1135,49 @@ impl RingAxes {
         for (s, x, y, a) in labels {
             text::draw_text(pm, s, x, y, TICK_PX, draw::TEXT_MUTED, a);
         }
-        let s = (ring.radius_px * 0.07).clamp(3.0, 7.0);
+        ring
+    }
+
+    /// The values of the range circles (multiples of the step up to the maximum).
+    fn circles(&self) -> Vec<f64> {
+        ticks_with_step(self.circle_step, self.max_value, self.circle_step)
+    }
+
+    /// Draws what goes over the data: the range circle labels (on small white boxes, along the
+    /// bearing −15°) and the heading arrow at the centre.
+    pub fn finish(&self, canvas: &mut Canvas) {
+        let pm = canvas.pixmap_mut();
+        let label_bearing = -std::f64::consts::PI / 12.0;
+        let size = NOTE_PX - 1.5;
+        for v in self.circles() {
+            let (lx, ly) = self.px(label_bearing, v);
+            let s = format_number(v, self.circle_step);
+            let b = text::text_box(&s, lx + 2.0, ly, size, Anchor::Left);
+            draw::fill_rect(pm, b.inset(-1.5, 0.0, -1.5, 0.0), [255, 255, 255, 200]);
+            text::draw_text(
+                pm,
+                &s,
+                lx + 2.0,
+                ly,
+                size,
+                [110, 110, 110, 255],
+                Anchor::Left,
+            );
+        }
+        let (cx, cy) = self.center;
+        let s = (self.radius_px * 0.07).clamp(3.0, 7.0);
         let arrow = [
             (cx, cy - 1.3 * s),
             (cx + s, cy + s),
             (cx, cy + 0.4 * s),
             (cx - s, cy + s),
         ];
-        draw::polygon(pm, &arrow, Some(draw::AXIS), None);
-        ring
+        draw::polygon(
+            pm,
+            &arrow,
+            Some(draw::AXIS),
+            Some(Pen::solid(draw::WHITE, 1.0)),
+        );
     }
 
     /// Pixel position of a value at a bearing (values clamped to `0..=max_value`).
@@ -1189,18 +1221,14 @@ impl RingAxes {
 // ---------------------------------------------------------------------------------------------
 // Small multiples
 
-/// Rows and columns for `n` panels with at most `max_cols` columns, as square as possible.
+/// Rows and columns for `n` panels with at most `max_cols` columns: as few rows as possible, and
+/// the panels spread evenly over them (4 panels with at most 3 columns give 2 × 2, not 3 + 1).
 pub fn grid_shape(n: usize, max_cols: usize) -> (usize, usize) {
     if n == 0 {
         return (0, 0);
     }
-    let max_cols = max_cols.max(1);
-    let mut cols = 1;
-    while cols * cols < n {
-        cols += 1;
-    }
-    let cols = cols.min(max_cols).min(n);
-    (n.div_ceil(cols), cols)
+    let rows = n.div_ceil(max_cols.max(1));
+    (rows, n.div_ceil(rows))
 }
 
 /// `n` equal cells filling `area` in row-major order with `cols` columns and `gap_px` between
@@ -1363,8 +1391,10 @@ mod tests {
     #[test]
     fn grids_cover_the_area() {
         assert_eq!(grid_shape(0, 4), (0, 0));
-        assert_eq!(grid_shape(3, 4), (2, 2));
+        assert_eq!(grid_shape(3, 4), (1, 3));
+        assert_eq!(grid_shape(4, 3), (2, 2));
         assert_eq!(grid_shape(10, 4), (3, 4));
+        assert_eq!(grid_shape(7, 3), (3, 3));
         assert_eq!(grid_shape(5, 1), (5, 1));
         let cells = grid_cells(PxRect::new(0.0, 0.0, 100.0, 50.0), 4, 2, 10.0);
         assert_eq!(cells.len(), 4);

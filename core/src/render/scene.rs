@@ -201,7 +201,8 @@ pub fn draw_regions(pixmap: &mut Pixmap, view: &View, regions: &[(String, Vec<DV
         if let Some(center) = centroid(poly) {
             let (x, y) = view.pt(center);
             let dark = draw::mix(c, draw::BLACK, 0.45);
-            text::draw_text(pixmap, name, x, y, 12.0, dark, Anchor::Center);
+            let halo = [255, 255, 255, 170];
+            text::draw_text_halo(pixmap, name, x, y, 12.0, dark, halo, Anchor::Center);
         }
     }
 }
@@ -420,26 +421,22 @@ pub fn draw_scale_bar(pixmap: &mut Pixmap, view: &View) {
     let size = 11.0;
     let x0 = 10.0f32.floor() + 0.5;
     let y = (h - 10.0).floor() + 0.5;
-    let label_h = text::line_height(size);
-    let backdrop = PxRect::new(
-        x0 - 5.0,
-        y - label_h - 9.0,
-        len.max(text::text_width(&label, size)) + 10.0,
-        label_h + 13.0,
-    );
-    draw::fill_rect(pixmap, backdrop, [255, 255, 255, 200]);
+    // A white halo keeps the bar readable over walls and fills without hiding them.
+    let halo = Pen::solid([255, 255, 255, 210], 4.0);
+    draw::line(pixmap, x0 - 1.0, y, x0 + len + 1.0, y, halo);
     let pen = Pen::solid([30, 30, 30, 255], 2.0);
     draw::line(pixmap, x0, y, x0 + len, y, pen);
     let tick = Pen::solid([30, 30, 30, 255], 1.5);
     draw::line(pixmap, x0, y - 5.0, x0, y + 1.0, tick);
     draw::line(pixmap, x0 + len, y - 5.0, x0 + len, y + 1.0, tick);
-    text::draw_text(
+    text::draw_text_halo(
         pixmap,
         &label,
         x0 + 0.5 * len,
         y - 4.0,
         size,
         [30, 30, 30, 255],
+        [255, 255, 255, 200],
         Anchor::Bottom,
     );
 }
@@ -505,10 +502,10 @@ pub fn fig7_states(
         .unwrap_or((DVec2::splat(-100.0), DVec2::splat(100.0)));
     let span = (world.1 - world.0).max(DVec2::splat(1.0));
     let n = panels.len();
-    let cols = n.clamp(1, if span.x >= 1.5 * span.y { 3 } else { 4 });
-    let rows = n.div_ceil(cols).max(1);
+    let (rows, cols) = plot::grid_shape(n.max(1), if span.x >= 1.5 * span.y { 3 } else { 4 });
     let view_w = 300.0f32;
-    let view_h = (view_w * (span.y / span.x) as f32).clamp(150.0, 450.0);
+    const FOOT_PX: u32 = 20;
+    let view_h = (view_w * (span.y / span.x) as f32).clamp(150.0, 450.0) + FOOT_PX as f32;
     let title_h = text::line_height(plot::PANEL_TITLE_PX) + 8.0;
     let legend_h = 30.0;
     let gap = 14.0;
@@ -538,7 +535,8 @@ pub fn fig7_states(
             content.h.floor().max(1.0) as u32,
         );
         let mut pm = new_pixmap(pw, ph, draw::WHITE)?;
-        let view = View::fit(world.0, world.1, pw, ph, 8.0);
+        // The world on top, a strip below it for the scale bar and the count.
+        let view = View::fit(world.0, world.1, pw, ph.saturating_sub(FOOT_PX).max(1), 8.0);
         draw_walls(&mut pm, &view, walls, obstacles);
         let color = palette.get(i).copied().unwrap_or(draw::BLUE);
         draw_sequences(&mut pm, &view, starts, sequence_length_cm, color);
@@ -548,7 +546,7 @@ pub fn fig7_states(
             &mut pm,
             &count,
             pw as f32 - 8.0,
-            ph as f32 - 8.0,
+            ph as f32 - 5.0,
             10.5,
             draw::TEXT_MUTED,
             Anchor::BottomRight,

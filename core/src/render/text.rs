@@ -177,6 +177,35 @@ pub fn draw_text(
     bbox
 }
 
+/// Draws text with a 1 px halo of `halo` around the glyphs, so it stays readable over lines and
+/// fills (scale bar and region labels on the world view).
+#[allow(clippy::too_many_arguments)]
+pub fn draw_text_halo(
+    pixmap: &mut Pixmap,
+    text: &str,
+    x: f32,
+    y: f32,
+    size_px: f32,
+    color: Rgba,
+    halo: Rgba,
+    anchor: Anchor,
+) -> PxRect {
+    const OFFSETS: [(f32, f32); 8] = [
+        (-1.0, -1.0),
+        (0.0, -1.0),
+        (1.0, -1.0),
+        (-1.0, 0.0),
+        (1.0, 0.0),
+        (-1.0, 1.0),
+        (0.0, 1.0),
+        (1.0, 1.0),
+    ];
+    for (dx, dy) in OFFSETS {
+        draw_text(pixmap, text, x + dx, y + dy, size_px, halo, anchor);
+    }
+    draw_text(pixmap, text, x, y, size_px, color, anchor)
+}
+
 /// Draws one line of text rotated 90° counter-clockwise (reading bottom to top, as on a y-axis
 /// label) and returns the box it occupies on the pixmap.
 ///
