@@ -346,5 +346,71 @@ fn main() -> Result<(), Box<dyn Error>> {
     scene::draw_sequences(&mut pm, &view, &fig7_panels[1].1, 80.0, [214, 39, 40, 255]);
     scene::draw_scale_bar(&mut pm, &view);
     save(&dir, "scene.png", &pm)?;
+
+    // Bigger inputs, to check that layouts scale: few components, many panels, many next states.
+    save(
+        &dir,
+        "fig5_few.png",
+        &figures::fig5_cumulative(&[0.41, 0.63, 0.77, 0.86, 0.92, 0.96, 0.99, 1.0], 0.8, 4)?,
+    )?;
+    let many_picks: Vec<usize> = (0..6).collect();
+    save(
+        &dir,
+        "fig6_many.png",
+        &figures::fig6_components(&components, &many_picks, SENSORS, STEPS, &bearings_deg())?,
+    )?;
+    let mut wide = Vec::new();
+    for s in 0..5u32 {
+        let next: Vec<u32> = (0..14).map(|k| (s * 7 + k * 3) % 40).collect();
+        let probs = (0..7)
+            .map(|a| {
+                if (a + s as usize) % 5 == 0 {
+                    return vec![None; next.len()];
+                }
+                let w: Vec<f64> = (0..next.len())
+                    .map(|k| {
+                        if (k + a) % 6 == 0 {
+                            1.0 + rng.uniform()
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect();
+                let sum: f64 = w.iter().sum();
+                w.iter().map(|x| Some(x / sum)).collect()
+            })
+            .collect();
+        wide.push(TransitionPanel {
+            state: s * 11 + 2,
+            action_labels: actions.clone(),
+            next_states: next,
+            probs,
+        });
+    }
+    save(&dir, "fig8_wide.png", &figures::fig8_transitions(&wide)?)?;
+    let sixteen: Vec<(String, Vec<Vec<f64>>)> = (0..16)
+        .map(|k| {
+            let (name, r) = &ring_panels[k % ring_panels.len()];
+            (format!("{name} #{k}"), r.clone())
+        })
+        .collect();
+    save(
+        &dir,
+        "ring_pattern_16.png",
+        &figures::ring_pattern(&sixteen, &bearings_deg(), MAX_RANGE_CM)?,
+    )?;
+    let nine: Vec<(String, Vec<(DVec2, f64)>)> = (0..9)
+        .map(|k| {
+            (
+                format!("State {}", k + 1),
+                fig7_panels[k % fig7_panels.len()].1.clone(),
+            )
+        })
+        .collect();
+    save(
+        &dir,
+        "fig7_nine.png",
+        &scene::fig7_states(&walls, &obstacles, &nine, 80.0)?,
+    )?;
     Ok(())
 }

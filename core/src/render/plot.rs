@@ -1024,7 +1024,7 @@ pub fn colorbar_width(scale: ColorScale, label: &str) -> f32 {
 pub fn colorbar(canvas: &mut Canvas, area: PxRect, scale: ColorScale, label: &str) -> PxRect {
     let (lo, hi) = scale.range();
     let tick_h = text::line_height(TICK_PX);
-    let bar = PxRect::new(area.x + 4.0, area.y + tick_h, 14.0, area.h - 2.0 * tick_h).shrink(0.0);
+    let bar = PxRect::new(area.x + 4.0, area.y + tick_h, 14.0, area.h - 2.0 * tick_h);
     let pm = canvas.pixmap_mut();
     let rows = bar.h.max(0.0).floor() as usize;
     for j in 0..rows {
