@@ -20,5 +20,6 @@ pub mod dataset;
 pub mod explore;
 pub mod geom;
 pub mod rng;
+pub mod render;
 pub mod robot;
 pub mod world;
