@@ -53,7 +53,8 @@ impl Progress {
             label,
             start: Instant::now(),
             last_draw: None,
-            enabled: std::io::stderr().is_terminal() || std::env::var_os("SONARMAP_PROGRESS").is_some(),
+            enabled: std::io::stderr().is_terminal()
+                || std::env::var_os("SONARMAP_PROGRESS").is_some(),
         }
     }
 
@@ -70,7 +71,11 @@ impl Progress {
             return;
         }
         self.last_draw = Some(now);
-        let frac = if total == 0 { 1.0 } else { done as f64 / total as f64 };
+        let frac = if total == 0 {
+            1.0
+        } else {
+            done as f64 / total as f64
+        };
         let width = 30;
         let filled = (frac * width as f64).round() as usize;
         let bar: String = "#".repeat(filled) + &".".repeat(width - filled.min(width));

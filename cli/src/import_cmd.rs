@@ -46,9 +46,17 @@ pub fn run(a: ImportArgs) -> Result<String> {
         .iter()
         .map(|p| p.parse::<f64>())
         .collect::<std::result::Result<_, _>>()
-        .map_err(|_| anyhow::anyhow!("--bearings-deg: expected FIRST,STEP numbers, found {:?}", a.bearings_deg))?;
+        .map_err(|_| {
+            anyhow::anyhow!(
+                "--bearings-deg: expected FIRST,STEP numbers, found {:?}",
+                a.bearings_deg
+            )
+        })?;
     if nums.len() != 2 {
-        bail!("--bearings-deg: expected FIRST,STEP (two numbers), found {:?}", a.bearings_deg);
+        bail!(
+            "--bearings-deg: expected FIRST,STEP (two numbers), found {:?}",
+            a.bearings_deg
+        );
     }
     let text = read_text(&a.csv)?;
     let opts = ImportOptions {
@@ -64,7 +72,12 @@ pub fn run(a: ImportArgs) -> Result<String> {
     };
     let out = import_ring_log(&text, &opts).with_context(|| a.csv.display().to_string())?;
     for s in &out.skipped {
-        eprintln!("sonarmap: warning: {}:{}: skipped: {}", a.csv.display(), s.line, s.reason);
+        eprintln!(
+            "sonarmap: warning: {}:{}: skipped: {}",
+            a.csv.display(),
+            s.line,
+            s.reason
+        );
     }
     let mut dataset = out.dataset;
     dataset.source = format!("imported from {}", a.csv.display());

@@ -13,7 +13,11 @@ use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
 #[derive(Parser, Debug)]
-#[command(name = "sonarmap", version, about = "Behaviour-based statistical maps for a sonar-ring robot")]
+#[command(
+    name = "sonarmap",
+    version,
+    about = "Behaviour-based statistical maps for a sonar-ring robot"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

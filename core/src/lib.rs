@@ -19,7 +19,7 @@
 pub mod dataset;
 pub mod explore;
 pub mod geom;
-pub mod rng;
 pub mod render;
+pub mod rng;
 pub mod robot;
 pub mod world;

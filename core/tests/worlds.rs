@@ -19,17 +19,37 @@ fn bundled_worlds_parse_with_labelled_regions() {
         let w = load(name);
         assert_eq!(w.name, name);
         assert!(!w.regions.is_empty(), "{name} has labelled regions");
-        assert!(w.free_space().area_m2() > 5.0, "{name}: {} m²", w.free_space().area_m2());
-        assert_eq!(w.region_at(w.start.position()).is_some(), true, "{name}: start is labelled");
+        assert!(
+            w.free_space().area_m2() > 5.0,
+            "{name}: {} m²",
+            w.free_space().area_m2()
+        );
+        assert!(
+            w.region_at(w.start.position()).is_some(),
+            "{name}: start is labelled"
+        );
     }
     let c = load("corridors");
     let labels = c.region_labels();
-    for l in ["corridor", "corner", "T-junction", "cross", "dead-end", "room"] {
-        assert!(labels.iter().any(|x| x == l), "corridors.json has a {l} region");
+    for l in [
+        "corridor",
+        "corner",
+        "T-junction",
+        "cross",
+        "dead-end",
+        "room",
+    ] {
+        assert!(
+            labels.iter().any(|x| x == l),
+            "corridors.json has a {l} region"
+        );
     }
     let (lo, hi) = c.bounds();
     let span = hi - lo;
-    assert!((1000.0..=1500.0).contains(&span.x.max(span.y)), "corridors is 10-15 m across");
+    assert!(
+        (1000.0..=1500.0).contains(&span.x.max(span.y)),
+        "corridors is 10-15 m across"
+    );
 }
 
 #[test]
@@ -49,7 +69,10 @@ fn every_bundled_world_explores_100000_moves_without_a_bump() {
         // every visited point stays in free space (within a hair of it)
         for p in e.trail().iter().filter(|p| p.is_finite()) {
             let d = w.index().nearest_distance(*p, 100.0).unwrap_or(100.0);
-            assert!(d >= w.body_radius_cm() - 1e-6, "{name}: body overlaps a wall at {p:?}");
+            assert!(
+                d >= w.body_radius_cm() - 1e-6,
+                "{name}: body overlaps a wall at {p:?}"
+            );
         }
     }
 }

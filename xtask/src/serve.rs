@@ -22,13 +22,28 @@ pub fn build_site() -> Result<()> {
     util::run(
         &bin,
         &[
-            "explore", "--world", "worlds/corridors.json", "--sequences", "300", "--seed", "7",
-            "--out", &data,
+            "explore",
+            "--world",
+            "worlds/corridors.json",
+            "--sequences",
+            "300",
+            "--seed",
+            "7",
+            "--out",
+            &data,
         ],
     )?;
     util::run(
         &bin,
-        &["render", "--world", "worlds/corridors.json", "--data", &data, "--out", &png],
+        &[
+            "render",
+            "--world",
+            "worlds/corridors.json",
+            "--data",
+            &data,
+            "--out",
+            &png,
+        ],
     )?;
     copy_worlds(&root, &pkg)?;
     Ok(())
@@ -86,7 +101,10 @@ pub fn run(args: &[String]) -> Result<()> {
 pub fn serve_dir(dir: &Path, port: u16) -> Result<()> {
     let listener = TcpListener::bind(("127.0.0.1", port))
         .map_err(|e| format!("cannot listen on 127.0.0.1:{port}: {e}"))?;
-    println!("sonarmap: serving {} at http://127.0.0.1:{port}/", dir.display());
+    println!(
+        "sonarmap: serving {} at http://127.0.0.1:{port}/",
+        dir.display()
+    );
     for stream in listener.incoming().flatten() {
         let dir = dir.to_path_buf();
         std::thread::spawn(move || {
@@ -141,15 +159,33 @@ fn handle(mut stream: TcpStream, dir: &Path) -> std::io::Result<()> {
     let method = parts.next().unwrap_or("");
     let target = parts.next().unwrap_or("/");
     if method != "GET" && method != "HEAD" {
-        return respond(&mut stream, "405 Method Not Allowed", "text/plain", b"method not allowed", method == "HEAD");
+        return respond(
+            &mut stream,
+            "405 Method Not Allowed",
+            "text/plain",
+            b"method not allowed",
+            method == "HEAD",
+        );
     }
     match resolve(dir, target).and_then(|p| std::fs::read(&p).ok().map(|b| (p, b))) {
         Some((p, body)) => respond(&mut stream, "200 OK", mime(&p), &body, method == "HEAD"),
-        None => respond(&mut stream, "404 Not Found", "text/plain", b"not found", method == "HEAD"),
+        None => respond(
+            &mut stream,
+            "404 Not Found",
+            "text/plain",
+            b"not found",
+            method == "HEAD",
+        ),
     }
 }
 
-fn respond(stream: &mut TcpStream, status: &str, ctype: &str, body: &[u8], head: bool) -> std::io::Result<()> {
+fn respond(
+    stream: &mut TcpStream,
+    status: &str,
+    ctype: &str,
+    body: &[u8],
+    head: bool,
+) -> std::io::Result<()> {
     write!(
         stream,
         "HTTP/1.1 {status}\r\nContent-Type: {ctype}\r\nContent-Length: {}\r\nCache-Control: no-cache\r\nConnection: close\r\n\r\n",

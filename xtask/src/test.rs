@@ -10,7 +10,10 @@ use crate::util::{self, output, Result};
 
 pub fn ensure_wasm_target() -> Result<()> {
     let installed = output("rustup", &["target", "list", "--installed"]).unwrap_or_default();
-    if !installed.lines().any(|l| l.trim() == "wasm32-unknown-unknown") {
+    if !installed
+        .lines()
+        .any(|l| l.trim() == "wasm32-unknown-unknown")
+    {
         util::run("rustup", &["target", "add", "wasm32-unknown-unknown"])?;
     }
     Ok(())
@@ -22,7 +25,14 @@ pub fn run(args: &[String]) -> Result<()> {
     util::run("cargo", &["fmt", "--all", "--", "--check"])?;
     util::run(
         "cargo",
-        &["clippy", "--workspace", "--all-targets", "--", "-D", "warnings"],
+        &[
+            "clippy",
+            "--workspace",
+            "--all-targets",
+            "--",
+            "-D",
+            "warnings",
+        ],
     )?;
     util::run(
         "cargo",
@@ -37,7 +47,16 @@ pub fn run(args: &[String]) -> Result<()> {
             "warnings",
         ],
     )?;
-    util::run("cargo", &["check", "-p", "sonarmap-core", "--target", "wasm32-unknown-unknown"])?;
+    util::run(
+        "cargo",
+        &[
+            "check",
+            "-p",
+            "sonarmap-core",
+            "--target",
+            "wasm32-unknown-unknown",
+        ],
+    )?;
     util::run("cargo", &["test", "--workspace"])?;
     eprintln!("\nxtask test: all checks passed");
     Ok(())

@@ -17,12 +17,12 @@ pub fn run(program: &str, args: &[&str]) -> Result<()> {
     run_in(&root(), program, args, &[])
 }
 
-/// Run a command with extra environment variables.
-pub fn run_env(program: &str, args: &[&str], env: &[(&str, &str)]) -> Result<()> {
-    run_in(&root(), program, args, env)
-}
-
-pub fn run_in(dir: &std::path::Path, program: &str, args: &[&str], env: &[(&str, &str)]) -> Result<()> {
+pub fn run_in(
+    dir: &std::path::Path,
+    program: &str,
+    args: &[&str],
+    env: &[(&str, &str)],
+) -> Result<()> {
     eprintln!("\n==> {program} {}", args.join(" "));
     let start = Instant::now();
     let mut cmd = Command::new(program);
@@ -47,13 +47,4 @@ pub fn output(program: &str, args: &[&str]) -> Option<String> {
     out.status
         .success()
         .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
-}
-
-/// Whether a program can be found on PATH.
-pub fn has(program: &str) -> bool {
-    Command::new("sh")
-        .args(["-c", &format!("command -v {program} >/dev/null 2>&1")])
-        .status()
-        .map(|s| s.success())
-        .unwrap_or(false)
 }

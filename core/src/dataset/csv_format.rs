@@ -223,7 +223,9 @@ pub(super) fn read(text: &str) -> Result<Dataset, DatasetError> {
         .map_err(|e| DatasetError::Row {
             line,
             column: match &e {
-                DatasetError::BadReading { index, .. } => names[FIXED.len() + *index as usize].clone(),
+                DatasetError::BadReading { index, .. } => {
+                    names[FIXED.len() + *index as usize].clone()
+                }
                 DatasetError::UnknownAction { .. } => "action".into(),
                 _ => String::new(),
             },
@@ -284,7 +286,9 @@ mod tests {
     #[test]
     fn bad_rows_name_line_and_column() {
         let text = sample().to_csv().replace("17.25", "abc");
-        let e = Dataset::from_csv(&text).expect_err("bad number").to_string();
+        let e = Dataset::from_csv(&text)
+            .expect_err("bad number")
+            .to_string();
         assert_eq!(
             e,
             "line 3, column \"t1_s0\": expected a number, found \"abc\""
@@ -292,10 +296,17 @@ mod tests {
         let text = sample().to_csv().replace("\n1,0,0", "\n1,0,7");
         let e = Dataset::from_csv(&text).expect_err("bad flag").to_string();
         assert!(e.starts_with("line 4, column \"avoid\""), "{e}");
-        let e = Dataset::from_csv("hello\n").expect_err("no header").to_string();
-        assert!(e.starts_with("line 1: expected the line to start with"), "{e}");
+        let e = Dataset::from_csv("hello\n")
+            .expect_err("no header")
+            .to_string();
+        assert!(
+            e.starts_with("line 1: expected the line to start with"),
+            "{e}"
+        );
         let text = sample().to_csv().replace("250,0,17.25", "251,0,17.25");
-        let e = Dataset::from_csv(&text).expect_err("out of range").to_string();
+        let e = Dataset::from_csv(&text)
+            .expect_err("out of range")
+            .to_string();
         assert!(e.contains("t0_s1") && e.contains("outside [0, 250]"), "{e}");
     }
 }

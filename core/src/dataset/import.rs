@@ -88,7 +88,9 @@ fn expand_columns(spec: &str) -> Result<Vec<String>, DatasetError> {
     };
     let spec = spec.trim();
     if spec.is_empty() {
-        return Err(bad("expected a list like S1,S2 or a span like S1-S24".into()));
+        return Err(bad(
+            "expected a list like S1,S2 or a span like S1-S24".into()
+        ));
     }
     if let Some((a, b)) = spec.split_once('-').filter(|_| !spec.contains(',')) {
         let split = |s: &str| {
@@ -198,7 +200,9 @@ pub fn import_ring_log(text: &str, opts: &ImportOptions) -> Result<ImportOutcome
                     }
                 }
                 _ => {
-                    bad = Some(format!("column {name}: expected a non-negative number, found {raw:?}"));
+                    bad = Some(format!(
+                        "column {name}: expected a non-negative number, found {raw:?}"
+                    ));
                     break;
                 }
             }
@@ -302,9 +306,17 @@ mod tests {
         assert_eq!(d.len(), 2, "5 good rows -> 2 disjoint windows of 2");
         assert_eq!(d.bearings_deg, vec![0.0, -120.0, 120.0]);
         let want = [100.0, 200.0, 300.0, 110.0, 210.0, 500.0];
-        assert!(d.sequence(0).iter().zip(want).all(|(a, b)| (a - b).abs() < 1e-9));
+        assert!(d
+            .sequence(0)
+            .iter()
+            .zip(want)
+            .all(|(a, b)| (a - b).abs() < 1e-9));
         assert_eq!(d.action_label(d.meta()[0].action), "Go");
-        assert_eq!(d.action_label(d.meta()[1].action), "Go", "last row of window 2 is 1.4");
+        assert_eq!(
+            d.action_label(d.meta()[1].action),
+            "Go",
+            "last row of window 2 is 1.4"
+        );
         let strided = import_ring_log(
             LOG,
             &ImportOptions {
@@ -314,7 +326,12 @@ mod tests {
         )
         .expect("imports");
         assert_eq!(strided.dataset.len(), 4);
-        assert_eq!(strided.dataset.action_label(strided.dataset.meta()[1].action), "Left");
+        assert_eq!(
+            strided
+                .dataset
+                .action_label(strided.dataset.meta()[1].action),
+            "Left"
+        );
     }
 
     #[test]
@@ -327,7 +344,10 @@ mod tests {
             },
         )
         .expect_err("missing column");
-        assert_eq!(e.to_string(), "line 1: no column named \"S4\" (range columns)");
+        assert_eq!(
+            e.to_string(),
+            "line 1: no column named \"S4\" (range columns)"
+        );
         assert_eq!(expand_columns("A,B").expect("list"), vec!["A", "B"]);
     }
 }

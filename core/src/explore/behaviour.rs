@@ -14,6 +14,13 @@
 //! Readings at max range say nothing and are ignored. Treating surfaces as infinite lines is
 //! conservative: it also catches a wall converging with the path at a shallow angle, which no
 //! forward sensor can see (it is faced only by a side sensor).
+//!
+//! The behaviour remembers what it heard during the whole sequence and the turns after it
+//! ([`Heard`]), not only the last snapshot: the robot drove straight `step_cm` between snapshots,
+//! so a surface heard `s` cm ago along the way is now `s · cos(bearing)` nearer along that
+//! sensor's axis, and a turn by θ moves every remembered bearing by −θ. This matters for corners and wall ends
+//! (edge echoes): neighbouring cones start at different points of the body rim, so a narrow strip
+//! between them is blind from any one pose, but a vertex never stays in it for a whole sequence.
 
 use super::RobotConfig;
 use serde::{Deserialize, Serialize};
@@ -39,6 +46,65 @@ impl Default for AvoidParams {
             lookahead_cm: 10.0,
             normal_tolerance_deg: 15.0,
         }
+    }
+}
+
+/// Surfaces heard recently, in the robot frame: each is a line whose normal points along
+/// `bearing_rad` (robot frame), `distance_cm` from the body centre, plus the latest scan.
+/// Moving and turning update the lines by dead reckoning of the commanded motion.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Heard {
+    lines: Vec<(f64, f64)>,
+    last_scan: Vec<f64>,
+}
+
+impl Heard {
+    /// The lines heard in a scan at the current pose (added to what is remembered).
+    pub fn add_scan(&mut self, behaviour: &Behaviour, scan: &[f64]) {
+        for ((&b, &off), &r) in behaviour
+            .bearings_rad
+            .iter()
+            .zip(&behaviour.offsets_cm)
+            .zip(scan)
+        {
+            if r < behaviour.max_range_cm - 1e-9 {
+                self.lines.push((b, off + r * behaviour.cos_half_beam));
+            }
+        }
+        self.last_scan.clear();
+        self.last_scan.extend_from_slice(scan);
+    }
+
+    /// The robot drove `cm` straight ahead.
+    pub fn moved_forward(&mut self, cm: f64) {
+        for (b, d) in &mut self.lines {
+            *d -= cm * libm::cos(*b);
+        }
+    }
+
+    /// The robot turned in place by `angle_rad` (positive = left).
+    pub fn turned(&mut self, angle_rad: f64) {
+        for (b, _) in &mut self.lines {
+            *b = crate::robot::normalize_angle_rad(*b - angle_rad);
+        }
+    }
+
+    /// What a sequence heard: its snapshots, oldest first, `step_cm` apart along a straight line
+    /// ending at the current pose.
+    pub fn from_sequence(behaviour: &Behaviour, snapshots: &[&[f64]], step_cm: f64) -> Heard {
+        let mut h = Heard::default();
+        for (k, scan) in snapshots.iter().enumerate() {
+            if k > 0 {
+                h.moved_forward(step_cm);
+            }
+            h.add_scan(behaviour, scan);
+        }
+        h
+    }
+
+    /// The remembered lines `(bearing_rad, distance_cm)`.
+    pub fn lines(&self) -> &[(f64, f64)] {
+        &self.lines
     }
 }
 
@@ -89,30 +155,30 @@ impl Behaviour {
     }
 
     /// How far (cm) the body can go along `turn_deg` (robot frame) before it may reach a surface
-    /// seen in `scan`.
-    pub fn free_run_cm(&self, scan: &[f64], turn_deg: i32) -> f64 {
+    /// it has heard.
+    pub fn free_run_cm(&self, heard: &Heard, turn_deg: i32) -> f64 {
         let h = (turn_deg as f64).to_radians();
         let mut best = f64::INFINITY;
-        for ((&b, &off), &r) in self.bearings_rad.iter().zip(&self.offsets_cm).zip(scan) {
-            if r >= self.max_range_cm - 1e-9 {
-                continue;
-            }
+        for &(b, distance) in &heard.lines {
             let rel = crate::robot::normalize_angle_rad(b - h).abs();
             let approach = (rel - self.tolerance_rad).max(0.0);
             if approach >= std::f64::consts::FRAC_PI_2 {
                 continue;
             }
-            let gap = off + r * self.cos_half_beam - self.radius_cm - self.margin_cm;
-            let rate = libm::cos(approach);
-            let run = if gap <= 0.0 { 0.0 } else { gap / rate };
+            let gap = distance - self.radius_cm - self.margin_cm;
+            let run = if gap <= 0.0 {
+                0.0
+            } else {
+                gap / libm::cos(approach)
+            };
             best = best.min(run);
         }
         best
     }
 
     /// Whether the next sequence's path along `turn_deg` is clear.
-    pub fn clears(&self, scan: &[f64], turn_deg: i32) -> bool {
-        self.free_run_cm(scan, turn_deg) > self.path_cm
+    pub fn clears(&self, heard: &Heard, turn_deg: i32) -> bool {
+        self.free_run_cm(heard, turn_deg) > self.path_cm
     }
 
     /// Sum of readings on the left (positive bearings) minus the right: > 0 means more room left.
@@ -131,14 +197,14 @@ impl Behaviour {
 
     /// Decide the turn after a sequence. `wanted_deg` is the random choice; `chained` tells that
     /// avoidance already turned the robot, so the random choice no longer applies.
-    pub fn decide(&self, scan: &[f64], wanted_deg: i32, chained: bool) -> TurnDecision {
-        if !chained && self.clears(scan, wanted_deg) {
+    pub fn decide(&self, heard: &Heard, wanted_deg: i32, chained: bool) -> TurnDecision {
+        if !chained && self.clears(heard, wanted_deg) {
             return TurnDecision::Go {
                 turn_deg: wanted_deg,
                 avoided: false,
             };
         }
-        let left_first = self.left_bias(scan) >= 0.0;
+        let left_first = self.left_bias(&heard.last_scan) >= 0.0;
         for &m in &self.magnitudes {
             let order = if m == 0 {
                 [0, 0]
@@ -148,7 +214,7 @@ impl Behaviour {
                 [-m, m]
             };
             for t in order {
-                if self.clears(scan, t) {
+                if self.clears(heard, t) {
                     return TurnDecision::Go {
                         turn_deg: t,
                         avoided: true,
@@ -162,10 +228,10 @@ impl Behaviour {
     }
 
     /// The candidate turn (multiple of 30 in (-180, 180]) with the longest free run.
-    pub fn most_open_turn(&self, scan: &[f64]) -> i32 {
+    pub fn most_open_turn(&self, heard: &Heard) -> i32 {
         let mut best = (f64::NEG_INFINITY, 0);
         for t in [0, 30, -30, 60, -60, 90, -90, 120, -120, 150, -150, 180] {
-            let run = self.free_run_cm(scan, t);
+            let run = self.free_run_cm(heard, t);
             if run > best.0 {
                 best = (run, t);
             }
@@ -177,6 +243,30 @@ impl Behaviour {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn heard(b: &Behaviour, scan: &[f64]) -> Heard {
+        let mut h = Heard::default();
+        h.add_scan(b, scan);
+        h
+    }
+
+    #[test]
+    fn remembered_lines_follow_the_motion() {
+        let b = behaviour();
+        let mut scan = vec![250.0; 12];
+        scan[3] = 80.0; // a wall on the left
+        let mut h = heard(&b, &scan);
+        assert!(b.clears(&h, 0));
+        assert!(!b.clears(&h, 90), "turning towards the wall is blocked");
+        // Turn left 90°: the wall is now ahead, and straight on is blocked.
+        h.turned(std::f64::consts::FRAC_PI_2);
+        assert!(!b.clears(&h, 0));
+        assert!(b.clears(&h, -90));
+        // Drive 30 cm towards it: 30 cm nearer.
+        let before = b.free_run_cm(&h, 0);
+        h.moved_forward(30.0);
+        assert!((before - b.free_run_cm(&h, 0) - 30.0).abs() < 1e-9);
+    }
 
     fn behaviour() -> Behaviour {
         Behaviour::new(
@@ -193,7 +283,7 @@ mod tests {
         let b = behaviour();
         let scan = vec![250.0; 12];
         assert_eq!(
-            b.decide(&scan, 60, false),
+            b.decide(&heard(&b, &scan), 60, false),
             TurnDecision::Go {
                 turn_deg: 60,
                 avoided: false
@@ -207,18 +297,21 @@ mod tests {
         // A wall 40 cm ahead: sensor 0 (forward) sees it; everything else open.
         let mut scan = vec![250.0; 12];
         scan[0] = 40.0;
-        assert!(!b.clears(&scan, 0));
+        assert!(!b.clears(&heard(&b, &scan), 0));
         // ±30 still approaches the wall at cos(15°); ±60 does not reach it within the path.
-        let d = b.decide(&scan, 0, false);
+        let d = b.decide(&heard(&b, &scan), 0, false);
         match d {
             TurnDecision::Go { turn_deg, avoided } => {
                 assert!(avoided);
                 assert!(turn_deg.abs() <= 90 && turn_deg != 0, "{d:?}");
-                assert!(b.clears(&scan, turn_deg));
+                assert!(b.clears(&heard(&b, &scan), turn_deg));
                 // nothing smaller clears
-                for smaller in [0, 30, -30, 60, -60, 90, -90] {
-                    if (smaller as i32).abs() < turn_deg.abs() {
-                        assert!(!b.clears(&scan, smaller), "{smaller} would clear");
+                for smaller in [0i32, 30, -30, 60, -60, 90, -90] {
+                    if smaller.abs() < turn_deg.abs() {
+                        assert!(
+                            !b.clears(&heard(&b, &scan), smaller),
+                            "{smaller} would clear"
+                        );
                     }
                 }
             }
@@ -235,11 +328,27 @@ mod tests {
             scan[i] = 35.0;
         }
         scan[3] = 30.0; // left a bit closer -> more room to the right
-        match b.decide(&scan, 0, false) {
+        match b.decide(&heard(&b, &scan), 0, false) {
             TurnDecision::Chain { turn_deg } => assert_eq!(turn_deg, -90),
             other => panic!("{other:?}"),
         }
-        assert_eq!(b.most_open_turn(&scan), 180);
+        assert_eq!(b.most_open_turn(&heard(&b, &scan)), 180);
+    }
+
+    #[test]
+    fn a_corner_heard_earlier_in_the_sequence_still_blocks() {
+        let b = behaviour();
+        // Three snapshots ago (60 cm back) sensor 1 (+30°) heard an edge at 100 cm; now nothing.
+        let mut old = [250.0; 12];
+        old[1] = 100.0;
+        let now = [250.0; 12];
+        let scans = [&old[..], &now[..], &now[..], &now[..]];
+        let history = Heard::from_sequence(&b, &scans, 20.0);
+        // Along +30° the remembered surface is 20 + 96.6 - 60·cos 30° = 64.6 cm away: blocked.
+        assert!(!b.clears(&history, 30));
+        assert!(b.clears(&heard(&b, &now), 30));
+        // Straight ahead, approaching it at 15° (after the tolerance), it is still reached.
+        assert!(b.free_run_cm(&history, 0) < b.free_run_cm(&heard(&b, &now), 0));
     }
 
     #[test]
@@ -248,8 +357,8 @@ mod tests {
         let mut scan = vec![250.0; 12];
         scan[3] = 70.0; // left wall, 70 cm
         scan[9] = 70.0; // right wall
-        assert!(b.clears(&scan, 0));
+        assert!(b.clears(&heard(&b, &scan), 0));
         scan[9] = 30.0; // right wall close: a heading toward it is blocked
-        assert!(!b.clears(&scan, -30));
+        assert!(!b.clears(&heard(&b, &scan), -30));
     }
 }

@@ -12,7 +12,7 @@
 
 pub mod behaviour;
 
-pub use behaviour::{AvoidParams, Behaviour, TurnDecision};
+pub use behaviour::{AvoidParams, Behaviour, Heard, TurnDecision};
 
 use crate::dataset::{turn_action_id, turn_action_table, Dataset, SequenceMeta};
 use crate::geom::DVec2;
@@ -138,10 +138,17 @@ impl<'w> Explorer<'w> {
             return Err(invalid("steps", "1 to 64", params.steps.to_string()));
         }
         if !(params.step_cm.is_finite() && params.step_cm > 0.0) {
-            return Err(invalid("step_cm", "a positive number", params.step_cm.to_string()));
+            return Err(invalid(
+                "step_cm",
+                "a positive number",
+                params.step_cm.to_string(),
+            ));
         }
         if params.random_turns_deg.is_empty()
-            || params.random_turns_deg.iter().any(|d| d % 30 != 0 || d.abs() > 180)
+            || params
+                .random_turns_deg
+                .iter()
+                .any(|d| d % 30 != 0 || d.abs() > 180)
         {
             return Err(invalid(
                 "random_turns_deg",
@@ -232,7 +239,9 @@ impl<'w> Explorer<'w> {
         if next > self.episode && next < self.params.episodes {
             self.episode = next;
             if let Some(p) = self.world.free_space().sample(&mut self.rng) {
-                let heading = self.rng.uniform_range(-std::f64::consts::PI, std::f64::consts::PI);
+                let heading = self
+                    .rng
+                    .uniform_range(-std::f64::consts::PI, std::f64::consts::PI);
                 self.pose = Pose::new(p.x, p.y, heading);
                 self.trail.push(DVec2::NAN);
                 self.trail.push(p);
@@ -268,12 +277,19 @@ impl<'w> Explorer<'w> {
         let mut total_turn = 0i32;
         let mut avoid = false;
         let mut chains = 0;
+        // What the behaviour decides on: what it heard during the sequence, then after each
+        // chained turn that memory turned with the robot plus the fresh scan.
+        let snapshots: Vec<&[f64]> = readings.chunks(r).collect();
+        let mut heard = Heard::from_sequence(&self.behaviour, &snapshots, self.params.step_cm);
         loop {
-            match self.behaviour.decide(&self.scan, wanted, total_turn != 0 || avoid) {
+            match self.behaviour.decide(&heard, wanted, chains > 0) {
                 TurnDecision::Go { turn_deg, avoided } => {
                     avoid |= avoided;
                     total_turn += turn_deg;
-                    let cmd = self.config.drive.turn_command((turn_deg as f64).to_radians());
+                    let cmd = self
+                        .config
+                        .drive
+                        .turn_command((turn_deg as f64).to_radians());
                     self.drive(cmd);
                     break;
                 }
@@ -281,12 +297,17 @@ impl<'w> Explorer<'w> {
                     avoid = true;
                     chains += 1;
                     total_turn += turn_deg;
-                    let cmd = self.config.drive.turn_command((turn_deg as f64).to_radians());
+                    let cmd = self
+                        .config
+                        .drive
+                        .turn_command((turn_deg as f64).to_radians());
                     self.drive(cmd);
                     self.take_snapshot();
+                    heard.turned((turn_deg as f64).to_radians());
+                    heard.add_scan(&self.behaviour, &self.scan);
                     if chains >= 4 {
                         // Boxed in on every side: go the most open way and let bumps count.
-                        let best = self.behaviour.most_open_turn(&self.scan);
+                        let best = self.behaviour.most_open_turn(&heard);
                         total_turn += best;
                         let cmd = self.config.drive.turn_command((best as f64).to_radians());
                         self.drive(cmd);

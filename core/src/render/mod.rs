@@ -21,6 +21,7 @@ pub mod figures;
 pub mod plot;
 pub mod scene;
 pub mod text;
+pub mod world_view;
 
 pub use tiny_skia::Pixmap;
 

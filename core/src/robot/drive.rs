@@ -90,7 +90,9 @@ impl DriveModel {
         };
         positive("wheel_base_cm", self.wheel_base_cm)?;
         positive("sweep_step_cm", self.sweep_step_cm)?;
-        if !(self.wheel_noise_fraction.is_finite() && (0.0..0.5).contains(&self.wheel_noise_fraction)) {
+        if !(self.wheel_noise_fraction.is_finite()
+            && (0.0..0.5).contains(&self.wheel_noise_fraction))
+        {
             return Err(DriveError::Invalid {
                 field: "wheel_noise_fraction",
                 expected: "a number in [0, 0.5)",
@@ -148,8 +150,8 @@ impl DriveModel {
                 // Stop at contact, a hair short so the body never overlaps the wall.
                 let ok = (free - 1e-6).max(0.0);
                 let p = current.position() + dir * ok;
-                let heading = current.heading_rad
-                    + (target.heading_rad - current.heading_rad) * (ok / len);
+                let heading =
+                    current.heading_rad + (target.heading_rad - current.heading_rad) * (ok / len);
                 return MotionOutcome {
                     pose: Pose::new(p.x, p.y, normalize_angle_rad(heading)),
                     travelled_cm: travelled + ok,
@@ -184,9 +186,15 @@ mod tests {
         let p = Pose::new(10.0, 20.0, FRAC_PI_2);
         let m = DriveModel::default();
         let (l, r) = m.move_command(30.0);
-        assert!(close(&integrate_wheels(&p, l, r, 30.0), &Pose::new(10.0, 50.0, FRAC_PI_2)));
+        assert!(close(
+            &integrate_wheels(&p, l, r, 30.0),
+            &Pose::new(10.0, 50.0, FRAC_PI_2)
+        ));
         let (l, r) = m.turn_command(FRAC_PI_2);
-        assert!(close(&integrate_wheels(&p, l, r, 30.0), &Pose::new(10.0, 20.0, PI)));
+        assert!(close(
+            &integrate_wheels(&p, l, r, 30.0),
+            &Pose::new(10.0, 20.0, PI)
+        ));
     }
 
     #[test]
@@ -204,7 +212,10 @@ mod tests {
         assert!(close(&full, &Pose::new(5.0, 5.0, 1.0)), "{full:?}");
         // Right turn (clockwise): centre at (0, -R).
         let end = integrate_wheels(&Pose::new(0.0, 0.0, 0.0), d_right, d_left, b);
-        assert!(close(&end, &Pose::new(big_r, -big_r, -FRAC_PI_2)), "{end:?}");
+        assert!(
+            close(&end, &Pose::new(big_r, -big_r, -FRAC_PI_2)),
+            "{end:?}"
+        );
     }
 
     #[test]

@@ -20,6 +20,15 @@
 //! the surface normal": a wall faced at 10° returns its range (the distance along the ray of the
 //! cone nearest to the perpendicular) and a wall faced at 30° returns nothing.
 //!
+//! ### Edges and corners (`edge_echo_range_cm`, default 150)
+//! A planar wall reflects like a mirror, but a wall's end, a convex corner and a concave corner
+//! scatter sound in every direction (Kuc & Siegel's corner/edge targets, Leonard &
+//! Durrant-Whyte's *Directed Sonar Sensing*): such a vertex (any segment endpoint) echoes when it
+//! lies inside the cone (within half the beam width of the axis), in line of sight and nearer than
+//! `edge_echo_range_cm` (edges are weak reflectors, heard only at shorter range). Without this a
+//! convex corner approached obliquely would be invisible, since neither of its faces is faced
+//! within the critical angle. Set `edge_echo_range_cm = 0` to turn it off.
+//!
 //! ### Multipath (optional, `multipath = true`)
 //! A ray whose surface is not faced reflects specularly once: its direction is mirrored about the
 //! surface normal and it continues from the hit point with the remaining range budget
@@ -217,6 +226,9 @@ pub struct SonarModel {
     pub noise_proportional: f64,
     /// Probability that a reading is lost (reads max range). Default 0.002.
     pub dropout_probability: f64,
+    /// Vertices (wall ends, corners) inside the cone echo up to this range, cm; 0 turns edge
+    /// echoes off. Default 150.
+    pub edge_echo_range_cm: f64,
 }
 
 impl Default for SonarModel {
@@ -231,6 +243,7 @@ impl Default for SonarModel {
             noise_const_cm: 1.0,
             noise_proportional: 0.01,
             dropout_probability: 0.002,
+            edge_echo_range_cm: 150.0,
         }
     }
 }
@@ -240,7 +253,7 @@ impl Default for SonarModel {
 pub struct Echo {
     /// The echo's range (`d1` direct, `d1 + d2` multipath), cm.
     pub range_cm: f64,
-    /// Which ray of the cone returned it (0 = the clockwise edge).
+    /// Which ray of the cone returned it (0 = the clockwise edge; `u32::MAX` for an edge echo).
     pub ray: u32,
     /// Where the returning path last met a surface (world frame).
     pub hit_in_world: DVec2,
@@ -318,6 +331,7 @@ impl SonarModel {
             ("noise_const_cm", self.noise_const_cm),
             ("noise_proportional", self.noise_proportional),
             ("dropout_probability", self.dropout_probability),
+            ("edge_echo_range_cm", self.edge_echo_range_cm),
         ];
         for (field, value) in finite {
             if !value.is_finite() {
@@ -328,6 +342,7 @@ impl SonarModel {
             ("min_range_cm", self.min_range_cm),
             ("noise_const_cm", self.noise_const_cm),
             ("noise_proportional", self.noise_proportional),
+            ("edge_echo_range_cm", self.edge_echo_range_cm),
         ];
         for (field, value) in non_negative {
             if value < 0.0 {
@@ -408,7 +423,61 @@ impl SonarModel {
         let beam = Self::beam_with(mount, pose, ch, sh);
         let fan = RayFan::new(self);
         let cos_critical = libm::cos(self.critical_angle_deg.to_radians());
+        let vertices = self.vertices_near(index, pose);
         self.echo_of_beam(&beam, &fan, cos_critical, index)
+            .into_iter()
+            .chain(self.edge_echo(&beam, &vertices, index))
+            .min_by(|a, b| a.range_cm.total_cmp(&b.range_cm))
+    }
+
+    /// Segment endpoints that could echo for a robot at `pose` (within edge range of any sensor).
+    fn vertices_near(&self, index: &SegmentIndex, pose: &Pose) -> Vec<DVec2> {
+        if self.edge_echo_range_cm <= 0.0 {
+            return Vec::new();
+        }
+        // Sensors sit on the body rim; 100 cm covers any sane ring offset.
+        let reach = self.edge_echo_range_cm + 100.0;
+        let c = pose.position();
+        let mut out = Vec::new();
+        for seg in index.segments() {
+            for p in [seg.a, seg.b] {
+                if (p - c).length_squared() <= reach * reach {
+                    out.push(p);
+                }
+            }
+        }
+        out
+    }
+
+    /// The nearest vertex inside the cone, in range and in line of sight.
+    fn edge_echo(&self, beam: &Beam, vertices: &[DVec2], index: &SegmentIndex) -> Option<Echo> {
+        let cos_half = libm::cos(0.5 * self.beam_width_deg.to_radians());
+        let limit = self.edge_echo_range_cm.min(self.max_range_cm);
+        let mut best: Option<Echo> = None;
+        for &v in vertices {
+            let d = v - beam.origin_in_world;
+            let dist = d.length();
+            if dist <= 1e-9 || dist > limit || best.is_some_and(|b| b.range_cm <= dist) {
+                continue;
+            }
+            let dir = d / dist;
+            if dir.dot(beam.axis_in_world) < cos_half {
+                continue;
+            }
+            // In line of sight when nothing is hit clearly before the vertex itself.
+            let occluded = index
+                .cast(beam.origin_in_world, dir, dist - 1e-3)
+                .is_some_and(|h| h.point.distance(v) > 1e-3);
+            if !occluded {
+                best = Some(Echo {
+                    range_cm: dist,
+                    ray: u32::MAX,
+                    hit_in_world: v,
+                    bounce_in_world: None,
+                });
+            }
+        }
+        best
     }
 
     fn echo_of_beam(
@@ -479,9 +548,15 @@ impl SonarModel {
         let (ch, sh) = (libm::cos(pose.heading_rad), libm::sin(pose.heading_rad));
         let fan = RayFan::new(self);
         let cos_critical = libm::cos(self.critical_angle_deg.to_radians());
+        let vertices = self.vertices_near(index, pose);
         for (mount, out) in ring.mounts.iter().zip(out_cm.iter_mut()) {
             let beam = Self::beam_with(mount, pose, ch, sh);
-            *out = match self.echo_of_beam(&beam, &fan, cos_critical, index) {
+            let echo = self
+                .echo_of_beam(&beam, &fan, cos_critical, index)
+                .into_iter()
+                .chain(self.edge_echo(&beam, &vertices, index))
+                .min_by(|a, b| a.range_cm.total_cmp(&b.range_cm));
+            *out = match echo {
                 Some(e) => self.clamp_range(e.range_cm),
                 None => self.max_range_cm,
             };
@@ -503,10 +578,15 @@ impl SonarModel {
         let (ch, sh) = (libm::cos(pose.heading_rad), libm::sin(pose.heading_rad));
         let fan = RayFan::new(self);
         let cos_critical = libm::cos(self.critical_angle_deg.to_radians());
+        let vertices = self.vertices_near(index, pose);
         for (mount, out) in ring.mounts.iter().zip(out_cm.iter_mut()) {
             let dropped = rng.uniform() < self.dropout_probability;
             let beam = Self::beam_with(mount, pose, ch, sh);
-            let echo = self.echo_of_beam(&beam, &fan, cos_critical, index);
+            let echo = self
+                .echo_of_beam(&beam, &fan, cos_critical, index)
+                .into_iter()
+                .chain(self.edge_echo(&beam, &vertices, index))
+                .min_by(|a, b| a.range_cm.total_cmp(&b.range_cm));
             let reading = match echo {
                 Some(e) => {
                     let z = rng.normal();

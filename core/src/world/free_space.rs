@@ -85,7 +85,11 @@ impl FreeSpace {
     }
 
     fn centre(&self, c: usize, r: usize) -> DVec2 {
-        self.origin + DVec2::new((c as f64 + 0.5) * self.cell_cm, (r as f64 + 0.5) * self.cell_cm)
+        self.origin
+            + DVec2::new(
+                (c as f64 + 0.5) * self.cell_cm,
+                (r as f64 + 0.5) * self.cell_cm,
+            )
     }
 
     fn cell_of(&self, p: DVec2) -> Option<usize> {
@@ -126,11 +130,7 @@ impl FreeSpace {
             let i = self.cells[rng.below(self.cells.len() as u64) as usize] as usize;
             let (c, r) = (i % self.cols, i / self.cols);
             let corner = self.origin + DVec2::new(c as f64, r as f64) * self.cell_cm;
-            let p = corner
-                + DVec2::new(
-                    rng.uniform() * self.cell_cm,
-                    rng.uniform() * self.cell_cm,
-                );
+            let p = corner + DVec2::new(rng.uniform() * self.cell_cm, rng.uniform() * self.cell_cm);
             if self.contains(p) {
                 return Some(p);
             }

@@ -39,7 +39,9 @@ impl<'de> Deserialize<'de> for PointSpec {
             serde_json::Value::String(_) => "a string".into(),
             serde_json::Value::Object(_) => "an object".into(),
         };
-        Err(de::Error::custom(format!("expected [x, y] numbers, found {found}")))
+        Err(de::Error::custom(format!(
+            "expected [x, y] numbers, found {found}"
+        )))
     }
 }
 

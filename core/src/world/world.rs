@@ -246,7 +246,11 @@ pub fn parse_spec(text: &str) -> Result<WorldSpec, WorldError> {
         let inner = e.into_inner();
         let message = strip_position(&inner.to_string());
         WorldError::Json {
-            path: if path == "." { "(top level)".into() } else { path },
+            path: if path == "." {
+                "(top level)".into()
+            } else {
+                path
+            },
             message,
             line: inner.line() as u32,
             column: inner.column() as u32,
@@ -404,8 +408,14 @@ mod tests {
 
     #[test]
     fn checks_start_polygons_and_units() {
-        let e = err(&ROOM.replace("\"x_cm\": 100, \"y_cm\": 100", "\"x_cm\": 250, \"y_cm\": 200"));
-        assert!(e.starts_with("start: the pose (250, 200) is not in free space"), "{e}");
+        let e = err(&ROOM.replace(
+            "\"x_cm\": 100, \"y_cm\": 100",
+            "\"x_cm\": 250, \"y_cm\": 200",
+        ));
+        assert!(
+            e.starts_with("start: the pose (250, 200) is not in free space"),
+            "{e}"
+        );
         let e = err(&ROOM.replace("\"x_cm\": 100", "\"x_cm\": 10"));
         assert!(e.contains("nearest edge 10.0 cm"), "{e}");
         let e = err(&ROOM.replace(
