@@ -1,0 +1,414 @@
+//! The two hot loops of the learning pipeline, written with explicit lanes in a fixed summation
+//! order: the PCA cross-product pass and the ISODATA assignment pass.
+//!
+//! Each sum below has one order written in the code (rows in sequence inside a chunk, chunks in
+//! sequence; dimensions in sequence inside a distance). Rust never fuses a multiply with an add and
+//! LLVM never reassociates floating-point operations, so the compiler may only vectorise *across*
+//! independent accumulators, which leaves every result bit-identical on every target. The loops are
+//! dispatched through `pulp` (re-exported by faer): on x86-64 with AVX2 they run in a copy compiled
+//! with AVX2 enabled (4 lanes instead of SSE2's 2), elsewhere in the portable copy. The numbers are
+//! the same either way; only the speed differs.
+
+use faer::traits::pulp::Arch;
+
+/// Rows gathered before their cross-products are added in (one L1-sized block: 64 × 48 × 8 bytes).
+pub(crate) const CHUNK_ROWS: usize = 64;
+/// Height of a cross-product tile (variables `i`).
+const TILE_ROWS: usize = 4;
+/// Width of a cross-product tile (variables `j`); rows are padded with zeros to a multiple of it.
+const TILE_COLS: usize = 8;
+
+/// The row length rounded up to a whole number of tiles.
+pub(crate) fn padded_dims(dims: usize) -> usize {
+    dims.div_ceil(TILE_COLS) * TILE_COLS
+}
+
+/// One-pass sums over shifted rows `y = x - shift`: `Σ y` and the upper triangle of `Σ y yᵀ`.
+///
+/// Rows are copied into a pending chunk of [`CHUNK_ROWS`] rows; a full chunk is summed row by row
+/// into chunk-local accumulators that are then added into the totals. The result therefore depends
+/// only on the sequence of rows, never on how they were handed over (one by one or in blocks).
+#[derive(Debug, Clone)]
+pub(crate) struct CrossSums {
+    dims: usize,
+    padded: usize,
+    /// `Σ y_i`, length `dims`.
+    sum: Vec<f64>,
+    /// `Σ y_i y_j` for `j >= i` (tile-wise upper triangle), `padded × padded` row-major.
+    cross: Vec<f64>,
+    /// Pending shifted rows, `CHUNK_ROWS × padded`; columns `dims..padded` stay zero.
+    pending: Vec<f64>,
+    pending_rows: usize,
+    /// Per-column finiteness check (`y · 0` is 0 for a finite `y`, NaN otherwise).
+    check: Vec<f64>,
+    /// Scratch for a chunk's column sums.
+    chunk_sum: Vec<f64>,
+}
+
+impl CrossSums {
+    pub(crate) fn new(dims: usize) -> Self {
+        let padded = padded_dims(dims);
+        Self {
+            dims,
+            padded,
+            sum: vec![0.0; dims],
+            cross: vec![0.0; padded * padded],
+            pending: vec![0.0; CHUNK_ROWS * padded],
+            pending_rows: 0,
+            check: vec![0.0; dims],
+            chunk_sum: vec![0.0; dims],
+        }
+    }
+
+    pub(crate) fn padded(&self) -> usize {
+        self.padded
+    }
+
+    /// Appends `rows` (whole rows of `dims` values) shifted by `shift`. Returns `false` when some
+    /// shifted value is not finite; the sums then hold garbage and the caller must restore a copy.
+    pub(crate) fn ingest(&mut self, rows: &[f64], shift: &[f64]) -> bool {
+        Arch::new().dispatch(|| self.ingest_impl(rows, shift))
+    }
+
+    #[inline(always)]
+    fn ingest_impl(&mut self, rows: &[f64], shift: &[f64]) -> bool {
+        let dims = self.dims;
+        let padded = self.padded;
+        for row in rows.chunks_exact(dims) {
+            let start = self.pending_rows * padded;
+            let dst = &mut self.pending[start..start + dims];
+            for (((d, &x), &s), c) in dst.iter_mut().zip(row).zip(shift).zip(self.check.iter_mut()) {
+                let y = x - s;
+                *c += y * 0.0;
+                *d = y;
+            }
+            self.pending_rows += 1;
+            if self.pending_rows == CHUNK_ROWS {
+                self.flush_pending();
+            }
+        }
+        self.check.iter().all(|&c| c == 0.0)
+    }
+
+    /// Adds the pending rows into the totals now (used before merging).
+    pub(crate) fn flush(&mut self) {
+        if self.pending_rows > 0 {
+            Arch::new().dispatch(|| self.flush_pending());
+        }
+    }
+
+    #[inline(always)]
+    fn flush_pending(&mut self) {
+        let rows = self.pending_rows;
+        add_chunk(
+            &self.pending[..rows * self.padded],
+            self.dims,
+            self.padded,
+            &mut self.chunk_sum,
+            &mut self.sum,
+            &mut self.cross,
+        );
+        self.pending_rows = 0;
+    }
+
+    /// The totals including the pending rows, as if they had been flushed: `(Σ y, Σ y yᵀ)`.
+    pub(crate) fn totals(&self) -> (Vec<f64>, Vec<f64>) {
+        let mut sum = self.sum.clone();
+        let mut cross = self.cross.clone();
+        if self.pending_rows > 0 {
+            let mut chunk_sum = vec![0.0; self.dims];
+            let rows = self.pending_rows;
+            Arch::new().dispatch(|| {
+                add_chunk(
+                    &self.pending[..rows * self.padded],
+                    self.dims,
+                    self.padded,
+                    &mut chunk_sum,
+                    &mut sum,
+                    &mut cross,
+                )
+            });
+        }
+        (sum, cross)
+    }
+
+    /// Replaces the totals (after merging); pending rows must have been flushed.
+    pub(crate) fn set_totals(&mut self, sum: Vec<f64>, cross: Vec<f64>) {
+        self.sum = sum;
+        self.cross = cross;
+    }
+}
+
+/// Adds one chunk of shifted rows (`rows × padded`, zero padding) into `sum` and the tile-wise upper
+/// triangle of `cross`. Every entry is a sequential sum over the chunk's rows, then added to the
+/// running total: one fixed order.
+#[inline(always)]
+fn add_chunk(
+    chunk: &[f64],
+    dims: usize,
+    padded: usize,
+    chunk_sum: &mut [f64],
+    sum: &mut [f64],
+    cross: &mut [f64],
+) {
+    chunk_sum.fill(0.0);
+    for row in chunk.chunks_exact(padded) {
+        for (s, &y) in chunk_sum.iter_mut().zip(&row[..dims]) {
+            *s += y;
+        }
+    }
+    for (total, &s) in sum.iter_mut().zip(chunk_sum.iter()) {
+        *total += s;
+    }
+    for ib in (0..dims).step_by(TILE_ROWS) {
+        let first_jb = ib / TILE_COLS * TILE_COLS;
+        for jb in (first_jb..padded).step_by(TILE_COLS) {
+            let mut acc = [[0.0f64; TILE_COLS]; TILE_ROWS];
+            for row in chunk.chunks_exact(padded) {
+                let xi = &row[ib..ib + TILE_ROWS];
+                let xj = &row[jb..jb + TILE_COLS];
+                for (acc_i, &a) in acc.iter_mut().zip(xi) {
+                    for (acc_ij, &b) in acc_i.iter_mut().zip(xj) {
+                        *acc_ij += a * b;
+                    }
+                }
+            }
+            for (i, acc_i) in acc.iter().enumerate() {
+                let start = (ib + i) * padded + jb;
+                for (total, &v) in cross[start..start + TILE_COLS].iter_mut().zip(acc_i) {
+                    *total += v;
+                }
+            }
+        }
+    }
+}
+
+/// Centres per distance block in the assignment pass (8 accumulators of 4 lanes with AVX2).
+const CENTRE_BLOCK: usize = 32;
+/// Lanes of the argmin and the padding unit of the centre table.
+const CENTRE_LANES: usize = 8;
+
+/// Centres stored dimension-major (`coords[d * padded + c]`), padded to a multiple of
+/// [`CENTRE_LANES`] so one point is compared with all centres in vector lanes.
+#[derive(Debug, Clone)]
+pub(crate) struct CentreTable {
+    dims: usize,
+    count: usize,
+    padded: usize,
+    coords: Vec<f64>,
+}
+
+impl CentreTable {
+    /// From row-major centres (`count × dims`).
+    pub(crate) fn new(centres: &[f64], dims: usize) -> Self {
+        let count = centres.len().checked_div(dims).unwrap_or(0);
+        let padded = count.div_ceil(CENTRE_LANES).max(1) * CENTRE_LANES;
+        let mut coords = vec![0.0; dims * padded];
+        for (c, centre) in centres.chunks_exact(dims.max(1)).enumerate().take(count) {
+            for (d, &v) in centre.iter().enumerate() {
+                coords[d * padded + c] = v;
+            }
+        }
+        Self {
+            dims,
+            count,
+            padded,
+            coords,
+        }
+    }
+
+    pub(crate) fn count(&self) -> usize {
+        self.count
+    }
+}
+
+/// Where one assignment pass writes its results.
+#[derive(Debug)]
+pub(crate) struct AssignOutput<'a> {
+    /// In: the previous assignment (any value); out: the nearest centre of each point.
+    pub(crate) assignments: &'a mut [u32],
+    /// Out, if given: each point's squared distance to its centre.
+    pub(crate) min_sq: Option<&'a mut [f64]>,
+    /// Out: per-centre coordinate sums (`count × dims`), summed in point order.
+    pub(crate) sums: &'a mut [f64],
+    /// Out: per-centre member counts.
+    pub(crate) counts: &'a mut [u64],
+}
+
+/// Totals of one assignment pass.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct AssignTotals {
+    /// Σ over points (in order) of the squared distance to the nearest centre.
+    pub(crate) sse: f64,
+    /// Points whose assignment differs from the one passed in.
+    pub(crate) changed: u64,
+}
+
+/// Assigns every point to its nearest centre (exact `Σ_d (x_d - c_d)²`, dimensions in order; ties go
+/// to the lowest centre index) and accumulates per-centre sums and counts. The table must have at
+/// least one centre; `data` holds whole points of `table.dims` values and the output slices have
+/// matching lengths (checked by the callers).
+pub(crate) fn assign(data: &[f64], table: &CentreTable, out: AssignOutput<'_>) -> AssignTotals {
+    Arch::new().dispatch(|| assign_impl(data, table, out))
+}
+
+#[inline(always)]
+fn assign_impl(data: &[f64], table: &CentreTable, out: AssignOutput<'_>) -> AssignTotals {
+    let dims = table.dims;
+    let padded = table.padded;
+    let count = table.count;
+    let AssignOutput {
+        assignments,
+        mut min_sq,
+        sums,
+        counts,
+    } = out;
+    sums.fill(0.0);
+    counts.fill(0);
+    let mut dist = vec![0.0f64; padded];
+    let mut sse = 0.0;
+    let mut changed = 0u64;
+    let whole_blocks = padded / CENTRE_BLOCK * CENTRE_BLOCK;
+    for (i, x) in data.chunks_exact(dims).enumerate() {
+        let mut start = 0;
+        while start < whole_blocks {
+            block_distances::<CENTRE_BLOCK>(x, &table.coords, padded, start, &mut dist);
+            start += CENTRE_BLOCK;
+        }
+        while start < padded {
+            block_distances::<CENTRE_LANES>(x, &table.coords, padded, start, &mut dist);
+            start += CENTRE_LANES;
+        }
+        for d in &mut dist[count..] {
+            *d = f64::INFINITY;
+        }
+        let (best, best_sq) = lane_argmin(&dist);
+        if let Some(a) = assignments.get_mut(i) {
+            if *a != best {
+                changed += 1;
+                *a = best;
+            }
+        }
+        if let Some(m) = min_sq.as_deref_mut().and_then(|m| m.get_mut(i)) {
+            *m = best_sq;
+        }
+        sse += best_sq;
+        let b = best as usize;
+        if let Some(c) = counts.get_mut(b) {
+            *c += 1;
+        }
+        if let Some(s) = sums.get_mut(b * dims..(b + 1) * dims) {
+            for (s, &v) in s.iter_mut().zip(x) {
+                *s += v;
+            }
+        }
+    }
+    AssignTotals { sse, changed }
+}
+
+/// Squared distances from `x` to centres `start..start + B`, written to `out[start..start + B]`.
+#[inline(always)]
+fn block_distances<const B: usize>(
+    x: &[f64],
+    coords: &[f64],
+    padded: usize,
+    start: usize,
+    out: &mut [f64],
+) {
+    let mut acc = [0.0f64; B];
+    for (d, &xd) in x.iter().enumerate() {
+        let row = &coords[d * padded + start..d * padded + start + B];
+        for (a, &c) in acc.iter_mut().zip(row) {
+            let t = xd - c;
+            *a += t * t;
+        }
+    }
+    out[start..start + B].copy_from_slice(&acc);
+}
+
+/// Index and value of the smallest entry, the lowest index among equal values (`dist.len()` is a
+/// multiple of [`CENTRE_LANES`]).
+#[inline(always)]
+fn lane_argmin(dist: &[f64]) -> (u32, f64) {
+    let mut best = [f64::INFINITY; CENTRE_LANES];
+    let mut index = [0u32; CENTRE_LANES];
+    for (block, chunk) in dist.chunks_exact(CENTRE_LANES).enumerate() {
+        let base = (block * CENTRE_LANES) as u32;
+        for (lane, ((b, ix), &v)) in best.iter_mut().zip(index.iter_mut()).zip(chunk).enumerate() {
+            let better = v < *b;
+            *b = if better { v } else { *b };
+            *ix = if better { base + lane as u32 } else { *ix };
+        }
+    }
+    let mut best_index = index[0];
+    let mut best_value = best[0];
+    for (&v, &ix) in best.iter().zip(&index).skip(1) {
+        if v < best_value || (v == best_value && ix < best_index) {
+            best_value = v;
+            best_index = ix;
+        }
+    }
+    (best_index, best_value)
+}
+
+/// Squared Euclidean distance, dimensions in order (the same order as the assignment pass, so the
+/// scalar and the vector paths agree bit for bit).
+#[inline]
+pub(crate) fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = 0.0;
+    for (&x, &y) in a.iter().zip(b) {
+        let t = x - y;
+        acc += t * t;
+    }
+    acc
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lane_argmin_breaks_ties_to_lowest_index() {
+        let mut d = vec![5.0; 16];
+        d[11] = 1.0;
+        d[3] = 1.0;
+        d[9] = 1.0;
+        assert_eq!(lane_argmin(&d), (3, 1.0));
+        let all_inf = vec![f64::INFINITY; 8];
+        assert_eq!(lane_argmin(&all_inf).0, 0);
+    }
+
+    #[test]
+    fn assign_matches_scalar_nearest() {
+        let dims = 3;
+        let centres: Vec<f64> = (0..37 * dims).map(|i| ((i * 7919) % 101) as f64 * 0.1).collect();
+        let data: Vec<f64> = (0..200 * dims).map(|i| ((i * 104_729) % 97) as f64 * 0.1).collect();
+        let table = CentreTable::new(&centres, dims);
+        let mut assignments = vec![0u32; 200];
+        let mut min_sq = vec![0.0; 200];
+        let mut sums = vec![0.0; 37 * dims];
+        let mut counts = vec![0u64; 37];
+        assign(
+            &data,
+            &table,
+            AssignOutput {
+                assignments: &mut assignments,
+                min_sq: Some(&mut min_sq),
+                sums: &mut sums,
+                counts: &mut counts,
+            },
+        );
+        for (i, x) in data.chunks_exact(dims).enumerate() {
+            let mut best = (0usize, f64::INFINITY);
+            for (c, centre) in centres.chunks_exact(dims).enumerate() {
+                let d = squared_distance(x, centre);
+                if d < best.1 {
+                    best = (c, d);
+                }
+            }
+            assert_eq!(assignments[i] as usize, best.0, "point {i}");
+            assert_eq!(min_sq[i].to_bits(), best.1.to_bits());
+        }
+        assert_eq!(counts.iter().sum::<u64>(), 200);
+    }
+}
