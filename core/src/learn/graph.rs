@@ -29,7 +29,9 @@ pub enum GraphError {
     #[error("a graph needs at least one state and one action (got {n_states} and {n_actions})")]
     EmptySpace { n_states: u32, n_actions: u32 },
     /// The per-sequence inputs differ in length.
-    #[error("{states} states, {actions} actions and {episodes} episode ids: expected equal lengths")]
+    #[error(
+        "{states} states, {actions} actions and {episodes} episode ids: expected equal lengths"
+    )]
     LengthMismatch {
         states: u64,
         actions: u64,
@@ -40,7 +42,11 @@ pub enum GraphError {
     TooManySequences { len: u64 },
     /// A state id out of range (`index`: the sequence, or the count entry when loading).
     #[error("entry {index}: state {state} is out of range (there are {n_states} states)")]
-    StateOutOfRange { index: u64, state: u32, n_states: u32 },
+    StateOutOfRange {
+        index: u64,
+        state: u32,
+        n_states: u32,
+    },
     /// An action id out of range (`index`: the sequence, or the count entry when loading).
     #[error("entry {index}: action {action} is out of range (there are {n_actions} actions)")]
     ActionOutOfRange {
@@ -436,7 +442,8 @@ impl TransitionGraph {
 
     /// Entropy and peaks of `(s, a)`'s MLE distribution; `None` when never observed.
     pub fn row_stats(&self, s: u32, a: u32, peak_threshold: f64) -> Option<RowStats> {
-        self.find_row(s, a).map(|r| self.stats_of(r, peak_threshold))
+        self.find_row(s, a)
+            .map(|r| self.stats_of(r, peak_threshold))
     }
 
     /// [`RowStats`] of every observed row, in `(from, action)` order.
@@ -580,4 +587,215 @@ fn transition_indices(episodes: &[u32]) -> impl Iterator<Item = usize> + '_ {
         .enumerate()
         .filter(|(_, w)| w[0] == w[1])
         .map(|(i, _)| i)
+}
+
+#[cfg(test)]
+mod tests {
+    //! Pins down: eq. (3) by hand, unknown rows as `None`, episode boundaries, entropy and peaks by
+    //! hand, smoothing, held-out likelihood with unknown rows, validation, serde, and (proptest)
+    //! every known row summing to 1.
+    use super::*;
+    use proptest::prelude::*;
+
+    /// States 0 1 0 1 | 0 2 (episode boundary after index 3), all with action 0 except index 2.
+    fn small() -> TransitionGraph {
+        let states = [0, 1, 0, 1, 0, 2];
+        let actions = [0, 0, 1, 0, 0, 0];
+        let episodes = [7, 7, 7, 7, 8, 8];
+        TransitionGraph::from_sequences(&states, &actions, &episodes, 3, 2).expect("graph")
+    }
+
+    #[test]
+    fn counts_follow_equation_3_and_respect_episode_boundaries() {
+        let g = small();
+        // Transitions: (0,0,1) (1,0,0) (0,1,1) | (0,0,2); the 1 -> 0 across episodes is not counted.
+        assert_eq!(g.transitions(), 4);
+        assert_eq!(g.count(0, 0, 1), 1);
+        assert_eq!(g.count(0, 0, 2), 1);
+        assert_eq!(g.count(1, 0, 0), 1);
+        assert_eq!(g.count(0, 1, 1), 1);
+        assert_eq!(g.observations(1, 0), 1);
+        assert_eq!(g.probability(0, 0, 1, 0.0), Some(0.5));
+        assert_eq!(g.probability(0, 0, 0, 0.0), Some(0.0));
+        assert_eq!(g.row(0, 0), Some(vec![(1, 0.5), (2, 0.5)]));
+        let keys: Vec<_> = g
+            .counts()
+            .iter()
+            .map(|c| (c.from, c.action, c.to))
+            .collect();
+        assert_eq!(keys, vec![(0, 0, 1), (0, 0, 2), (0, 1, 1), (1, 0, 0)]);
+    }
+
+    #[test]
+    fn unknown_rows_are_none_not_uniform() {
+        let g = small();
+        assert_eq!(g.probability(2, 0, 0, 0.0), None);
+        assert_eq!(g.probability(1, 1, 0, 1.0), None);
+        assert_eq!(g.row(2, 1), None);
+        assert_eq!(g.row_smoothed(2, 1, 1.0), None);
+        assert_eq!(g.row_stats(2, 0, 0.2), None);
+        assert_eq!(g.probability(0, 0, 9, 0.0), None);
+        assert_eq!(g.observations(2, 0), 0);
+    }
+
+    #[test]
+    fn smoothing_is_additive_over_all_states() {
+        let g = small();
+        // (count + α) / (total + α N) with total 2, N 3, α 1.
+        assert_eq!(g.probability(0, 0, 1, 1.0), Some(2.0 / 5.0));
+        assert_eq!(g.probability(0, 0, 0, 1.0), Some(1.0 / 5.0));
+        assert_eq!(g.row_smoothed(0, 0, 1.0), Some(vec![0.2, 0.4, 0.4]));
+        assert_eq!(g.probability(0, 0, 0, -3.0), Some(0.0));
+    }
+
+    #[test]
+    fn entropy_and_peaks_by_hand() {
+        // Row (0, 0): next states 1, 1, 2, 3 -> probabilities 1/2, 1/4, 1/4: H = 1.5 bits.
+        let states = [0, 1, 0, 1, 0, 2, 0, 3];
+        let actions = [0, 0, 0, 0, 0, 0, 0, 0];
+        let episodes = [0, 0, 1, 1, 2, 2, 3, 3];
+        let g = TransitionGraph::from_sequences(&states, &actions, &episodes, 4, 1).expect("graph");
+        let stats = g.row_stats(0, 0, 0.2).expect("observed");
+        assert_eq!(stats.total, 4);
+        assert_eq!(stats.successors, 3);
+        assert!((stats.entropy_bits - 1.5).abs() < 1e-15);
+        assert_eq!(stats.peaks, 3);
+        assert_eq!(g.row_stats(0, 0, 0.3).map(|s| s.peaks), Some(1));
+        assert!((g.mean_entropy_bits() - 1.5).abs() < 1e-15);
+        assert_eq!(g.multi_peak_fraction(), 1.0);
+        assert_eq!(g.multi_peak_fraction_at(0.3), 0.0);
+        // A certain row has entropy 0 and one peak; the mean is count-weighted.
+        let g = small();
+        assert_eq!(
+            g.row_stats(1, 0, 0.2).map(|s| (s.entropy_bits, s.peaks)),
+            Some((0.0, 1))
+        );
+        // Rows: (0,0) 2 obs, H=1; (0,1) 1 obs, H=0; (1,0) 1 obs, H=0 -> (2·1)/4.
+        assert!((g.mean_entropy_bits() - 0.5).abs() < 1e-15);
+        assert!((g.multi_peak_fraction() - 1.0 / 3.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn held_out_log_likelihood_counts_unknown_rows() {
+        let g = small();
+        let states = [0, 1, 2, 0, 0];
+        let actions = [0, 0, 1, 0, 0];
+        let episodes = [1, 1, 1, 1, 2];
+        // (0,0,1): 0.5; (1,0,2): observed row, count 0; (2,1,0): unknown -> 1/3; (0,0,0) boundary.
+        let ll = g
+            .log_likelihood(&states, &actions, &episodes, 0.0)
+            .expect("ll");
+        assert_eq!(
+            (ll.transitions, ll.unknown_rows, ll.zero_probability),
+            (3, 1, 1)
+        );
+        assert_eq!(ll.total_ln, f64::NEG_INFINITY);
+        let ll = g
+            .log_likelihood(&states, &actions, &episodes, 1.0)
+            .expect("ll");
+        assert_eq!(ll.zero_probability, 0);
+        let expected = (2.0f64 / 5.0).ln() + (1.0f64 / 4.0).ln() + (1.0f64 / 3.0).ln();
+        assert!((ll.total_ln - expected).abs() < 1e-12);
+        assert!((ll.mean_ln().expect("some") - expected / 3.0).abs() < 1e-12);
+        assert!(matches!(
+            g.log_likelihood(&states, &actions, &episodes, f64::NAN),
+            Err(GraphError::BadSmoothing { .. })
+        ));
+        let none = g.log_likelihood(&[0], &[0], &[0], 0.0).expect("ll");
+        assert_eq!(none.mean_ln(), None);
+    }
+
+    #[test]
+    fn bad_input_is_rejected_and_nothing_counted() {
+        assert!(matches!(
+            TransitionGraph::from_sequences(&[0, 1], &[0], &[0, 0], 2, 1),
+            Err(GraphError::LengthMismatch { .. })
+        ));
+        assert_eq!(
+            TransitionGraph::from_sequences(&[0, 5], &[0, 0], &[0, 0], 2, 1),
+            Err(GraphError::StateOutOfRange {
+                index: 1,
+                state: 5,
+                n_states: 2
+            })
+        );
+        assert_eq!(
+            TransitionGraph::from_sequences(&[0, 1], &[3, 9], &[0, 0], 2, 1),
+            Err(GraphError::ActionOutOfRange {
+                index: 0,
+                action: 3,
+                n_actions: 1
+            })
+        );
+        // The last action of an episode is not used, so it is not checked.
+        assert!(TransitionGraph::from_sequences(&[0, 1], &[0, 9], &[0, 0], 2, 1).is_ok());
+        assert!(matches!(
+            TransitionCounts::new(0, 1),
+            Err(GraphError::EmptySpace { .. })
+        ));
+        let mut counts = TransitionCounts::new(2, 1).expect("counts");
+        counts.add(0, 0, 1).expect("add");
+        assert!(counts
+            .add_sequences(&[0, 1, 7], &[0, 0, 0], &[0, 0, 0])
+            .is_err());
+        assert_eq!(counts.transitions(), 1);
+        assert_eq!(counts.finish().transitions(), 1);
+        assert!(counts.add(0, 1, 0).is_err());
+    }
+
+    #[test]
+    fn serde_round_trips_and_validates() {
+        let g = small();
+        let json = serde_json::to_string(&g).expect("serialize");
+        assert!(
+            json.starts_with(r#"{"n_states":3,"n_actions":2,"counts":[{"from":0"#),
+            "{json}"
+        );
+        let back: TransitionGraph = serde_json::from_str(&json).expect("parse");
+        assert_eq!(back, g);
+        let unsorted = r#"{"n_states":2,"n_actions":1,"counts":[
+            {"from":1,"action":0,"to":0,"count":1},{"from":0,"action":0,"to":1,"count":2}]}"#;
+        let err = serde_json::from_str::<TransitionGraph>(unsorted).expect_err("unsorted");
+        assert!(err.to_string().contains("entry 1"), "{err}");
+        let zero =
+            r#"{"n_states":2,"n_actions":1,"counts":[{"from":1,"action":0,"to":0,"count":0}]}"#;
+        assert!(serde_json::from_str::<TransitionGraph>(zero).is_err());
+        let range =
+            r#"{"n_states":2,"n_actions":1,"counts":[{"from":1,"action":0,"to":2,"count":1}]}"#;
+        assert!(serde_json::from_str::<TransitionGraph>(range).is_err());
+    }
+
+    proptest! {
+        #[test]
+        fn prop_known_rows_sum_to_one(
+            seq in proptest::collection::vec((0u32..6, 0u32..3, 0u32..3), 0..200),
+            alpha in 0.0f64..3.0,
+        ) {
+            let states: Vec<u32> = seq.iter().map(|t| t.0).collect();
+            let actions: Vec<u32> = seq.iter().map(|t| t.1).collect();
+            let mut episode = 0;
+            let episodes: Vec<u32> = seq.iter().map(|t| { if t.2 == 0 { episode += 1; } episode }).collect();
+            let g = TransitionGraph::from_sequences(&states, &actions, &episodes, 6, 3).expect("graph");
+            let expected: u64 = episodes.windows(2).filter(|w| w[0] == w[1]).count() as u64;
+            prop_assert_eq!(g.transitions(), expected);
+            for s in 0..6 {
+                for a in 0..3 {
+                    match g.row(s, a) {
+                        Some(row) => {
+                            let sum: f64 = row.iter().map(|r| r.1).sum();
+                            prop_assert!((sum - 1.0).abs() < 1e-12);
+                            let smooth: f64 = (0..6).map(|t| g.probability(s, a, t, alpha).unwrap_or(f64::NAN)).sum();
+                            prop_assert!((smooth - 1.0).abs() < 1e-12);
+                            let dense: f64 = g.row_smoothed(s, a, alpha).unwrap_or_default().iter().sum();
+                            prop_assert!((dense - 1.0).abs() < 1e-12);
+                        }
+                        None => {
+                            prop_assert_eq!(g.observations(s, a), 0);
+                            prop_assert_eq!(g.probability(s, a, 0, alpha), None);
+                        }
+                    }
+                }
+            }
+        }
+    }
 }

@@ -77,7 +77,12 @@ impl CrossSums {
         for row in rows.chunks_exact(dims) {
             let start = self.pending_rows * padded;
             let dst = &mut self.pending[start..start + dims];
-            for (((d, &x), &s), c) in dst.iter_mut().zip(row).zip(shift).zip(self.check.iter_mut()) {
+            for (((d, &x), &s), c) in dst
+                .iter_mut()
+                .zip(row)
+                .zip(shift)
+                .zip(self.check.iter_mut())
+            {
                 let y = x - s;
                 *c += y * 0.0;
                 *d = y;
@@ -381,8 +386,12 @@ mod tests {
     #[test]
     fn assign_matches_scalar_nearest() {
         let dims = 3;
-        let centres: Vec<f64> = (0..37 * dims).map(|i| ((i * 7919) % 101) as f64 * 0.1).collect();
-        let data: Vec<f64> = (0..200 * dims).map(|i| ((i * 104_729) % 97) as f64 * 0.1).collect();
+        let centres: Vec<f64> = (0..37 * dims)
+            .map(|i| ((i * 7919) % 101) as f64 * 0.1)
+            .collect();
+        let data: Vec<f64> = (0..200 * dims)
+            .map(|i| ((i * 104_729) % 97) as f64 * 0.1)
+            .collect();
         let table = CentreTable::new(&centres, dims);
         let mut assignments = vec![0u32; 200];
         let mut min_sq = vec![0.0; 200];

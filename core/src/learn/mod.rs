@@ -25,10 +25,12 @@ pub mod isodata;
 mod kernels;
 pub mod pca;
 
-pub use graph::{GraphError, LogLikelihood, RowStats, TransitionCount, TransitionCounts, TransitionGraph};
+pub use graph::{
+    GraphError, LogLikelihood, RowStats, TransitionCount, TransitionCounts, TransitionGraph,
+};
 pub use isodata::{
-    assign_and_update, CheckedIsodataParams, Clustering, IsodataError, IsodataParams, IterationRecord,
-    PassStats,
+    assign_and_update, CheckedIsodataParams, Clustering, IsodataError, IsodataParams,
+    IterationRecord, PassStats,
 };
 pub use pca::{ComponentSelection, Normalize, PcaAccumulator, PcaError, PcaModel};
 

@@ -208,8 +208,14 @@ mod tests {
             (IsodataParams::new().min_members(0), "min_members"),
             (IsodataParams::new().max_std(0.0), "max_std"),
             (IsodataParams::new().max_std(f64::NAN), "max_std"),
-            (IsodataParams::new().min_centre_distance(-1.0), "min_centre_distance"),
-            (IsodataParams::new().min_centre_distance(f64::INFINITY), "min_centre_distance"),
+            (
+                IsodataParams::new().min_centre_distance(-1.0),
+                "min_centre_distance",
+            ),
+            (
+                IsodataParams::new().min_centre_distance(f64::INFINITY),
+                "min_centre_distance",
+            ),
             (IsodataParams::new().max_iterations(0), "max_iterations"),
             (IsodataParams::new().split_fraction(0.0), "split_fraction"),
             (IsodataParams::new().split_fraction(1.5), "split_fraction"),
@@ -220,13 +226,21 @@ mod tests {
                 other => panic!("{expected}: {other:?}"),
             }
         }
-        let message = IsodataParams::new().max_std(-2.0).check().expect_err("negative max_std").to_string();
-        assert!(message.contains("max_std") && message.contains("> 0"), "{message}");
+        let message = IsodataParams::new()
+            .max_std(-2.0)
+            .check()
+            .expect_err("negative max_std")
+            .to_string();
+        assert!(
+            message.contains("max_std") && message.contains("> 0"),
+            "{message}"
+        );
     }
 
     #[test]
     fn serde_fills_missing_fields_with_defaults() {
-        let params: IsodataParams = serde_json::from_str(r#"{"desired_clusters": 16}"#).expect("partial params parse");
+        let params: IsodataParams =
+            serde_json::from_str(r#"{"desired_clusters": 16}"#).expect("partial params parse");
         assert_eq!(params, IsodataParams::new().desired_clusters(16));
         assert!(serde_json::from_str::<IsodataParams>(r#"{"desired": 16}"#).is_err());
     }
