@@ -19,6 +19,7 @@
 pub mod dataset;
 pub mod explore;
 pub mod geom;
+pub mod learn;
 pub mod render;
 pub mod rng;
 pub mod robot;
