@@ -7,6 +7,7 @@
 mod common;
 mod explore_cmd;
 mod import_cmd;
+mod learn_cmd;
 mod render_cmd;
 
 use clap::{Parser, Subcommand};
@@ -31,6 +32,12 @@ enum Command {
     Render(render_cmd::RenderArgs),
     /// Turn a CSV log of ring readings (one snapshot per row) into a dataset.
     Import(import_cmd::ImportArgs),
+    /// Learn a map (PCA -> ISODATA states -> transition graph) from a dataset.
+    Learn(learn_cmd::LearnArgs),
+    /// Write the paper's figures 5-8 and summary.json for a dataset and its map.
+    Report(learn_cmd::ReportArgs),
+    /// Explore, learn and report in one go.
+    Run(learn_cmd::RunArgs),
 }
 
 fn main() -> ExitCode {
@@ -39,6 +46,9 @@ fn main() -> ExitCode {
         Command::Explore(a) => explore_cmd::run(a),
         Command::Render(a) => render_cmd::run(a),
         Command::Import(a) => import_cmd::run(a),
+        Command::Learn(a) => learn_cmd::learn_cmd(a),
+        Command::Report(a) => learn_cmd::report_cmd(a),
+        Command::Run(a) => learn_cmd::run_cmd(a),
     };
     match result {
         Ok(json) => {

@@ -21,6 +21,7 @@ pub mod explore;
 pub mod geom;
 pub mod learn;
 pub mod render;
+pub mod report;
 pub mod rng;
 pub mod robot;
 pub mod world;

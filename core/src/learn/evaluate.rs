@@ -56,14 +56,7 @@ mod tests {
     #[test]
     fn purity_by_hand() {
         let a = [0, 0, 0, 1, 1, 2];
-        let l = [
-            Some("x"),
-            Some("x"),
-            Some("y"),
-            Some("y"),
-            Some("y"),
-            None,
-        ];
+        let l = [Some("x"), Some("x"), Some("y"), Some("y"), Some("y"), None];
         assert_eq!(purity(&a, &l), Some(4.0 / 5.0));
         assert_eq!(purity::<&str>(&a, &[None; 6]), None);
     }

@@ -141,7 +141,12 @@ pub fn learn(dataset: &Dataset, settings: &LearnSettings) -> Result<Learned, Map
     }
     let checked: CheckedIsodataParams = settings.isodata.clone().check()?;
     let p = dataset.dims();
-    let pca = PcaModel::fit(dataset.readings(), p, settings.normalize, settings.selection)?;
+    let pca = PcaModel::fit(
+        dataset.readings(),
+        p,
+        settings.normalize,
+        settings.selection,
+    )?;
     let k = pca.kept();
     let mut scores = pca.transform(dataset.readings())?;
     if settings.whiten {

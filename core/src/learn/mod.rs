@@ -34,7 +34,7 @@ pub use isodata::{
     assign_and_update, CheckedIsodataParams, Clustering, IsodataError, IsodataParams,
     IterationRecord, PassStats,
 };
-pub use map::{learn, Learned, LearnSettings, Map, MapError, MapLayout, MapSummary, State};
+pub use map::{learn, LearnSettings, Learned, Map, MapError, MapLayout, MapSummary, State};
 pub use pca::{ComponentSelection, Normalize, PcaAccumulator, PcaError, PcaModel};
 
 /// Divides every score by the square root of its component's eigenvalue (the `--whiten` option),

@@ -1,0 +1,225 @@
+//! `sonarmap learn`, `sonarmap report` and `sonarmap run`.
+
+use crate::common::{load_dataset, load_world, read_text, write_atomic};
+use crate::explore_cmd::{explore, ExploreOpts};
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use serde_json::{json, Value};
+use sonarmap_core::dataset::Dataset;
+use sonarmap_core::learn::evaluate::region_purities;
+use sonarmap_core::learn::{
+    learn, ComponentSelection, IsodataParams, LearnSettings, Map, Normalize,
+};
+use sonarmap_core::report::{self, Figures};
+use sonarmap_core::world::World;
+use std::path::{Path, PathBuf};
+
+/// PCA, ISODATA and graph settings (defaults documented in core).
+#[derive(Args, Debug, Clone)]
+pub struct LearnOpts {
+    /// Keep the fewest components whose cumulative proportion reaches this (the paper: 0.8).
+    #[arg(long, conflicts_with = "components")]
+    pub variance: Option<f64>,
+    /// Keep exactly this many components instead.
+    #[arg(long)]
+    pub components: Option<u32>,
+    /// Standardization before PCA: `columns` (each of the p variables) or `rows-then-columns`
+    /// (each sequence first, then each variable).
+    #[arg(long, default_value = "columns")]
+    pub normalize: String,
+    /// Divide scores by √λ before clustering (default: plain Euclidean distance on scores, as in
+    /// the paper's section 4).
+    #[arg(long)]
+    pub whiten: bool,
+    /// ISODATA: centres drawn from the data to start with (k-means++). Default 10.
+    #[arg(long)]
+    pub initial_clusters: Option<u32>,
+    /// ISODATA K: the desired number of clusters. Default 60.
+    #[arg(long)]
+    pub desired_clusters: Option<u32>,
+    /// ISODATA θ_N: fewest members a cluster may keep. Default 8.
+    #[arg(long)]
+    pub min_members: Option<u32>,
+    /// ISODATA θ_S: split threshold on a cluster's largest per-dimension standard deviation.
+    /// Default 0.6.
+    #[arg(long)]
+    pub max_std: Option<f64>,
+    /// ISODATA θ_C: lump centres closer than this. Default 1.0.
+    #[arg(long)]
+    pub min_centre_distance: Option<f64>,
+    /// ISODATA L: most pairs lumped per iteration. Default 4.
+    #[arg(long)]
+    pub max_merges: Option<u32>,
+    /// ISODATA I: iterations. Default 40.
+    #[arg(long)]
+    pub max_iterations: Option<u32>,
+    /// ISODATA γ: split offset as a fraction of σ_max. Default 0.5.
+    #[arg(long)]
+    pub split_fraction: Option<f64>,
+    /// ISODATA seed of the initial draw. Default 0.
+    #[arg(long)]
+    pub isodata_seed: Option<u64>,
+    /// Additive smoothing of transition rows (0 = plain MLE, eq. 3).
+    #[arg(long, default_value_t = 0.0)]
+    pub smoothing: f64,
+    /// A next state is a peak of an (s, a) row at this probability or more.
+    #[arg(long, default_value_t = 0.2)]
+    pub peak_threshold: f64,
+}
+
+impl LearnOpts {
+    pub fn settings(&self) -> Result<LearnSettings> {
+        let normalize: Normalize = self
+            .normalize
+            .parse()
+            .map_err(|e| anyhow::anyhow!("--normalize: {e}"))?;
+        let selection = match (self.variance, self.components) {
+            (_, Some(k)) => ComponentSelection::Fixed(k),
+            (Some(v), None) => ComponentSelection::Variance(v),
+            (None, None) => ComponentSelection::Variance(0.8),
+        };
+        let mut iso = IsodataParams::default();
+        if let Some(v) = self.initial_clusters {
+            iso = iso.initial_clusters(v);
+        }
+        if let Some(v) = self.desired_clusters {
+            iso = iso.desired_clusters(v);
+        }
+        if let Some(v) = self.min_members {
+            iso = iso.min_members(v);
+        }
+        if let Some(v) = self.max_std {
+            iso = iso.max_std(v);
+        }
+        if let Some(v) = self.min_centre_distance {
+            iso = iso.min_centre_distance(v);
+        }
+        if let Some(v) = self.max_merges {
+            iso = iso.max_merges(v);
+        }
+        if let Some(v) = self.max_iterations {
+            iso = iso.max_iterations(v);
+        }
+        if let Some(v) = self.split_fraction {
+            iso = iso.split_fraction(v);
+        }
+        if let Some(v) = self.isodata_seed {
+            iso = iso.seed(v);
+        }
+        Ok(LearnSettings {
+            normalize,
+            selection,
+            whiten: self.whiten,
+            isodata: iso,
+            smoothing: self.smoothing,
+            peak_threshold: self.peak_threshold,
+            ..LearnSettings::default()
+        })
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct LearnArgs {
+    /// Dataset CSV (from `explore` or `import`).
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Output map (JSON).
+    #[arg(long)]
+    pub out: PathBuf,
+    #[command(flatten)]
+    pub learn: LearnOpts,
+}
+
+#[derive(Args, Debug)]
+pub struct ReportArgs {
+    /// Dataset CSV the map was learned from.
+    #[arg(long)]
+    pub data: PathBuf,
+    /// The map (JSON).
+    #[arg(long)]
+    pub map: PathBuf,
+    /// The world (for Fig. 7 on the world and region purity).
+    #[arg(long)]
+    pub world: Option<PathBuf>,
+    /// Output folder for the figures and summary.json.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub explore: ExploreOpts,
+    #[command(flatten)]
+    pub learn: LearnOpts,
+    /// Output folder: data.csv, map.json, summary.json and the four figures.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// The learn keys plus purity when the dataset has region labels.
+fn summary(map: &Map, dataset: &Dataset, assignments: &[u32]) -> Value {
+    let mut v = serde_json::to_value(map.summary()).unwrap_or(Value::Null);
+    let (region, region_heading) = region_purities(dataset, assignments);
+    if let (Some(obj), Some(r), Some(rh)) = (v.as_object_mut(), region, region_heading) {
+        obj.insert("purity_region".into(), json!(r));
+        obj.insert("purity_region_heading".into(), json!(rh));
+    }
+    v
+}
+
+pub fn learn_cmd(a: LearnArgs) -> Result<String> {
+    let dataset = load_dataset(&a.data)?;
+    let settings = a.learn.settings()?;
+    let learned = learn(&dataset, &settings).context("learn")?;
+    write_atomic(&a.out, learned.map.to_json().as_bytes())?;
+    Ok(summary(&learned.map, &dataset, &learned.assignments).to_string())
+}
+
+/// Write the four figures and summary.json into `dir`.
+fn write_report(dir: &Path, dataset: &Dataset, map: &Map, world: Option<&World>) -> Result<Value> {
+    let assignments: Vec<u32> = (0..dataset.len())
+        .map(|i| map.classify(dataset.sequence(i)))
+        .collect::<Result<_, _>>()
+        .context("classifying the dataset with the map")?;
+    let figures: Figures = report::figures(dataset, map, &assignments, world)?;
+    for (name, png) in [
+        ("fig5_cumulative.png", &figures.fig5),
+        ("fig6_components.png", &figures.fig6),
+        ("fig7_states.png", &figures.fig7),
+        ("fig8_transitions.png", &figures.fig8),
+    ] {
+        write_atomic(&dir.join(name), png)?;
+    }
+    let s = summary(map, dataset, &assignments);
+    write_atomic(
+        &dir.join("summary.json"),
+        serde_json::to_string_pretty(&s)?.as_bytes(),
+    )?;
+    Ok(s)
+}
+
+pub fn report_cmd(a: ReportArgs) -> Result<String> {
+    let dataset = load_dataset(&a.data)?;
+    let map = Map::from_json(&read_text(&a.map)?).with_context(|| a.map.display().to_string())?;
+    if map.pca.dims as usize != dataset.dims() {
+        bail!(
+            "{}: the map expects {} values per sequence, the dataset has {}",
+            a.map.display(),
+            map.pca.dims,
+            dataset.dims()
+        );
+    }
+    let world = a.world.as_deref().map(load_world).transpose()?;
+    Ok(write_report(&a.out, &dataset, &map, world.as_ref())?.to_string())
+}
+
+pub fn run_cmd(a: RunArgs) -> Result<String> {
+    let settings = a.learn.settings()?;
+    let world = load_world(&a.explore.world)?;
+    let (dataset, _stats) = explore(&a.explore)?;
+    let learned = learn(&dataset, &settings).context("learn")?;
+    write_atomic(&a.out.join("data.csv"), dataset.to_csv().as_bytes())?;
+    write_atomic(&a.out.join("map.json"), learned.map.to_json().as_bytes())?;
+    Ok(write_report(&a.out, &dataset, &learned.map, Some(&world))?.to_string())
+}
