@@ -4,6 +4,7 @@
 //! errors are one line on stderr with a non-zero exit, and output files are written atomically
 //! (never a partial file).
 
+mod bench_cmd;
 mod common;
 mod explore_cmd;
 mod import_cmd;
@@ -38,6 +39,8 @@ enum Command {
     Report(learn_cmd::ReportArgs),
     /// Explore, learn and report in one go.
     Run(learn_cmd::RunArgs),
+    /// Time the headline workloads; prints each benchmark's median seconds as JSON.
+    Bench(bench_cmd::BenchArgs),
 }
 
 fn main() -> ExitCode {
@@ -49,6 +52,7 @@ fn main() -> ExitCode {
         Command::Learn(a) => learn_cmd::learn_cmd(a),
         Command::Report(a) => learn_cmd::report_cmd(a),
         Command::Run(a) => learn_cmd::run_cmd(a),
+        Command::Bench(a) => bench_cmd::run(a),
     };
     match result {
         Ok(json) => {

@@ -1,0 +1,157 @@
+//! `sonarmap bench`: median wall-clock seconds of the headline workloads, as one JSON object.
+//!
+//! Workloads (seeded synthetic data, so every run measures the same thing):
+//! - `pca_fit_1000000x48`: one-pass standardization + correlation matrix + eigendecomposition of
+//!   1,000,000 sequences of 48 values (5 latent factors plus noise, sonar-like scale in cm);
+//! - `isodata_pass_1000000x10x117`: one ISODATA assignment-and-update pass over 1,000,000 score
+//!   vectors of 10 dimensions against 117 centres;
+//! - `explore_3000`, `learn_3000` and `paper_run_3000`: the paper-scale run on `corridors.json`
+//!   (3000 sequences: explore, learn, and both).
+//!
+//! `--write-data DIR` also writes the synthetic matrices as raw little-endian f64 files so
+//! `bench/numpy_compare.py` can time numpy / scikit-learn on exactly the same data.
+
+use crate::common::write_atomic;
+use anyhow::{Context, Result};
+use clap::Args;
+use serde_json::{json, Map as JsonMap, Value};
+use sonarmap_core::explore::{explore, ExploreParams, RobotConfig};
+use sonarmap_core::learn::{
+    assign_and_update, learn, ComponentSelection, LearnSettings, Normalize, PcaModel,
+};
+use sonarmap_core::rng::SimRng;
+use sonarmap_core::world::World;
+use std::path::PathBuf;
+use std::time::Instant;
+
+const CORRIDORS: &str = include_str!("../../worlds/corridors.json");
+
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Repetitions per workload (the median is reported).
+    #[arg(long, default_value_t = 5)]
+    pub repeat: u32,
+    /// Use 100,000 instead of 1,000,000 rows for the large workloads (a quick smoke run; the
+    /// keys keep their names but carry a `_quick` suffix).
+    #[arg(long)]
+    pub quick: bool,
+    /// Also write the synthetic inputs (raw little-endian f64) into this folder.
+    #[arg(long)]
+    pub write_data: Option<PathBuf>,
+}
+
+/// n × 48 sonar-like rows: 5 latent factors mixed into 48 values, plus noise, around 120 cm.
+pub fn synthetic_sequences(n: usize, p: usize, seed: u64) -> Vec<f64> {
+    let mut rng = SimRng::seed_from_u64(seed);
+    let factors = 5;
+    let loadings: Vec<f64> = (0..factors * p).map(|_| rng.gaussian(0.0, 30.0)).collect();
+    let mut out = Vec::with_capacity(n * p);
+    let mut z = [0.0; 5];
+    for _ in 0..n {
+        for v in z.iter_mut() {
+            *v = rng.normal();
+        }
+        for j in 0..p {
+            let mut x = 120.0 + rng.gaussian(0.0, 10.0);
+            for (f, zf) in z.iter().enumerate() {
+                x += loadings[f * p + j] * zf;
+            }
+            out.push(x);
+        }
+    }
+    out
+}
+
+/// n points in `dims` dimensions around `c` random centres, and those centres.
+pub fn synthetic_scores(n: usize, dims: usize, c: usize, seed: u64) -> (Vec<f64>, Vec<f64>) {
+    let mut rng = SimRng::seed_from_u64(seed);
+    let centres: Vec<f64> = (0..c * dims).map(|_| rng.gaussian(0.0, 3.0)).collect();
+    let mut data = Vec::with_capacity(n * dims);
+    for _ in 0..n {
+        let k = rng.below(c as u64) as usize;
+        for d in 0..dims {
+            data.push(centres[k * dims + d] + rng.normal());
+        }
+    }
+    (data, centres)
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn time<T>(repeat: u32, mut f: impl FnMut() -> Result<T>) -> Result<f64> {
+    let mut secs = Vec::new();
+    for _ in 0..repeat.max(1) {
+        let t = Instant::now();
+        std::hint::black_box(f()?);
+        secs.push(t.elapsed().as_secs_f64());
+    }
+    Ok(median(secs))
+}
+
+fn raw_f64(v: &[f64]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+pub fn run(a: BenchArgs) -> Result<String> {
+    let n = if a.quick { 100_000 } else { 1_000_000 };
+    let suffix = if a.quick { "_quick" } else { "" };
+    let mut out = JsonMap::new();
+
+    eprintln!("bench: generating {n} x 48 sequences");
+    let seqs = synthetic_sequences(n, 48, 1);
+    let pca = time(a.repeat, || {
+        Ok(PcaModel::fit(
+            &seqs,
+            48,
+            Normalize::Columns,
+            ComponentSelection::Variance(0.8),
+        )?)
+    })?;
+    out.insert(format!("pca_fit_{n}x48{suffix}"), json!(pca));
+
+    eprintln!("bench: generating {n} x 10 scores, 117 centres");
+    let (scores, centres) = synthetic_scores(n, 10, 117, 2);
+    let mut assignments = vec![0u32; n];
+    let mut new_centres = vec![0.0; centres.len()];
+    let pass = time(a.repeat, || {
+        Ok(assign_and_update(
+            &scores,
+            10,
+            &centres,
+            &mut assignments,
+            &mut new_centres,
+        )?)
+    })?;
+    out.insert(format!("isodata_pass_{n}x10x117{suffix}"), json!(pass));
+
+    if let Some(dir) = &a.write_data {
+        write_atomic(&dir.join(format!("sequences_{n}x48.f64")), &raw_f64(&seqs))?;
+        write_atomic(&dir.join(format!("scores_{n}x10.f64")), &raw_f64(&scores))?;
+        write_atomic(&dir.join("centres_117x10.f64"), &raw_f64(&centres))?;
+    }
+    drop(seqs);
+    drop(scores);
+
+    let world = World::from_json(CORRIDORS).context("bundled corridors.json")?;
+    let params = ExploreParams {
+        sequences: 3000,
+        ..ExploreParams::default()
+    };
+    let settings = LearnSettings::default();
+    let explore_s = time(a.repeat, || {
+        Ok(explore(&world, RobotConfig::default(), params.clone(), 7)?)
+    })?;
+    let (dataset, _) = explore(&world, RobotConfig::default(), params.clone(), 7)?;
+    let learn_s = time(a.repeat, || Ok(learn(&dataset, &settings)?))?;
+    let paper = time(a.repeat, || {
+        let (d, _) = explore(&world, RobotConfig::default(), params.clone(), 7)?;
+        Ok(learn(&d, &settings)?)
+    })?;
+    out.insert("explore_3000".into(), json!(explore_s));
+    out.insert("learn_3000".into(), json!(learn_s));
+    out.insert("paper_run_3000".into(), json!(paper));
+    Ok(Value::Object(out).to_string())
+}
