@@ -139,7 +139,7 @@ pub fn learn(dataset: &Dataset, settings: &LearnSettings) -> Result<Learned, Map
     if !(settings.peak_threshold > 0.0 && settings.peak_threshold <= 1.0) {
         return Err(MapError::BadPeakThreshold(settings.peak_threshold));
     }
-    let checked: CheckedIsodataParams = settings.isodata.clone().check()?;
+    let checked: CheckedIsodataParams = settings.isodata.check()?;
     let p = dataset.dims();
     let pca = PcaModel::fit(
         dataset.readings(),
