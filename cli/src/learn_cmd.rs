@@ -169,8 +169,8 @@ fn summary(map: &Map, dataset: &Dataset, assignments: &[u32]) -> Value {
 }
 
 pub fn learn_cmd(a: LearnArgs) -> Result<String> {
-    let dataset = load_dataset(&a.data)?;
     let settings = a.learn.settings()?;
+    let dataset = load_dataset(&a.data)?;
     let learned = learn(&dataset, &settings).context("learn")?;
     write_atomic(&a.out, learned.map.to_json().as_bytes())?;
     Ok(summary(&learned.map, &dataset, &learned.assignments).to_string())

@@ -1,0 +1,132 @@
+//! Pins down the whole pipeline on simulated data: explore -> learn -> map file. The map file
+//! round trip gives back an identical map and classifier; settings that change the map (whiten,
+//! normalization, fixed k) do what they say; the figures render.
+
+use sonarmap_core::explore::{explore, ExploreParams, RobotConfig};
+use sonarmap_core::learn::{learn, ComponentSelection, LearnSettings, Map, Normalize};
+use sonarmap_core::world::World;
+
+fn lab_dataset(sequences: u32) -> sonarmap_core::dataset::Dataset {
+    let path = format!("{}/../worlds/lab.json", env!("CARGO_MANIFEST_DIR"));
+    let world = World::from_json(&std::fs::read_to_string(path).expect("lab.json")).expect("valid");
+    let params = ExploreParams {
+        sequences,
+        ..ExploreParams::default()
+    };
+    explore(&world, RobotConfig::default(), params, 7)
+        .expect("explores")
+        .0
+}
+
+#[test]
+fn map_file_round_trip_gives_the_same_classifier() {
+    let d = lab_dataset(300);
+    let learned = learn(&d, &LearnSettings::default()).expect("learns");
+    let map = &learned.map;
+    let s = map.summary();
+    assert_eq!(s.dims, 48);
+    assert_eq!(s.sequences, 300);
+    assert!(s.components >= 2 && s.components < 48, "{s:?}");
+    assert!(s.cumulative >= 0.8, "{s:?}");
+    assert!(s.states >= 2, "{s:?}");
+    let text = map.to_json();
+    let back = Map::from_json(&text).expect("reloads");
+    assert!(&back == map, "the reloaded map equals the saved one");
+    assert_eq!(back.to_json(), text);
+    for i in 0..d.len() {
+        assert_eq!(
+            back.classify(d.sequence(i)).expect("classifies"),
+            learned.assignments[i],
+            "sequence {i} is classified into its own cluster"
+        );
+    }
+    // A wrong-length sequence is an error, not a panic.
+    assert!(back.classify(&[1.0; 5]).is_err());
+}
+
+#[test]
+fn map_file_errors_name_the_problem() {
+    let d = lab_dataset(120);
+    let map = learn(&d, &LearnSettings::default()).expect("learns").map;
+    let bad = map
+        .to_json()
+        .replace("\"sonarmap-map\"", "\"something-else\"");
+    let e = Map::from_json(&bad).expect_err("wrong format").to_string();
+    assert!(e.starts_with("not a map file"), "{e}");
+    let e = Map::from_json("{\"format\": 3}")
+        .expect_err("bad json")
+        .to_string();
+    assert!(e.starts_with("format: "), "{e}");
+}
+
+#[test]
+fn settings_change_the_map_as_documented() {
+    let d = lab_dataset(300);
+    let fixed = LearnSettings {
+        selection: ComponentSelection::Fixed(4),
+        ..LearnSettings::default()
+    };
+    assert_eq!(learn(&d, &fixed).expect("learns").map.pca.kept(), 4);
+    let rows = LearnSettings {
+        normalize: Normalize::RowsThenColumns,
+        ..LearnSettings::default()
+    };
+    let m = learn(&d, &rows).expect("learns").map;
+    assert_eq!(m.summary().normalize, "rows-then-columns");
+    let white = LearnSettings {
+        whiten: true,
+        ..LearnSettings::default()
+    };
+    let w = learn(&d, &white).expect("learns");
+    // Whitened scores have unit variance per component over the training data.
+    let k = w.map.pca.kept();
+    let n = d.len() as f64;
+    for j in 0..k {
+        let col: Vec<f64> = w.scores.iter().skip(j).step_by(k).copied().collect();
+        let mean = col.iter().sum::<f64>() / n;
+        let var = col.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n;
+        assert!((var - 1.0).abs() < 1e-6, "component {j}: variance {var}");
+    }
+    let bad = LearnSettings {
+        peak_threshold: 0.0,
+        ..LearnSettings::default()
+    };
+    assert!(learn(&d, &bad).is_err());
+}
+
+#[test]
+fn same_seed_same_map() {
+    let d = lab_dataset(200);
+    let a = learn(&d, &LearnSettings::default())
+        .expect("learns")
+        .map
+        .to_json();
+    let b = learn(&d, &LearnSettings::default())
+        .expect("learns")
+        .map
+        .to_json();
+    assert_eq!(a, b);
+}
+
+#[test]
+fn figures_render_for_simulated_and_pose_free_data() {
+    let d = lab_dataset(200);
+    let learned = learn(&d, &LearnSettings::default()).expect("learns");
+    let path = format!("{}/../worlds/lab.json", env!("CARGO_MANIFEST_DIR"));
+    let world = World::from_json(&std::fs::read_to_string(path).expect("lab")).expect("valid");
+    let figs = sonarmap_core::report::figures(&d, &learned.map, &learned.assignments, Some(&world))
+        .expect("renders");
+    for png in [&figs.fig5, &figs.fig6, &figs.fig7, &figs.fig8] {
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+        assert!(png.len() > 5_000, "a real picture, not an empty canvas");
+    }
+    // Without a world (or poses) Fig. 7 falls back to mean sonar rings.
+    let rings =
+        sonarmap_core::report::fig7(&d, &learned.assignments, None, &[0, 1]).expect("renders");
+    let ink = rings
+        .pixels()
+        .iter()
+        .filter(|p| p.red() < 200 || p.blue() < 200)
+        .count();
+    assert!(ink > 2_000, "ring plot has content ({ink} dark pixels)");
+}
