@@ -17,5 +17,6 @@
 //!   and returns values.
 
 pub mod geom;
+pub mod protocol;
 pub mod rng;
 pub mod robot;
