@@ -51,7 +51,7 @@ pub fn decode_line<M: WireMessage>(line: &str) -> Result<M, ProtocolError> {
                 Some(i) => Err(ProtocolError::BadFrame {
                     line_offset: 0,
                     column: u32::try_from(i + 1).unwrap_or(u32::MAX),
-                    expected: "one line: no '$' or line feed inside",
+                    expected: "one line: no dollar sign or line feed inside",
                     found: String::from_utf8_lossy(&content[i..i + 1]).into_owned(),
                 }),
                 None => parse_frame(content, 0),
@@ -64,7 +64,7 @@ pub fn decode_line<M: WireMessage>(line: &str) -> Result<M, ProtocolError> {
         _ => Err(ProtocolError::BadFrame {
             line_offset: 0,
             column: 0,
-            expected: "'$' at the start of the line",
+            expected: "a dollar sign at the start of the line",
             found: line.chars().take(1).collect(),
         }),
     }
@@ -90,14 +90,14 @@ pub(crate) fn parse_frame<M: WireMessage>(
     let Some(star) = content.iter().position(|&b| b == b'*') else {
         return Err(bad_frame(
             content.len(),
-            "'*' and two hex digits at the end of the line",
+            "an asterisk and two hex digits at the end of the line",
         ));
     };
     let (body, ck) = (&content[..star], &content[star + 1..]);
     if ck.len() != 2 || !ck.iter().all(u8::is_ascii_hexdigit) {
         return Err(bad_frame(
             star,
-            "'*' followed by exactly two hex digits and the line end",
+            "an asterisk followed by exactly two hex digits and the line end",
         ));
     }
     if body.len() > MAX_BODY_LEN {

@@ -11,7 +11,9 @@ pub enum ProtocolError {
     Overlong { line_offset: u64, max_bytes: u32 },
 
     /// A new `$` arrived before the line feed: the partial line was dropped.
-    #[error("line at byte {line_offset}: cut off by a new '$' after {received_bytes} bytes")]
+    #[error(
+        "line at byte {line_offset}: cut off by a new dollar sign after {received_bytes} bytes"
+    )]
     Interrupted {
         line_offset: u64,
         received_bytes: u32,

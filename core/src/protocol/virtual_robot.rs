@@ -10,7 +10,7 @@
 //! use sonarmap_core::robot::Pose;
 //!
 //! /// A robot in an empty world whose sonars never see anything.
-//! #[derive(Debug, Default)]
+//! #[derive(Debug)]
 //! struct Open { pose: Pose }
 //! impl RobotBody for Open {
 //!     fn layout(&self) -> BodyLayout {
@@ -27,7 +27,8 @@
 //!     fn pose(&self) -> Pose { self.pose }
 //! }
 //!
-//! let mut robot = VirtualRobot::new(Open::default(), VirtualRobotConfig::default());
+//! let body = Open { pose: Pose::new(0.0, 0.0, 0.0) };
+//! let mut robot = VirtualRobot::new(body, VirtualRobotConfig::default());
 //! robot.open(0);
 //! robot.receive(0, encode_command(&HostCommand::Step { seq: 1, distance_cm: 20.0 }).as_bytes());
 //! for t in (0..=1000).step_by(100) {

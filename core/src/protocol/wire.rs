@@ -11,7 +11,7 @@ pub(crate) struct DecSpec {
     pub min: f64,
     pub max: f64,
     pub expected: &'static str,
-    /// Angles that are wrapped into `[-180, 180]` when encoded instead of clamped.
+    /// Angles that are wrapped into `(-180, 180]` when encoded instead of clamped.
     pub wraps: bool,
 }
 
@@ -101,11 +101,11 @@ pub(crate) const Y_CM: DecSpec = DecSpec {
 pub(crate) const HEADING_DEG: DecSpec =
     angle("heading_deg", "a heading in degrees from -180 to 180");
 
-/// `x` wrapped into `[-180, 180)` (degrees).
+/// `x` wrapped into `(-180, 180]` (degrees).
 fn wrap_deg(x: f64) -> f64 {
-    let r = libm::fmod(x + 180.0, 360.0);
+    let r = libm::fmod(180.0 - x, 360.0);
     let r = if r < 0.0 { r + 360.0 } else { r };
-    r - 180.0
+    180.0 - r
 }
 
 /// Appends `x` in the canonical wire form of `spec`: clamped (or wrapped) into the field's range,
@@ -387,6 +387,9 @@ mod tests {
         assert_eq!(dec_str(f64::INFINITY, RANGE_CM), "1000");
         assert_eq!(dec_str(270.0, HEADING_DEG), "-90");
         assert_eq!(dec_str(-190.0, BEARING_DEG), "170");
+        assert_eq!(dec_str(-180.0, BEARING_DEG), "180");
+        assert_eq!(dec_str(540.0, BEARING_DEG), "180");
+        assert_eq!(dec_str(-30.0, BEARING_DEG), "-30");
         assert_eq!(dec_str(f64::NEG_INFINITY, HEADING_DEG), "-180");
     }
 
