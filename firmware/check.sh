@@ -1,15 +1,22 @@
 #!/usr/bin/env bash
 # Builds the reference firmware, runs it in simavr for a few seconds, and writes what the sketch
 # printed on UART0 (Serial), one protocol line per line, to a file; then prints that file.
+# Then plays the scripted host session firmware/sim/session.txt against the firmware (through
+# the small libsimavr harness firmware/sim/uart_session.c) and writes the firmware's answers to
+# session.txt beside it.
 #
 #   firmware/check.sh [OUT]        OUT defaults to firmware/sonarmap_robot/build-mega-atmega2560/uart0.txt
-#   SIMAVR_SECONDS=5               how long the simulation runs
+#   SIMAVR_SECONDS=5               how long the plain simavr run lasts (wall-clock)
 #
-# Then: SONARMAP_FIRMWARE_UART=OUT cargo test -p sonarmap-core --test protocol
-# checks that the first line is a valid HELLO for 12 sonars.
+# Then:
+#   SONARMAP_FIRMWARE_UART=OUT SONARMAP_FIRMWARE_SESSION=<dir of OUT>/session.txt \
+#     cargo test -p sonarmap-core --test protocol
+# checks that the first line is a valid HELLO for 12 sonars and that the firmware answers the
+# session as docs/protocol.md says.
 #
-# Installs missing Debian packages (arduino-mk gcc-avr avr-libc arduino-core-avr simavr) with
-# apt-get when run as root. Exit status: 0 when the first captured line starts with "$HELLO,".
+# Installs missing Debian packages (arduino-mk gcc-avr avr-libc arduino-core-avr simavr
+# libsimavr-dev gcc) with apt-get when run as root. Exit status: 0 when the first captured line
+# starts with "$HELLO," and the session ran.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -21,7 +28,7 @@ seconds="${SIMAVR_SECONDS:-5}"
 log() { printf 'check.sh: %s\n' "$*" >&2; }
 
 missing=()
-for pkg in arduino-mk gcc-avr avr-libc arduino-core-avr simavr; do
+for pkg in arduino-mk gcc-avr avr-libc arduino-core-avr simavr libsimavr-dev gcc; do
   if ! dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed"; then
     missing+=("$pkg")
   fi
@@ -68,3 +75,14 @@ if [[ "$first" != '$HELLO,'* ]]; then
   log "the first line is not a HELLO: '$first'"
   exit 1
 fi
+
+# The scripted session: simulated time, so it is the same on every machine.
+harness="$build/uart_session"
+gcc -O2 -Wall -Wextra -I/usr/include/simavr -o "$harness" "$here/sim/uart_session.c" -lsimavr
+session="$(dirname "$out")/session.txt"
+elf="${hex%.hex}.elf"
+t0=$SECONDS
+"$harness" "$elf" "$here/sim/session.txt" 6000 "$session" >"$build/uart_session.log" 2>&1 \
+  || { cat "$build/uart_session.log" >&2; log "session failed"; exit 1; }
+log "session (6 simulated s, $((SECONDS - t0)) s): $session ($(wc -l <"$session") lines)"
+tr -d '\r' <"$session"

@@ -4,8 +4,13 @@
 //! - random commands and messages round-trip through encoder and decoder across any chunking;
 //! - the decoder resynchronises after garbage, counts what it drops, bounds its memory, and
 //!   recovers every valid line from a seeded stream of noise mixed with lines;
+//! - the scripted host session `firmware/sim/session.txt` gets the answers the document asks for
+//!   from the virtual robot;
 //! - with `SONARMAP_FIRMWARE_UART=<file>` (the reference firmware's UART0 captured from simavr by
-//!   `firmware/check.sh`), the firmware's first line is a valid `HELLO` for a 12-sonar ring.
+//!   `firmware/check.sh`), the firmware's first line is a valid `HELLO` for a 12-sonar ring; with
+//!   `SONARMAP_FIRMWARE_SESSION=<file>` (the same script played against the firmware in simavr),
+//!   the firmware gives the same answers as the virtual robot. Relative paths are taken from the
+//!   workspace root.
 
 use proptest::prelude::*;
 use sonarmap_core::protocol::*;
@@ -590,11 +595,12 @@ fn seeded_noise_mixed_with_valid_lines_loses_no_line() {
 
 #[test]
 fn firmware_first_line_is_a_valid_hello() {
-    let Ok(path) = std::env::var("SONARMAP_FIRMWARE_UART") else {
+    let Some(path) = capture_path("SONARMAP_FIRMWARE_UART") else {
         eprintln!("SONARMAP_FIRMWARE_UART not set: checking the firmware source instead");
         firmware_source_speaks_this_protocol();
         return;
     };
+    let path = path.display().to_string();
     let capture = std::fs::read(&path).unwrap_or_else(|e| panic!("reading {path}: {e}"));
     assert!(
         !capture.is_empty(),
@@ -623,6 +629,19 @@ fn firmware_first_line_is_a_valid_hello() {
     assert!(bad.is_empty(), "bad lines in the capture: {bad:?}");
 }
 
+/// The file named by an environment variable; a relative path is taken from the workspace root
+/// (cargo runs tests in `core/`).
+fn capture_path(var: &str) -> Option<std::path::PathBuf> {
+    let path = std::path::PathBuf::from(std::env::var_os(var)?);
+    if path.is_absolute() {
+        return Some(path);
+    }
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap_or(std::path::Path::new("."));
+    Some(root.join(path))
+}
+
 /// Without a capture: the sketch announces the same limits and checksum as this crate.
 fn firmware_source_speaks_this_protocol() {
     const SKETCH: &str = include_str!("../../firmware/sonarmap_robot/sonarmap_robot.ino");
@@ -639,4 +658,166 @@ fn firmware_source_speaks_this_protocol() {
             "firmware misses {tag}"
         );
     }
+}
+
+// ---------------------------------------------------------------------------------------------
+// The scripted session of firmware/sim/session.txt, against the virtual robot and (with
+// `SONARMAP_FIRMWARE_SESSION=<capture>` from `firmware/check.sh`) against the firmware in simavr.
+
+const SESSION_SCRIPT: &str = include_str!("../../firmware/sim/session.txt");
+
+/// `(ms, line, meant_bad)` for each line of the session script; a line is meant to be bad when
+/// the comment right above it starts with `# bad`.
+fn session_script() -> Vec<(u64, &'static str, bool)> {
+    let mut out = Vec::new();
+    let mut bad = false;
+    for line in SESSION_SCRIPT.lines() {
+        if let Some(comment) = line.strip_prefix('#') {
+            bad = comment.trim_start().starts_with("bad");
+            continue;
+        }
+        let Some((ms, text)) = line.split_once(' ') else {
+            continue;
+        };
+        let ms = ms
+            .parse()
+            .unwrap_or_else(|_| panic!("session line without a time: {line}"));
+        out.push((ms, text, bad));
+        bad = false;
+    }
+    out
+}
+
+#[test]
+fn session_script_lines_are_what_they_claim() {
+    let script = session_script();
+    assert!(script.len() >= 15);
+    for (_, line, bad) in script {
+        let decoded = decode_line::<HostCommand>(line);
+        assert_eq!(decoded.is_err(), bad, "{line}: {decoded:?}");
+    }
+}
+
+/// What docs/protocol.md says a robot answers to the session script.
+fn check_session_answers(capture: &[u8], who: &str) {
+    let mut decoder = RobotDecoder::new();
+    let messages: Vec<RobotMessage> = decoder
+        .push(capture)
+        .into_iter()
+        .map(|r| r.unwrap_or_else(|e| panic!("{who} sent a bad line: {e}")))
+        .collect();
+    assert_eq!(decoder.buffered(), 0, "{who}: unterminated output");
+
+    // Every SONAR and DONE is followed by an ODOM.
+    for (i, m) in messages.iter().enumerate() {
+        if matches!(m, RobotMessage::Scan(_) | RobotMessage::Done(_)) {
+            assert!(
+                matches!(messages.get(i + 1), Some(RobotMessage::Odometry(_))),
+                "{who}: no ODOM after {m:?}"
+            );
+        }
+    }
+
+    // The answers in order (ODOM left out, repeated stream scans folded).
+    let mut answers: Vec<String> = Vec::new();
+    for m in messages
+        .iter()
+        .filter(|m| !matches!(m, RobotMessage::Odometry(_)))
+    {
+        let seq = m.seq().map_or("-".to_owned(), |s| s.to_string());
+        let key = match m {
+            RobotMessage::Done(d) => format!("DONE {seq} {}", d.end.code()),
+            RobotMessage::Error(e) => format!("ERR {seq} {}", e.code.code()),
+            _ => format!("{} {seq}", m.tag()),
+        };
+        if answers.last() != Some(&key) || key != "SONAR 7" {
+            answers.push(key);
+        }
+    }
+    let expected = [
+        "HELLO -",
+        "PONG 1",
+        "SONAR 2",
+        "DONE 3 C",
+        "DONE 6 W",
+        "OK 7",
+        "SONAR 7",
+        "OK 10",
+        "ERR - 1",
+        "ERR 12 4",
+        "ERR 13 5",
+        "DONE 14 S",
+        "OK 15",
+        "HELLO -",
+    ];
+    assert_eq!(answers, expected, "{who}");
+
+    let RobotMessage::Hello(hello) = &messages[0] else {
+        panic!("{who}: first line is not HELLO")
+    };
+    assert_eq!(hello.bearings_deg.len(), 12);
+    for m in &messages {
+        match m {
+            RobotMessage::Scan(s) => {
+                assert_eq!(s.ranges_cm.len(), 12, "{who}: {s:?}");
+                // Nothing echoes in either simulation: every reading is "no echo".
+                assert!(
+                    s.ranges_cm.iter().all(|&r| r == hello.max_range_cm),
+                    "{who}: {s:?}"
+                );
+            }
+            RobotMessage::Done(d) if d.seq == 3 => {
+                assert!((d.distance_cm - 20.0).abs() <= 0.5, "{who}: {d:?}");
+                assert!(d.angle_deg.abs() <= 0.5, "{who}: {d:?}");
+            }
+            RobotMessage::Done(d) if d.seq == 14 => assert!(d.angle_deg > 0.0, "{who}: {d:?}"),
+            _ => {}
+        }
+    }
+    let stream_scans = messages
+        .iter()
+        .filter(|m| matches!(m, RobotMessage::Scan(s) if s.seq == 7))
+        .count();
+    assert!(
+        (2..=3).contains(&stream_scans),
+        "{who}: {stream_scans} scans at 2 Hz for 1.2 s"
+    );
+    // The watchdog ended the drive (sent at 2200 ms) 1 s after that last line.
+    let watchdog_odom = messages
+        .iter()
+        .position(|m| matches!(m, RobotMessage::Done(d) if d.seq == 6))
+        .and_then(|i| messages.get(i + 1));
+    assert!(
+        matches!(watchdog_odom, Some(RobotMessage::Odometry(o)) if (3200..=3300).contains(&o.time_ms)),
+        "{who}: {watchdog_odom:?}"
+    );
+}
+
+#[test]
+fn virtual_robot_answers_the_scripted_session() {
+    let mut robot = VirtualRobot::new(Idle::default(), VirtualRobotConfig::default());
+    let script = session_script();
+    robot.open(0);
+    let mut next = 0;
+    let mut capture = Vec::new();
+    for t in 0..6000 {
+        while next < script.len() && script[next].0 == t {
+            robot.receive(t, format!("{}\n", script[next].1).as_bytes());
+            next += 1;
+        }
+        robot.tick(t);
+        capture.extend(robot.take_output());
+    }
+    check_session_answers(&capture, "the virtual robot");
+}
+
+#[test]
+fn firmware_answers_the_scripted_session() {
+    let Some(path) = capture_path("SONARMAP_FIRMWARE_SESSION") else {
+        eprintln!("SONARMAP_FIRMWARE_SESSION not set: run firmware/check.sh to capture one");
+        return;
+    };
+    let path = path.display().to_string();
+    let capture = std::fs::read(&path).unwrap_or_else(|e| panic!("reading {path}: {e}"));
+    check_session_answers(&capture, "the firmware");
 }
