@@ -5,8 +5,8 @@
 //! BODY ([`crc8`]) as two hex digits, and BODY is comma-separated fields starting with a tag:
 //!
 //! ```text
-//! host  -> robot: $STEP,12,20*5E
-//! robot -> host:  $DONE,12,19.6,0.4,C*2F
+//! host  -> robot: $STEP,12,20*9E
+//! robot -> host:  $DONE,12,19.6,0.4,C*E0
 //! ```
 //!
 //! - [`HostCommand`] and [`RobotMessage`] are the two directions' messages;
