@@ -6,7 +6,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde_json::{json, Value};
 use sonarmap_core::dataset::Dataset;
-use sonarmap_core::learn::evaluate::region_purities;
+use sonarmap_core::learn::evaluate::{majority_action_accuracy, region_purities};
 use sonarmap_core::learn::{
     learn, ComponentSelection, IsodataParams, LearnSettings, Map, Normalize,
 };
@@ -126,6 +126,12 @@ pub struct LearnArgs {
     /// Output map (JSON).
     #[arg(long)]
     pub out: PathBuf,
+    /// Learn on the first (1 - F) of the sequences (in file order) and report, on the last F,
+    /// how often a state's majority training action predicts the action taken
+    /// (`heldout_accuracy`) against always predicting the overall majority action
+    /// (`heldout_baseline`).
+    #[arg(long)]
+    pub holdout_fraction: Option<f64>,
     #[command(flatten)]
     pub learn: LearnOpts,
 }
@@ -170,10 +176,29 @@ fn summary(map: &Map, dataset: &Dataset, assignments: &[u32]) -> Value {
 
 pub fn learn_cmd(a: LearnArgs) -> Result<String> {
     let settings = a.learn.settings()?;
-    let dataset = load_dataset(&a.data)?;
+    if let Some(f) = a.holdout_fraction {
+        if !(f > 0.0 && f < 1.0) {
+            bail!("--holdout-fraction: expected a number in (0, 1), found {f}");
+        }
+    }
+    let full = load_dataset(&a.data)?;
+    let (dataset, test) = match a.holdout_fraction {
+        Some(f) => {
+            let cut = ((1.0 - f) * full.len() as f64).round() as usize;
+            (full.filter(|i, _| i < cut), Some(full.filter(|i, _| i >= cut)))
+        }
+        None => (full, None),
+    };
     let learned = learn(&dataset, &settings).context("learn")?;
     write_atomic(&a.out, learned.map.to_json().as_bytes())?;
-    Ok(summary(&learned.map, &dataset, &learned.assignments).to_string())
+    let mut s = summary(&learned.map, &dataset, &learned.assignments);
+    if let (Some(test), Some(obj)) = (test, s.as_object_mut()) {
+        let acc = majority_action_accuracy(&learned.map, &dataset, &learned.assignments, &test)?;
+        obj.insert("heldout_sequences".into(), json!(acc.test));
+        obj.insert("heldout_accuracy".into(), json!(acc.accuracy));
+        obj.insert("heldout_baseline".into(), json!(acc.baseline));
+    }
+    Ok(s.to_string())
 }
 
 /// Write the four figures and summary.json into `dir`.

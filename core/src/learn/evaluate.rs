@@ -70,3 +70,55 @@ mod tests {
         assert_eq!(heading_bin(180f64.to_radians()), 6);
     }
 }
+
+/// Held-out accuracy of predicting a sequence's action by the majority action of its state.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ActionAccuracy {
+    /// Fraction of held-out sequences whose action equals their state's majority training action.
+    pub accuracy: f64,
+    /// The same for always predicting the overall majority training action.
+    pub baseline: f64,
+    pub train: u32,
+    pub test: u32,
+}
+
+/// Train on `train` (with its state assignments), test on `test` classified by `map`.
+pub fn majority_action_accuracy(
+    map: &crate::learn::Map,
+    train: &Dataset,
+    train_assignments: &[u32],
+    test: &Dataset,
+) -> Result<ActionAccuracy, crate::learn::MapError> {
+    let mut per_state: BTreeMap<u32, BTreeMap<u32, u32>> = BTreeMap::new();
+    let mut overall: BTreeMap<u32, u32> = BTreeMap::new();
+    for (m, &s) in train.meta().iter().zip(train_assignments) {
+        *per_state.entry(s).or_default().entry(m.action).or_default() += 1;
+        *overall.entry(m.action).or_default() += 1;
+    }
+    // the most frequent action; ties go to the smaller id (BTreeMap order, strict >)
+    let majority = |counts: &BTreeMap<u32, u32>| {
+        let mut best: Option<(u32, u32)> = None;
+        for (&a, &c) in counts {
+            if best.is_none_or(|(_, bc)| c > bc) {
+                best = Some((a, c));
+            }
+        }
+        best.map(|b| b.0)
+    };
+    let fallback = majority(&overall);
+    let (mut hit, mut base) = (0u32, 0u32);
+    for i in 0..test.len() {
+        let s = map.classify(test.sequence(i))?;
+        let predicted = per_state.get(&s).and_then(majority).or(fallback);
+        let truth = test.meta()[i].action;
+        hit += u32::from(predicted == Some(truth));
+        base += u32::from(fallback == Some(truth));
+    }
+    let n = test.len().max(1) as f64;
+    Ok(ActionAccuracy {
+        accuracy: f64::from(hit) / n,
+        baseline: f64::from(base) / n,
+        train: train.len() as u32,
+        test: test.len() as u32,
+    })
+}
