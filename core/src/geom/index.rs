@@ -31,7 +31,9 @@ use std::fmt;
 
 use glam::DVec2;
 
-use super::segment::{distance_ad, ray_t, sweep_disc_segment, RayHit, Segment, END_SLACK};
+use super::segment::{
+    distance_ad, ray_data, ray_t, sweep_disc_segment, RayHit, Segment, END_SLACK,
+};
 
 /// A segment as start point and direction (`b - a`); NaN for non-finite input segments, which
 /// makes every test on it fail.
@@ -41,6 +43,24 @@ struct SegData {
     d: DVec2,
 }
 
+/// One entry of a cell: the segment's ray-test data inline (no indirection in the hot loop; see
+/// [`ray_data`]) and its index.
+#[derive(Debug, Clone, Copy)]
+struct CellItem {
+    a: DVec2,
+    d: DVec2,
+}
+
+/// `a < b ? a : b` (one `minsd`; no NaN handling needed where it is used).
+#[inline(always)]
+fn fmin(a: f64, b: f64) -> f64 {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
 /// Hard cap on the number of grid cells (16 MiB of cell offsets).
 const MAX_CELLS: usize = 1 << 22;
 
@@ -48,7 +68,12 @@ const MAX_CELLS: usize = 1 << 22;
 #[derive(Clone)]
 pub struct SegmentIndex {
     segments: Vec<Segment>,
+    /// Exact `(a, b - a)` per segment (distances and sweeps).
     data: Vec<SegData>,
+    /// Per segment, the form the ray test uses ([`ray_data`]: ends pushed out by the slack).
+    ray: Vec<SegData>,
+    /// [`Segment::unit_normal`] of every segment.
+    normals: Vec<DVec2>,
     bounds_min: DVec2,
     bounds_max: DVec2,
     /// Lower corner of the grid.
@@ -59,8 +84,12 @@ pub struct SegmentIndex {
     inv_cell: f64,
     nx: usize,
     ny: usize,
+    /// `(nx, ny)` as floats.
+    n_f: DVec2,
     cell_start: Vec<u32>,
-    cell_items: Vec<u32>,
+    cell_items: Vec<CellItem>,
+    /// The segment index of each entry of `cell_items` (apart, so an entry is 32 bytes).
+    cell_ids: Vec<u32>,
 }
 
 impl fmt::Debug for SegmentIndex {
@@ -222,17 +251,34 @@ impl SegmentIndex {
             cell_start[c + 1] += cell_start[c];
         }
         let mut fill: Vec<u32> = cell_start[..shape.cells()].to_vec();
-        let mut cell_items = vec![0u32; cell_start[shape.cells()] as usize];
+        let blank = CellItem {
+            a: DVec2::ZERO,
+            d: DVec2::ZERO,
+        };
+        let ray: Vec<SegData> = data
+            .iter()
+            .map(|s| {
+                let (a, d) = ray_data(s.a, s.d);
+                SegData { a, d }
+            })
+            .collect();
+        let mut cell_items = vec![blank; cell_start[shape.cells()] as usize];
+        let mut cell_ids = vec![0u32; cell_items.len()];
         for &i in &finite {
+            let r = ray[i];
             shape.for_each_cell(data[i].a, data[i].d, |c| {
-                cell_items[fill[c] as usize] = i as u32;
+                cell_items[fill[c] as usize] = CellItem { a: r.a, d: r.d };
+                cell_ids[fill[c] as usize] = i as u32;
                 fill[c] += 1;
             });
         }
 
+        let normals = segments.iter().map(Segment::unit_normal).collect();
         Self {
             segments,
             data,
+            ray,
+            normals,
             bounds_min: bmin,
             bounds_max: bmax,
             lo: shape.lo,
@@ -241,8 +287,10 @@ impl SegmentIndex {
             inv_cell: 1.0 / shape.cell,
             nx: shape.nx,
             ny: shape.ny,
+            n_f: DVec2::new(shape.nx as f64, shape.ny as f64),
             cell_start,
             cell_items,
+            cell_ids,
         }
     }
 
@@ -271,14 +319,15 @@ impl SegmentIndex {
         (self.cell_cm, self.nx, self.ny)
     }
 
-    fn cell_items(&self, cx: usize, cy: usize) -> &[u32] {
+    /// The segment indices listed in cell `(cx, cy)`.
+    fn cell_ids(&self, cx: usize, cy: usize) -> &[u32] {
         let c = cy * self.nx + cx;
         let (s, e) = (self.cell_start[c] as usize, self.cell_start[c + 1] as usize);
-        &self.cell_items[s..e]
+        &self.cell_ids[s..e]
     }
 
     fn hit(&self, origin: DVec2, dir: DVec2, t: f64, id: u32) -> RayHit {
-        RayHit::new(origin, dir, t, &self.segments[id as usize], id)
+        RayHit::new(origin, dir, t, self.normals[id as usize], id)
     }
 
     /// The nearest hit of the ray `origin + t * dir_unit`, `0 <= t <= max_dist_cm`, found by
@@ -286,16 +335,33 @@ impl SegmentIndex {
     /// hit so far lies within the current cell. Identical to [`SegmentIndex::cast_brute`]
     /// (distance and segment; ties go to the lower segment index).
     pub fn cast(&self, origin: DVec2, dir_unit: DVec2, max_dist_cm: f64) -> Option<RayHit> {
+        // The origin in cell units. The common case, a valid ray starting inside the grid, goes
+        // straight to the walk; everything else (outside, NaN, bad limits) takes the slow path.
+        let g = (origin - self.lo) * self.inv_cell;
+        let inside = (g.x >= 0.0) & (g.y >= 0.0) & (g.x < self.n_f.x) & (g.y < self.n_f.y);
+        if inside & (max_dist_cm >= 0.0) & dir_unit.is_finite() {
+            self.walk(origin, dir_unit, g, 0.0, max_dist_cm, max_dist_cm)
+        } else {
+            self.cast_from_outside(origin, dir_unit, max_dist_cm)
+        }
+    }
+
+    /// [`SegmentIndex::cast`] for rays starting outside the grid (and invalid input): clip the
+    /// ray to the grid box, then walk from where it enters.
+    #[inline(never)]
+    fn cast_from_outside(
+        &self,
+        origin: DVec2,
+        dir_unit: DVec2,
+        max_dist_cm: f64,
+    ) -> Option<RayHit> {
         if (max_dist_cm.is_nan() || max_dist_cm < 0.0)
             || !origin.is_finite()
             || !dir_unit.is_finite()
+            || self.cell_items.is_empty()
         {
             return None;
         }
-        if self.cell_items.is_empty() {
-            return None;
-        }
-        // Clip the ray to the grid box.
         let (mut t0, mut t1) = (0.0f64, max_dist_cm);
         for k in 0..2 {
             let (o, d, lo, hi) = (origin[k], dir_unit[k], self.lo[k], self.hi[k]);
@@ -312,86 +378,94 @@ impl SegmentIndex {
         if t0 > t1 {
             return None;
         }
-        let p = origin + dir_unit * t0;
-        let last_x = (self.nx - 1) as f64;
-        let last_y = (self.ny - 1) as f64;
-        let mut cx = ((p.x - self.lo.x) * self.inv_cell)
-            .floor()
-            .clamp(0.0, last_x) as usize;
-        let mut cy = ((p.y - self.lo.y) * self.inv_cell)
-            .floor()
-            .clamp(0.0, last_y) as usize;
+        // The entry point in cell units (on the grid's edge up to rounding; `walk` clamps).
+        let g = (origin + dir_unit * t0 - self.lo) * self.inv_cell;
+        self.walk(origin, dir_unit, g, t0, t1, max_dist_cm)
+    }
 
-        // Distance along the ray to the next column / row boundary, computed afresh from the
-        // boundary coordinate at every step (no accumulated rounding).
+    /// The grid walk (Amanatides-Woo) for the ray `origin + t dir`, entering the grid at
+    /// distance `t0` at `g` (cell units, inside the grid), up to `t1` (`<= max_dist_cm`).
+    #[inline(always)]
+    fn walk(
+        &self,
+        origin: DVec2,
+        dir: DVec2,
+        g: DVec2,
+        t0: f64,
+        t1: f64,
+        max_dist_cm: f64,
+    ) -> Option<RayHit> {
+        // Per axis: the distance along the ray to the next cell boundary (`tx`, `ty`), its
+        // increment per cell, the flat-index step and the steps left before leaving the grid.
+        // A zero direction component never steps (infinite distance).
+        // (`as` saturates: negative to 0; `frac` may then be slightly below 0 or, on the top
+        // edge, up to 1, which only moves the first boundary by rounding.)
+        let (nx, ny) = (self.nx, self.ny);
+        let cx = (g.x as u32 as usize).min(nx - 1);
+        let cy = (g.y as u32 as usize).min(ny - 1);
         let h = self.cell_cm;
-        let (inv_dx, inv_dy) = (1.0 / dir_unit.x, 1.0 / dir_unit.y);
-        let next_x = |cx: usize| -> f64 {
-            if dir_unit.x > 0.0 {
-                (self.lo.x + (cx + 1) as f64 * h - origin.x) * inv_dx
-            } else if dir_unit.x < 0.0 {
-                (self.lo.x + cx as f64 * h - origin.x) * inv_dx
-            } else {
-                f64::INFINITY
-            }
+        let (fx, fy) = (g.x - cx as f64, g.y - cy as f64);
+        let (dtx, dty) = (h / dir.x.abs(), h / dir.y.abs());
+        let (mut tx, sx, mut lx) = if dir.x > 0.0 {
+            (t0 + (1.0 - fx) * dtx, 1usize, nx - 1 - cx)
+        } else if dir.x < 0.0 {
+            (t0 + fx * dtx, 1usize.wrapping_neg(), cx)
+        } else {
+            (f64::INFINITY, 0, 0)
         };
-        let next_y = |cy: usize| -> f64 {
-            if dir_unit.y > 0.0 {
-                (self.lo.y + (cy + 1) as f64 * h - origin.y) * inv_dy
-            } else if dir_unit.y < 0.0 {
-                (self.lo.y + cy as f64 * h - origin.y) * inv_dy
-            } else {
-                f64::INFINITY
-            }
+        let (mut ty, sy, mut ly) = if dir.y > 0.0 {
+            (t0 + (1.0 - fy) * dty, nx, ny - 1 - cy)
+        } else if dir.y < 0.0 {
+            (t0 + fy * dty, nx.wrapping_neg(), cy)
+        } else {
+            (f64::INFINITY, 0, 0)
         };
-        let mut tx = next_x(cx);
-        let mut ty = next_y(cy);
 
-        let mut best_t = f64::INFINITY;
+        let mut cell = cy * nx + cx;
+        // Hits beyond `max_dist_cm` are refused by starting from it (an id of u32::MAX means
+        // none yet; a hit at exactly `max_dist_cm` is accepted through the tie rule; a miss is
+        // +inf, never below `f64::MAX`).
+        let mut best_t = fmin(max_dist_cm, f64::MAX);
         let mut best_id = u32::MAX;
+        // Stop once the next boundary is beyond the best hit or the end of the ray.
+        let mut stop = t1;
+        let starts = &self.cell_start[..];
+        let items = &self.cell_items[..];
+        let ids = &self.cell_ids[..];
         loop {
-            for &id in self.cell_items(cx, cy) {
-                let s = &self.data[id as usize];
-                if let Some(t) = ray_t(origin, dir_unit, s.a, s.d) {
-                    if t <= max_dist_cm && (t < best_t || (t == best_t && id < best_id)) {
+            let (s, e) = (starts[cell] as usize, starts[cell + 1] as usize);
+            for (j, it) in items[s..e].iter().enumerate() {
+                let t = ray_t(origin, dir, it.a, it.d);
+                if t <= best_t {
+                    let id = ids[s + j];
+                    if t < best_t || id < best_id {
                         best_t = t;
                         best_id = id;
+                        stop = fmin(t, stop);
                     }
                 }
-            }
-            let exit = tx.min(ty);
-            if best_t <= exit || exit >= t1 {
-                break;
             }
             if tx < ty {
-                if dir_unit.x > 0.0 {
-                    if cx + 1 >= self.nx {
-                        break;
-                    }
-                    cx += 1;
-                } else {
-                    if cx == 0 {
-                        break;
-                    }
-                    cx -= 1;
+                if (tx >= stop) | (lx == 0) {
+                    break;
                 }
-                tx = next_x(cx);
+                tx += dtx;
+                lx -= 1;
+                cell = cell.wrapping_add(sx);
             } else {
-                if dir_unit.y > 0.0 {
-                    if cy + 1 >= self.ny {
-                        break;
-                    }
-                    cy += 1;
-                } else {
-                    if cy == 0 {
-                        break;
-                    }
-                    cy -= 1;
+                if (ty >= stop) | (ly == 0) {
+                    break;
                 }
-                ty = next_y(cy);
+                ty += dty;
+                ly -= 1;
+                cell = cell.wrapping_add(sy);
             }
         }
-        (best_id != u32::MAX).then(|| self.hit(origin, dir_unit, best_t, best_id))
+        if best_id == u32::MAX {
+            None
+        } else {
+            Some(self.hit(origin, dir, best_t, best_id))
+        }
     }
 
     /// The reference for [`SegmentIndex::cast`]: every segment tested in index order.
@@ -402,14 +476,13 @@ impl SegmentIndex {
         {
             return None;
         }
-        let mut best_t = f64::INFINITY;
+        let mut best_t = fmin(max_dist_cm, f64::MAX);
         let mut best_id = u32::MAX;
-        for (id, s) in self.data.iter().enumerate() {
-            if let Some(t) = ray_t(origin, dir_unit, s.a, s.d) {
-                if t <= max_dist_cm && t < best_t {
-                    best_t = t;
-                    best_id = id as u32;
-                }
+        for (id, s) in self.ray.iter().enumerate() {
+            let t = ray_t(origin, dir_unit, s.a, s.d);
+            if t < best_t || (t == best_t && best_id == u32::MAX) {
+                best_t = t;
+                best_id = id as u32;
             }
         }
         (best_id != u32::MAX).then(|| self.hit(origin, dir_unit, best_t, best_id))
@@ -417,12 +490,10 @@ impl SegmentIndex {
 
     /// The clamped cell containing `p` (which may lie outside the grid).
     fn cell_of(&self, p: DVec2) -> (usize, usize) {
-        let cx = ((p.x - self.lo.x) * self.inv_cell)
-            .floor()
-            .clamp(0.0, (self.nx - 1) as f64) as usize;
-        let cy = ((p.y - self.lo.y) * self.inv_cell)
-            .floor()
-            .clamp(0.0, (self.ny - 1) as f64) as usize;
+        // `as usize` saturates (negative and NaN to 0), so this is a clamped floor (and avoids a
+        // call to `floor`, which is not an instruction on baseline x86-64).
+        let cx = (((p.x - self.lo.x) * self.inv_cell) as usize).min(self.nx - 1);
+        let cy = (((p.y - self.lo.y) * self.inv_cell) as usize).min(self.ny - 1);
         (cx, cy)
     }
 
@@ -443,7 +514,7 @@ impl SegmentIndex {
             if x < 0 || y < 0 || x >= nx || y >= ny {
                 return;
             }
-            for &id in self.cell_items(x as usize, y as usize) {
+            for &id in self.cell_ids(x as usize, y as usize) {
                 let s = &self.data[id as usize];
                 let d = distance_ad(s.a, s.d, p);
                 if d < *best {
@@ -524,7 +595,7 @@ impl SegmentIndex {
         let mut best = dist_cm;
         for cy in y0..=y1 {
             for cx in x0..=x1 {
-                for &id in self.cell_items(cx, cy) {
+                for &id in self.cell_ids(cx, cy) {
                     let s = &self.data[id as usize];
                     if let Some(t) = sweep_disc_segment(from, dir_unit, radius, s.a, s.d) {
                         if t < best {

@@ -86,9 +86,16 @@ pub struct RayHit {
 }
 
 impl RayHit {
-    /// The hit for segment `seg` (index `segment`) at distance `t` along `origin + t * dir_unit`.
-    pub(crate) fn new(origin: DVec2, dir_unit: DVec2, t: f64, seg: &Segment, segment: u32) -> Self {
-        let mut normal = seg.unit_normal();
+    /// The hit at distance `t` along `origin + t * dir_unit` on segment number `segment`, whose
+    /// [`Segment::unit_normal`] is `unit_normal`.
+    pub(crate) fn new(
+        origin: DVec2,
+        dir_unit: DVec2,
+        t: f64,
+        unit_normal: DVec2,
+        segment: u32,
+    ) -> Self {
+        let mut normal = unit_normal;
         if normal == DVec2::ZERO {
             normal = -dir_unit;
         } else if normal.dot(dir_unit) > 0.0 {
@@ -119,47 +126,58 @@ impl RayHit {
 ///   only if it lies on the ray.
 /// - Non-finite input gives `None`.
 pub fn ray_segment(origin: DVec2, dir_unit: DVec2, seg: &Segment) -> Option<f64> {
-    ray_t(origin, dir_unit, seg.a, seg.b - seg.a)
+    let (a, d) = ray_data(seg.a, seg.b - seg.a);
+    let t = ray_t(origin, dir_unit, a, d);
+    (t < f64::INFINITY).then_some(t)
 }
 
-/// The kernel of [`ray_segment`] on a segment given as start `a` and direction `d = b - a`;
-/// every cast in the crate goes through this one function, so the grid and the brute-force
-/// reference compute bit-identical distances.
+/// The segment `a + s d` as the ray test sees it: both ends pushed out by [`END_SLACK`] of its
+/// length, so the test itself checks `0 <= u <= 1`.
+#[inline]
+pub(crate) fn ray_data(a: DVec2, d: DVec2) -> (DVec2, DVec2) {
+    (a - d * END_SLACK, d * (1.0 + 2.0 * END_SLACK))
+}
+
+/// The kernel of [`ray_segment`] on a segment given as start `a` and direction `d` (already
+/// through [`ray_data`]): the distance to the hit, or `+inf` for a miss. Every cast in the crate
+/// goes through this one function, so the grid and the brute-force reference compute
+/// bit-identical distances.
 #[inline(always)]
-pub(crate) fn ray_t(origin: DVec2, dir: DVec2, a: DVec2, d: DVec2) -> Option<f64> {
-    let ao = a - origin;
-    let denom = dir.perp_dot(d);
-    let t_num = ao.perp_dot(d);
-    let u_num = ao.perp_dot(dir);
-    if denom != 0.0 {
-        let inv = 1.0 / denom;
-        let t = t_num * inv;
-        let u = u_num * inv;
-        // Written as positive conditions so NaN fails them.
-        if t >= 0.0 && (-END_SLACK..=1.0 + END_SLACK).contains(&u) {
-            Some(t)
-        } else {
-            None
-        }
-    } else {
-        ray_t_parallel(dir, ao, d, u_num)
+pub(crate) fn ray_t(origin: DVec2, dir: DVec2, a: DVec2, d: DVec2) -> f64 {
+    let (ax, ay) = (a.x - origin.x, a.y - origin.y);
+    let denom = dir.x * d.y - dir.y * d.x;
+    let t_num = ax * d.y - ay * d.x;
+    let u_num = ax * dir.y - ay * dir.x;
+    // t = t_num / denom and u = u_num / denom; the range tests are done on the numerators after
+    // normalising the sign (exact), so a miss costs no division and no branch on the (random)
+    // sign, and the parallel case shares the one branch. NaN fails every test.
+    let sign = 1.0f64.copysign(denom);
+    let (tn, un, den) = (t_num * sign, u_num * sign, denom * sign);
+    let inside = (tn >= 0.0) & (un >= 0.0) & (un <= den);
+    let parallel = den == 0.0;
+    if !(inside | parallel) {
+        return f64::INFINITY;
     }
+    if parallel {
+        return ray_t_parallel(dir, DVec2::new(ax, ay), d, u_num);
+    }
+    tn / den
 }
 
-#[cold]
-#[inline(never)]
-fn ray_t_parallel(dir: DVec2, ao: DVec2, d: DVec2, u_num: f64) -> Option<f64> {
+/// The parallel case of [`ray_t`] (inlined: a call would make the hot loop spill registers).
+#[inline(always)]
+fn ray_t_parallel(dir: DVec2, ao: DVec2, d: DVec2, u_num: f64) -> f64 {
     // `u_num` is the signed distance of `a` from the ray's line (dir is a unit vector).
-    if u_num.abs() > COLLINEAR_TOLERANCE_CM || !u_num.is_finite() {
-        return None;
+    if u_num.is_nan() || u_num.abs() > COLLINEAR_TOLERANCE_CM {
+        return f64::INFINITY;
     }
     let t0 = ao.dot(dir);
     let t1 = (ao + d).dot(dir);
     let (lo, hi) = if t0 <= t1 { (t0, t1) } else { (t1, t0) };
     if hi >= 0.0 {
-        Some(lo.max(0.0))
+        lo.max(0.0)
     } else {
-        None
+        f64::INFINITY
     }
 }
 
@@ -272,12 +290,15 @@ mod tests {
 
     #[test]
     fn parallel_and_collinear_rays() {
+        // Collinear hits are at the segment's near end, which the ray test sees pushed out by
+        // END_SLACK of the length (1e-8 cm here).
+        let near = |t: Option<f64>, want: f64| t.is_some_and(|t| (t - want).abs() < 1e-7);
         let s = Segment::from_coords(10.0, 0.0, 20.0, 0.0);
         assert_eq!(ray_segment(v(0.0, 1.0), v(1.0, 0.0), &s), None);
-        assert_eq!(ray_segment(v(0.0, 0.0), v(1.0, 0.0), &s), Some(10.0));
+        assert!(near(ray_segment(v(0.0, 0.0), v(1.0, 0.0), &s), 10.0));
         assert_eq!(ray_segment(v(15.0, 0.0), v(1.0, 0.0), &s), Some(0.0));
         assert_eq!(ray_segment(v(25.0, 0.0), v(1.0, 0.0), &s), None);
-        assert_eq!(ray_segment(v(25.0, 0.0), v(-1.0, 0.0), &s), Some(5.0));
+        assert!(near(ray_segment(v(25.0, 0.0), v(-1.0, 0.0), &s), 5.0));
         let p = Segment::from_coords(5.0, 0.0, 5.0, 0.0);
         assert_eq!(ray_segment(v(0.0, 0.0), v(1.0, 0.0), &p), Some(5.0));
         assert_eq!(ray_segment(v(0.0, 0.1), v(1.0, 0.0), &p), None);
@@ -289,12 +310,12 @@ mod tests {
     fn hit_normal_faces_the_origin() {
         let s = Segment::from_coords(10.0, -5.0, 10.0, 5.0);
         let dir = v(1.0, 0.0);
-        let h = RayHit::new(v(0.0, 0.0), dir, 10.0, &s, 0);
+        let h = RayHit::new(v(0.0, 0.0), dir, 10.0, s.unit_normal(), 0);
         assert_eq!(h.normal, v(-1.0, 0.0));
         assert_eq!(h.cos_incidence(dir), 1.0);
         let r = Segment::from_coords(10.0, 5.0, 10.0, -5.0);
         assert_eq!(
-            RayHit::new(v(0.0, 0.0), dir, 10.0, &r, 0).normal,
+            RayHit::new(v(0.0, 0.0), dir, 10.0, r.unit_normal(), 0).normal,
             v(-1.0, 0.0)
         );
     }
