@@ -8,8 +8,12 @@
 //! dispatched through `pulp` (re-exported by faer): on x86-64 with AVX2 they run in a copy compiled
 //! with AVX2 enabled (4 lanes instead of SSE2's 2), elsewhere in the portable copy. The numbers are
 //! the same either way; only the speed differs.
+//!
+//! Each dispatched loop is a small struct implementing `WithSimd` with an `#[inline(always)]`
+//! body, and everything it calls is `#[inline(always)]` too: a closure would be compiled as a
+//! separate function without the wider instructions.
 
-use faer::traits::pulp::Arch;
+use faer::traits::pulp::{Arch, Simd, WithSimd};
 
 /// Rows gathered before their cross-products are added in (one L1-sized block: 64 × 48 × 8 bytes).
 pub(crate) const CHUNK_ROWS: usize = 64;
@@ -67,7 +71,11 @@ impl CrossSums {
     /// Appends `rows` (whole rows of `dims` values) shifted by `shift`. Returns `false` when some
     /// shifted value is not finite; the sums then hold garbage and the caller must restore a copy.
     pub(crate) fn ingest(&mut self, rows: &[f64], shift: &[f64]) -> bool {
-        Arch::new().dispatch(|| self.ingest_impl(rows, shift))
+        Arch::new().dispatch(IngestOp {
+            sums: self,
+            rows,
+            shift,
+        })
     }
 
     #[inline(always)]
@@ -98,7 +106,16 @@ impl CrossSums {
     /// Adds the pending rows into the totals now (used before merging).
     pub(crate) fn flush(&mut self) {
         if self.pending_rows > 0 {
-            Arch::new().dispatch(|| self.flush_pending());
+            let rows = self.pending_rows;
+            Arch::new().dispatch(AddChunkOp {
+                chunk: &self.pending[..rows * self.padded],
+                dims: self.dims,
+                padded: self.padded,
+                chunk_sum: &mut self.chunk_sum,
+                sum: &mut self.sum,
+                cross: &mut self.cross,
+            });
+            self.pending_rows = 0;
         }
     }
 
@@ -123,15 +140,13 @@ impl CrossSums {
         if self.pending_rows > 0 {
             let mut chunk_sum = vec![0.0; self.dims];
             let rows = self.pending_rows;
-            Arch::new().dispatch(|| {
-                add_chunk(
-                    &self.pending[..rows * self.padded],
-                    self.dims,
-                    self.padded,
-                    &mut chunk_sum,
-                    &mut sum,
-                    &mut cross,
-                )
+            Arch::new().dispatch(AddChunkOp {
+                chunk: &self.pending[..rows * self.padded],
+                dims: self.dims,
+                padded: self.padded,
+                chunk_sum: &mut chunk_sum,
+                sum: &mut sum,
+                cross: &mut cross,
             });
         }
         (sum, cross)
@@ -141,6 +156,46 @@ impl CrossSums {
     pub(crate) fn set_totals(&mut self, sum: Vec<f64>, cross: Vec<f64>) {
         self.sum = sum;
         self.cross = cross;
+    }
+}
+
+struct IngestOp<'a> {
+    sums: &'a mut CrossSums,
+    rows: &'a [f64],
+    shift: &'a [f64],
+}
+
+impl WithSimd for IngestOp<'_> {
+    type Output = bool;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) -> bool {
+        self.sums.ingest_impl(self.rows, self.shift)
+    }
+}
+
+struct AddChunkOp<'a> {
+    chunk: &'a [f64],
+    dims: usize,
+    padded: usize,
+    chunk_sum: &'a mut [f64],
+    sum: &'a mut [f64],
+    cross: &'a mut [f64],
+}
+
+impl WithSimd for AddChunkOp<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) {
+        add_chunk(
+            self.chunk,
+            self.dims,
+            self.padded,
+            self.chunk_sum,
+            self.sum,
+            self.cross,
+        );
     }
 }
 
@@ -254,7 +309,22 @@ pub(crate) struct AssignTotals {
 /// least one centre; `data` holds whole points of `table.dims` values and the output slices have
 /// matching lengths (checked by the callers).
 pub(crate) fn assign(data: &[f64], table: &CentreTable, out: AssignOutput<'_>) -> AssignTotals {
-    Arch::new().dispatch(|| assign_impl(data, table, out))
+    Arch::new().dispatch(AssignOp { data, table, out })
+}
+
+struct AssignOp<'a> {
+    data: &'a [f64],
+    table: &'a CentreTable,
+    out: AssignOutput<'a>,
+}
+
+impl WithSimd for AssignOp<'_> {
+    type Output = AssignTotals;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) -> AssignTotals {
+        assign_impl(self.data, self.table, self.out)
+    }
 }
 
 #[inline(always)]
@@ -311,7 +381,8 @@ fn assign_impl(data: &[f64], table: &CentreTable, out: AssignOutput<'_>) -> Assi
     AssignTotals { sse, changed }
 }
 
-/// Squared distances from `x` to centres `start..start + B`, written to `out[start..start + B]`.
+/// Squared distances from `x` to centres `start..start + B`, written to `out[start..start + B]`;
+/// dimensions are added in order.
 #[inline(always)]
 fn block_distances<const B: usize>(
     x: &[f64],
@@ -335,14 +406,21 @@ fn block_distances<const B: usize>(
 /// multiple of [`CENTRE_LANES`]).
 #[inline(always)]
 fn lane_argmin(dist: &[f64]) -> (u32, f64) {
+    // Indices as 64-bit lanes, the width of the compare mask, so selecting costs one blend.
     let mut best = [f64::INFINITY; CENTRE_LANES];
-    let mut index = [0u32; CENTRE_LANES];
-    for (block, chunk) in dist.chunks_exact(CENTRE_LANES).enumerate() {
-        let base = (block * CENTRE_LANES) as u32;
-        for (lane, ((b, ix), &v)) in best.iter_mut().zip(index.iter_mut()).zip(chunk).enumerate() {
+    let mut index = [0u64; CENTRE_LANES];
+    let mut base = [0u64; CENTRE_LANES];
+    for (lane, b) in base.iter_mut().enumerate() {
+        *b = lane as u64;
+    }
+    for chunk in dist.chunks_exact(CENTRE_LANES) {
+        for (((b, ix), &v), &here) in best.iter_mut().zip(index.iter_mut()).zip(chunk).zip(&base) {
             let better = v < *b;
             *b = if better { v } else { *b };
-            *ix = if better { base + lane as u32 } else { *ix };
+            *ix = if better { here } else { *ix };
+        }
+        for b in &mut base {
+            *b += CENTRE_LANES as u64;
         }
     }
     let mut best_index = index[0];
@@ -353,7 +431,7 @@ fn lane_argmin(dist: &[f64]) -> (u32, f64) {
             best_index = ix;
         }
     }
-    (best_index, best_value)
+    (u32::try_from(best_index).unwrap_or(u32::MAX), best_value)
 }
 
 /// Squared Euclidean distance, dimensions in order (the same order as the assignment pass, so the
@@ -419,5 +497,76 @@ mod tests {
             assert_eq!(min_sq[i].to_bits(), best.1.to_bits());
         }
         assert_eq!(counts.iter().sum::<u64>(), 200);
+    }
+}
+
+#[cfg(test)]
+mod timing_scratch {
+    use super::*;
+    use crate::rng::SimRng;
+
+    fn reps() -> usize {
+        std::env::var("REPS")
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .unwrap_or(0)
+    }
+
+    #[test]
+    #[ignore]
+    fn scratch_assign() {
+        let (n, dims, k) = (1_000_000, 10, 117);
+        let mut rng = SimRng::seed_from_u64(2);
+        let scale: Vec<f64> = (0..dims)
+            .map(|d| 3.0 - 1.8 * d as f64 / dims as f64)
+            .collect();
+        let centres: Vec<f64> = (0..k * dims)
+            .map(|i| scale[i % dims] * rng.normal())
+            .collect();
+        let mut data = Vec::with_capacity(n * dims);
+        for _ in 0..n {
+            let c = rng.below(k as u64) as usize;
+            for d in 0..dims {
+                data.push(centres[c * dims + d] + 0.8 * rng.normal());
+            }
+        }
+        let table = CentreTable::new(&centres, dims);
+        let mut a = vec![0u32; n];
+        let mut sums = vec![0.0; k * dims];
+        let mut counts = vec![0u64; k];
+        let mut best = f64::INFINITY;
+        for _ in 0..reps() {
+            let t = std::time::Instant::now();
+            let out = AssignOutput {
+                assignments: &mut a,
+                min_sq: None,
+                sums: &mut sums,
+                counts: &mut counts,
+            };
+            std::hint::black_box(assign(&data, &table, out));
+            best = best.min(t.elapsed().as_secs_f64());
+        }
+        let sse = 0.0;
+        eprintln!("min assign {:.1} ms", best * 1e3);
+        eprintln!("sse {sse}");
+    }
+
+    #[test]
+    #[ignore]
+    fn scratch_cross() {
+        let (n, p) = (1_000_000, 48);
+        let mut rng = SimRng::seed_from_u64(2);
+        let data: Vec<f64> = (0..n * p).map(|_| 100.0 + 50.0 * rng.uniform()).collect();
+        let mut t = 0.0;
+        let mut best = f64::INFINITY;
+        for _ in 0..reps() {
+            let t0 = std::time::Instant::now();
+            let mut s = CrossSums::new(p);
+            s.ingest(&data, &data[..p]);
+            t += s.totals().1[5];
+            best = best.min(t0.elapsed().as_secs_f64());
+        }
+        eprintln!("min cross {:.1} ms", best * 1e3);
+        eprintln!("t {t}");
     }
 }

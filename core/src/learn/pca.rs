@@ -27,6 +27,7 @@
 use std::fmt;
 use std::str::FromStr;
 
+use faer::traits::pulp::{Arch, Simd, WithSimd};
 use faer::{Mat, Side};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -644,11 +645,11 @@ impl PcaModel {
             return Ok(out);
         }
         let table = self.component_table();
-        let mut scratch = vec![0.0; p];
-        faer::traits::pulp::Arch::new().dispatch(|| {
-            for (row, f) in data.chunks_exact(p).zip(out.chunks_exact_mut(k)) {
-                self.scores_unchecked(row, &mut scratch, &table, f);
-            }
+        Arch::new().dispatch(ProjectOp {
+            model: self,
+            data,
+            table: &table,
+            out: &mut out,
         });
         Ok(out)
     }
@@ -665,6 +666,30 @@ impl PcaModel {
             }
         }
         Ok(())
+    }
+}
+
+/// The projection loop of [`PcaModel::transform`], compiled with the widest vectors available
+/// (see `kernels`; the result is the same bit for bit).
+struct ProjectOp<'a> {
+    model: &'a PcaModel,
+    data: &'a [f64],
+    table: &'a [f64],
+    out: &'a mut [f64],
+}
+
+impl WithSimd for ProjectOp<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) {
+        let p = self.model.dims as usize;
+        let k = self.model.kept();
+        let mut scratch = vec![0.0; p];
+        for (row, f) in self.data.chunks_exact(p).zip(self.out.chunks_exact_mut(k)) {
+            self.model
+                .scores_unchecked(row, &mut scratch, self.table, f);
+        }
     }
 }
 
