@@ -498,6 +498,92 @@ mod tests {
         }
         assert_eq!(counts.iter().sum::<u64>(), 200);
     }
+
+    /// FNV-1a over the bit patterns.
+    fn digest(values: &[f64]) -> u64 {
+        values.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, v| {
+            v.to_bits()
+                .to_le_bytes()
+                .iter()
+                .fold(h, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
+        })
+    }
+
+    /// The summation orders are part of the contract (native and wasm32 must agree bit for bit):
+    /// these digests change only if an order changes, which must be deliberate.
+    #[test]
+    fn golden_digests_of_the_fixed_order_sums() {
+        let mut rng = crate::rng::SimRng::seed_from_u64(2024);
+        let p = 13;
+        let rows: Vec<f64> = (0..1000 * p).map(|_| 125.0 + 60.0 * rng.normal()).collect();
+        let mut sums = CrossSums::new(p);
+        assert!(sums.ingest(&rows, &rows[..p]));
+        let (sum, cross) = sums.totals();
+        let cross_digest = digest(&[sum, cross].concat());
+
+        let dims = 10;
+        let points: Vec<f64> = (0..2000 * dims).map(|_| rng.normal()).collect();
+        let table = CentreTable::new(&points[..117 * dims], dims);
+        let mut assignments = vec![0u32; 2000];
+        let mut min_sq = vec![0.0; 2000];
+        let mut centre_sums = vec![0.0; 117 * dims];
+        let mut counts = vec![0u64; 117];
+        let totals = assign(
+            &points,
+            &table,
+            AssignOutput {
+                assignments: &mut assignments,
+                min_sq: Some(&mut min_sq),
+                sums: &mut centre_sums,
+                counts: &mut counts,
+            },
+        );
+        let assign_digest = digest(&[min_sq, centre_sums, vec![totals.sse]].concat());
+        assert_eq!(
+            (cross_digest, assign_digest),
+            (8_510_758_383_190_612_952, 17_585_603_351_625_763_363),
+            "update the golden digests only for a deliberate change of summation order"
+        );
+    }
+
+    #[test]
+    fn assign_breaks_exact_ties_to_the_lowest_centre_in_every_block() {
+        // 10 dimensions, 70 centres: whole blocks of 32 and tail blocks of 8. Centre c + 35 is a
+        // copy of centre c, so every point has at least two nearest centres.
+        let dims = 10;
+        let mut rng = crate::rng::SimRng::seed_from_u64(3);
+        let mut centres: Vec<f64> = (0..35 * dims).map(|_| rng.normal()).collect();
+        centres.extend_from_within(..);
+        let data: Vec<f64> = (0..300 * dims).map(|_| rng.normal()).collect();
+        let table = CentreTable::new(&centres, dims);
+        let mut assignments = vec![u32::MAX; 300];
+        let mut sums = vec![0.0; centres.len()];
+        let mut counts = vec![0u64; 70];
+        let totals = assign(
+            &data,
+            &table,
+            AssignOutput {
+                assignments: &mut assignments,
+                min_sq: None,
+                sums: &mut sums,
+                counts: &mut counts,
+            },
+        );
+        assert_eq!(totals.changed, 300);
+        let mut sse = 0.0;
+        for (x, &a) in data.chunks_exact(dims).zip(&assignments) {
+            let d: Vec<f64> = centres
+                .chunks_exact(dims)
+                .map(|c| squared_distance(x, c))
+                .collect();
+            let best = (0..70).fold(0, |b, c| if d[c] < d[b] { c } else { b });
+            assert_eq!(a as usize, best);
+            assert!(best < 35);
+            sse += d[best];
+        }
+        assert_eq!(totals.sse, sse);
+        assert!(counts[35..].iter().all(|&c| c == 0));
+    }
 }
 
 #[cfg(test)]

@@ -5,13 +5,18 @@ use serde::{Deserialize, Serialize};
 use super::IsodataError;
 
 /// The defaults, in one place. They are tuned for what this project feeds ISODATA: the scores of
-/// standardized 48-value sonar sequences on the components covering 80 % of the variance (about
-/// 10 of them), a few hundred to a few thousand sequences, not whitened.
+/// standardized 48-value sonar sequences on the components covering 80 % of the variance (10-11 of
+/// them), a few hundred to a few thousand sequences, not whitened.
 ///
 /// Reasoning, from the scale of those scores: the kept eigenvalues sum to about 0.8 · 48 ≈ 38, so a
 /// sequence lies on average √38 ≈ 6 from the mean, and the per-component standard deviations run
-/// from about 3 (first component) down to about 1.2 (tenth). The paper found 117 states in 3000
-/// corridor sequences (≈ 26 per state) and 16 in 300 lab sequences (≈ 19 per state).
+/// from about 2.6 (first component) down to about 1.1 (last kept). The paper found 117 states in
+/// 3000 corridor sequences (≈ 26 per state) and 16 in 300 lab sequences (≈ 19 per state).
+///
+/// Checked on the bundled worlds with the default exploration (`sonarmap explore`, seed 7, then
+/// `sonarmap learn` with these defaults): `corridors` 3000 sequences → 11 components, 117 states;
+/// `lab` 300 → 19 states; `office` 3000 → 120 states. Raising `K` to 100 changes `corridors` only
+/// to 123 states (the thresholds, not `K`, decide there); lowering it to 20 gives 45.
 pub mod defaults {
     /// Centres drawn from the data (k-means++) to start with. Few: splitting grows the count to
     /// where the data asks, and a small start keeps the seeding cheap.
@@ -26,9 +31,9 @@ pub mod defaults {
     /// It also means only clusters above `2(θ_N + 1) = 18` members split (unless there are at most
     /// `K/2` clusters), so both halves can survive.
     pub const MIN_MEMBERS: u32 = 8;
-    /// `θ_S`: a cluster whose largest per-dimension standard deviation exceeds this may split. Half
-    /// the tenth component's spread over the whole data set (≈ 1.2): a state that still spreads
-    /// more than that along any kept component mixes distinct local structures.
+    /// `θ_S`: a cluster whose largest per-dimension standard deviation exceeds this may split. About
+    /// half the weakest kept component's spread over the whole data set (≈ 1.1): a state that still
+    /// spreads more than that along some kept component mixes distinct local structures.
     pub const MAX_STD: f64 = 0.6;
     /// `θ_C`: centres closer than this are lumped. One standard deviation of the weakest kept
     /// component: closer states are not reliably told apart by a single noisy sequence.
