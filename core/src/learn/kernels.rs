@@ -9,6 +9,12 @@
 //! with AVX2 enabled (4 lanes instead of SSE2's 2), elsewhere in the portable copy. The numbers are
 //! the same either way; only the speed differs.
 //!
+//! The assignment pass has two exact paths per point. With a hint (the point's previous centre)
+//! it computes the distance `r` to that centre and compares only the centres lying within `2r` of
+//! it (the triangle inequality rules out the others, with a safety margin over rounding); when
+//! more than a handful are left, or without a hint, it compares the point with every centre in
+//! vector lanes. Both give the full argmin bit for bit, so hints change the speed only.
+//!
 //! Each dispatched loop is a small struct implementing `WithSimd` with an `#[inline(always)]`
 //! body, and everything it calls is `#[inline(always)]` too: a closure would be compiled as a
 //! separate function without the wider instructions.
@@ -249,14 +255,28 @@ const CENTRE_BLOCK: usize = 32;
 const CENTRE_LANES: usize = 8;
 
 /// Centres stored dimension-major (`coords[d * padded + c]`), padded to a multiple of
-/// [`CENTRE_LANES`] so one point is compared with all centres in vector lanes.
+/// [`CENTRE_LANES`] so one point is compared with all centres in vector lanes; plus, for the
+/// hinted path, the centres row-major and each centre's other centres sorted by distance.
 #[derive(Debug, Clone)]
 pub(crate) struct CentreTable {
     dims: usize,
     count: usize,
     padded: usize,
     coords: Vec<f64>,
+    /// Row-major copy, `count × dims`.
+    rows: Vec<f64>,
+    /// For centre `a`, entries `a·(count-1) ..`: the other centres by increasing distance
+    /// (ties by index) ...
+    neighbours: Vec<u32>,
+    /// ... and those distances.
+    neighbour_dist: Vec<f64>,
 }
+
+/// Relative safety margin of the triangle-inequality test (rounding errors are ~1e-16).
+const TRIANGLE_MARGIN: f64 = 1e-9;
+/// The hinted path is used when at most this many centres survive the triangle test; beyond that
+/// the vector path over all centres is faster.
+const HINT_MAX_CANDIDATES: usize = 16;
 
 impl CentreTable {
     /// From row-major centres (`count × dims`).
@@ -264,28 +284,81 @@ impl CentreTable {
         let count = centres.len().checked_div(dims).unwrap_or(0);
         let padded = count.div_ceil(CENTRE_LANES).max(1) * CENTRE_LANES;
         let mut coords = vec![0.0; dims * padded];
-        for (c, centre) in centres.chunks_exact(dims.max(1)).enumerate().take(count) {
+        let rows = centres[..count * dims].to_vec();
+        for (c, centre) in rows.chunks_exact(dims.max(1)).enumerate() {
             for (d, &v) in centre.iter().enumerate() {
                 coords[d * padded + c] = v;
             }
+        }
+        let others = count.saturating_sub(1);
+        let mut neighbours = Vec::with_capacity(count * others);
+        let mut neighbour_dist = Vec::with_capacity(count * others);
+        let mut row: Vec<(f64, u32)> = Vec::with_capacity(others);
+        for a in 0..count {
+            row.clear();
+            for b in (0..count).filter(|&b| b != a) {
+                let d = squared_distance(
+                    &rows[a * dims..(a + 1) * dims],
+                    &rows[b * dims..(b + 1) * dims],
+                );
+                row.push((d.sqrt(), b as u32));
+            }
+            row.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+            neighbours.extend(row.iter().map(|r| r.1));
+            neighbour_dist.extend(row.iter().map(|r| r.0));
         }
         Self {
             dims,
             count,
             padded,
             coords,
+            rows,
+            neighbours,
+            neighbour_dist,
         }
     }
 
     pub(crate) fn count(&self) -> usize {
         self.count
     }
+
+    /// The nearest centre to `x` using centre `hint` and the triangle inequality, or `None` when
+    /// too many centres could be nearer (then the caller runs the vector path).
+    ///
+    /// With `r = |x - c_hint|`, a centre `c` with `|c - c_hint| > 2r` is farther from `x` than
+    /// `c_hint` (`|x - c| >= |c - c_hint| - r > r`); the test keeps a relative margin of 1e-9 over
+    /// the rounding of the computed distances, so a skipped centre is strictly farther in the
+    /// computed values too. The candidates left are compared with the same arithmetic as the vector
+    /// path (lowest index on ties), so the answer is exactly the full argmin.
+    #[inline(always)]
+    fn nearest_with_hint(&self, x: &[f64], hint: usize) -> Option<(u32, f64)> {
+        let dims = self.dims;
+        let centre = self.rows.get(hint * dims..(hint + 1) * dims)?;
+        let r2 = squared_distance(x, centre);
+        let limit = 2.0 * r2.sqrt() * (1.0 + TRIANGLE_MARGIN);
+        let others = self.count - 1;
+        let dist = &self.neighbour_dist[hint * others..(hint + 1) * others];
+        let candidates = dist.partition_point(|&d| d <= limit);
+        if candidates > HINT_MAX_CANDIDATES {
+            return None;
+        }
+        let mut best = (hint as u32, r2);
+        for &c in &self.neighbours[hint * others..hint * others + candidates] {
+            let ci = c as usize;
+            let d2 = squared_distance(x, &self.rows[ci * dims..(ci + 1) * dims]);
+            if d2 < best.1 || (d2 == best.1 && c < best.0) {
+                best = (c, d2);
+            }
+        }
+        Some(best)
+    }
 }
 
 /// Where one assignment pass writes its results.
 #[derive(Debug)]
 pub(crate) struct AssignOutput<'a> {
-    /// In: the previous assignment (any value); out: the nearest centre of each point.
+    /// In: the previous assignment (any value; a valid centre index is used as a hint, which speeds
+    /// the pass up but never changes its result); out: the nearest centre of each point.
     pub(crate) assignments: &'a mut [u32],
     /// Out, if given: each point's squared distance to its centre.
     pub(crate) min_sq: Option<&'a mut [f64]>,
@@ -345,19 +418,30 @@ fn assign_impl(data: &[f64], table: &CentreTable, out: AssignOutput<'_>) -> Assi
     let mut changed = 0u64;
     let whole_blocks = padded / CENTRE_BLOCK * CENTRE_BLOCK;
     for (i, x) in data.chunks_exact(dims).enumerate() {
-        let mut start = 0;
-        while start < whole_blocks {
-            block_distances::<CENTRE_BLOCK>(x, &table.coords, padded, start, &mut dist);
-            start += CENTRE_BLOCK;
-        }
-        while start < padded {
-            block_distances::<CENTRE_LANES>(x, &table.coords, padded, start, &mut dist);
-            start += CENTRE_LANES;
-        }
-        for d in &mut dist[count..] {
-            *d = f64::INFINITY;
-        }
-        let (best, best_sq) = lane_argmin(&dist);
+        let hint = assignments.get(i).map_or(usize::MAX, |&a| a as usize);
+        let hinted = if hint < count {
+            table.nearest_with_hint(x, hint)
+        } else {
+            None
+        };
+        let (best, best_sq) = match hinted {
+            Some(found) => found,
+            None => {
+                let mut start = 0;
+                while start < whole_blocks {
+                    block_distances::<CENTRE_BLOCK>(x, &table.coords, padded, start, &mut dist);
+                    start += CENTRE_BLOCK;
+                }
+                while start < padded {
+                    block_distances::<CENTRE_LANES>(x, &table.coords, padded, start, &mut dist);
+                    start += CENTRE_LANES;
+                }
+                for d in &mut dist[count..] {
+                    *d = f64::INFINITY;
+                }
+                lane_argmin(&dist)
+            }
+        };
         if let Some(a) = assignments.get_mut(i) {
             if *a != best {
                 changed += 1;
@@ -436,7 +520,7 @@ fn lane_argmin(dist: &[f64]) -> (u32, f64) {
 
 /// Squared Euclidean distance, dimensions in order (the same order as the assignment pass, so the
 /// scalar and the vector paths agree bit for bit).
-#[inline]
+#[inline(always)]
 pub(crate) fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
     let mut acc = 0.0;
     for (&x, &y) in a.iter().zip(b) {
@@ -546,6 +630,70 @@ mod tests {
         );
     }
 
+    /// Runs a pass with the given incoming assignments; returns (assignments, min_sq, sums, counts, sse).
+    fn pass(
+        data: &[f64],
+        table: &CentreTable,
+        hints: &[u32],
+    ) -> (Vec<u32>, Vec<f64>, Vec<f64>, Vec<u64>, f64) {
+        let n = hints.len();
+        let mut assignments = hints.to_vec();
+        let mut min_sq = vec![0.0; n];
+        let mut sums = vec![0.0; table.count() * table.dims];
+        let mut counts = vec![0u64; table.count()];
+        let totals = assign(
+            data,
+            table,
+            AssignOutput {
+                assignments: &mut assignments,
+                min_sq: Some(&mut min_sq),
+                sums: &mut sums,
+                counts: &mut counts,
+            },
+        );
+        (assignments, min_sq, sums, counts, totals.sse)
+    }
+
+    #[test]
+    fn hints_never_change_the_result() {
+        // Tight blobs around 60 centres (so the triangle test prunes almost everything), some
+        // duplicated centres (exact ties) and some far points (no pruning).
+        let dims = 6;
+        let mut rng = crate::rng::SimRng::seed_from_u64(11);
+        let mut centres: Vec<f64> = (0..50 * dims).map(|_| 10.0 * rng.normal()).collect();
+        centres.extend_from_within(..10 * dims);
+        let mut data = Vec::new();
+        for i in 0..3000 {
+            let c = i % 60;
+            let spread = if i % 7 == 0 { 8.0 } else { 0.3 };
+            for d in 0..dims {
+                data.push(centres[c * dims + d] + spread * rng.normal());
+            }
+        }
+        let table = CentreTable::new(&centres, dims);
+        let cold = pass(&data, &table, &vec![u32::MAX; 3000]);
+        let warm = pass(&data, &table, &cold.0);
+        let random: Vec<u32> = (0..3000).map(|_| rng.below(60) as u32).collect();
+        let shuffled = pass(&data, &table, &random);
+        for other in [&warm, &shuffled] {
+            assert_eq!(other.0, cold.0);
+            assert_eq!(other.4.to_bits(), cold.4.to_bits());
+            assert_eq!(digest(&other.1), digest(&cold.1));
+            assert_eq!(digest(&other.2), digest(&cold.2));
+            assert_eq!(other.3, cold.3);
+        }
+        assert!(cold.0.iter().all(|&a| a < 50), "ties go to the first copy");
+        // And against brute force.
+        for (x, &a) in data.chunks_exact(dims).zip(&cold.0) {
+            let d: Vec<f64> = centres
+                .chunks_exact(dims)
+                .map(|c| squared_distance(x, c))
+                .collect();
+            let best = (0..60).fold(0, |b, c| if d[c] < d[b] { c } else { b });
+            assert_eq!(a as usize, best);
+        }
+    }
+
     #[test]
     fn assign_breaks_exact_ties_to_the_lowest_centre_in_every_block() {
         // 10 dimensions, 70 centres: whole blocks of 32 and tail blocks of 8. Centre c + 35 is a
@@ -620,20 +768,29 @@ mod timing_scratch {
         let mut a = vec![0u32; n];
         let mut sums = vec![0.0; k * dims];
         let mut counts = vec![0u64; k];
-        let mut best = f64::INFINITY;
+        let mut best = [f64::INFINITY; 2];
         for _ in 0..reps() {
-            let t = std::time::Instant::now();
-            let out = AssignOutput {
-                assignments: &mut a,
-                min_sq: None,
-                sums: &mut sums,
-                counts: &mut counts,
-            };
-            std::hint::black_box(assign(&data, &table, out));
-            best = best.min(t.elapsed().as_secs_f64());
+            for (v, b) in best.iter_mut().enumerate() {
+                if v == 0 {
+                    a.fill(u32::MAX);
+                }
+                let t = std::time::Instant::now();
+                let out = AssignOutput {
+                    assignments: &mut a,
+                    min_sq: None,
+                    sums: &mut sums,
+                    counts: &mut counts,
+                };
+                std::hint::black_box(assign(&data, &table, out));
+                *b = b.min(t.elapsed().as_secs_f64());
+            }
         }
         let sse = 0.0;
-        eprintln!("min assign {:.1} ms", best * 1e3);
+        eprintln!(
+            "min assign cold {:.1} ms warm {:.1} ms",
+            best[0] * 1e3,
+            best[1] * 1e3
+        );
         eprintln!("sse {sse}");
     }
 

@@ -38,8 +38,10 @@ pub struct PassStats {
 
 /// One k-means assignment-and-update pass (the inner loop of ISODATA, public for benchmarks and
 /// experiments): every point of `data` (`n × dims`) goes to its nearest centre of `centres`
-/// (row-major, `c × dims`), written to `assignments` (length `n`; its previous content is only
-/// compared with to count changes), and `new_centres` (length `c × dims`) receives the members'
+/// (row-major, `c × dims`), written to `assignments` (length `n`; its previous content is
+/// compared with to count changes and, where it names a centre, used as a hint: the pass then
+/// skips the centres the triangle inequality rules out, which never changes the result), and
+/// `new_centres` (length `c × dims`) receives the members'
 /// means (an empty centre keeps its old position).
 pub fn assign_and_update(
     data: &[f64],
@@ -226,21 +228,42 @@ impl State<'_> {
         }
         let removed = keep.iter().filter(|&&k| !k).count();
         if removed > 0 {
-            self.retain_centres(&keep);
+            self.retain_centres(&keep, None);
             // Points of kept clusters keep their nearest centre; the others move to theirs.
             self.assign();
         }
         u32_saturating(removed as u64)
     }
 
-    /// Drops the centres with `keep[c] == false` (order preserved).
-    fn retain_centres(&mut self, keep: &[bool]) {
+    /// Drops the centres with `keep[c] == false` (order preserved) and relabels the points so the
+    /// labels stay good hints for the next assignment: a point of a dropped centre takes the label
+    /// of `into[c]` if that is kept (a lumped pair), no label (`u32::MAX`) otherwise.
+    fn retain_centres(&mut self, keep: &[bool], into: Option<&[usize]>) {
         let dims = self.dims;
         let mut kept = Vec::with_capacity(self.centres.len());
-        for (centre, &k) in self.centres.chunks_exact(dims).zip(keep) {
+        let mut new_index = vec![u32::MAX; keep.len()];
+        let mut next = 0u32;
+        for (c, (centre, &k)) in self.centres.chunks_exact(dims).zip(keep).enumerate() {
             if k {
                 kept.extend_from_slice(centre);
+                new_index[c] = next;
+                next += 1;
             }
+        }
+        let label: Vec<u32> = (0..keep.len())
+            .map(|c| {
+                if keep[c] {
+                    new_index[c]
+                } else {
+                    into.and_then(|t| t.get(c))
+                        .and_then(|&t| new_index.get(t))
+                        .copied()
+                        .unwrap_or(u32::MAX)
+                }
+            })
+            .collect();
+        for a in &mut self.assignments {
+            *a = label.get(*a as usize).copied().unwrap_or(u32::MAX);
         }
         self.centres = kept;
     }
@@ -341,6 +364,7 @@ impl State<'_> {
         let dims = self.dims;
         let mut lumped = vec![false; count];
         let mut keep = vec![true; count];
+        let mut into: Vec<usize> = (0..count).collect();
         let mut merges = 0u32;
         for &(_, i, j) in &pairs {
             if lumped[i] || lumped[j] {
@@ -361,10 +385,11 @@ impl State<'_> {
             lumped[i] = true;
             lumped[j] = true;
             keep[j] = false;
+            into[j] = i;
             merges += 1;
         }
         if merges > 0 {
-            self.retain_centres(&keep);
+            self.retain_centres(&keep, Some(&into));
             let counts = std::mem::take(&mut self.counts);
             self.counts = counts
                 .into_iter()
@@ -381,18 +406,8 @@ impl State<'_> {
         if keep.iter().all(|&k| k) {
             return;
         }
-        let mut new_index = vec![0u32; keep.len()];
-        let mut next = 0u32;
-        for (slot, &k) in new_index.iter_mut().zip(&keep) {
-            *slot = next;
-            if k {
-                next += 1;
-            }
-        }
-        for a in &mut self.assignments {
-            *a = new_index[*a as usize];
-        }
-        self.retain_centres(&keep);
+        // No point carries a dropped label, so every point keeps a label.
+        self.retain_centres(&keep, None);
         self.counts.retain(|&n| n > 0);
     }
 
