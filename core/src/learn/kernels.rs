@@ -8,8 +8,18 @@
 //! dispatched through `pulp` (re-exported by faer): on x86-64 with AVX2 they run in a copy compiled
 //! with AVX2 enabled (4 lanes instead of SSE2's 2), elsewhere in the portable copy. The numbers are
 //! the same either way; only the speed differs.
+//!
+//! The assignment pass has two exact paths per point. With a hint (the point's previous centre)
+//! it computes the distance `r` to that centre and compares only the centres lying within `2r` of
+//! it (the triangle inequality rules out the others, with a safety margin over rounding); when
+//! more than a handful are left, or without a hint, it compares the point with every centre in
+//! vector lanes. Both give the full argmin bit for bit, so hints change the speed only.
+//!
+//! Each dispatched loop is a small struct implementing `WithSimd` with an `#[inline(always)]`
+//! body, and everything it calls is `#[inline(always)]` too: a closure would be compiled as a
+//! separate function without the wider instructions.
 
-use faer::traits::pulp::Arch;
+use faer::traits::pulp::{Arch, Simd, WithSimd};
 
 /// Rows gathered before their cross-products are added in (one L1-sized block: 64 × 48 × 8 bytes).
 pub(crate) const CHUNK_ROWS: usize = 64;
@@ -67,7 +77,11 @@ impl CrossSums {
     /// Appends `rows` (whole rows of `dims` values) shifted by `shift`. Returns `false` when some
     /// shifted value is not finite; the sums then hold garbage and the caller must restore a copy.
     pub(crate) fn ingest(&mut self, rows: &[f64], shift: &[f64]) -> bool {
-        Arch::new().dispatch(|| self.ingest_impl(rows, shift))
+        Arch::new().dispatch(IngestOp {
+            sums: self,
+            rows,
+            shift,
+        })
     }
 
     #[inline(always)]
@@ -98,7 +112,16 @@ impl CrossSums {
     /// Adds the pending rows into the totals now (used before merging).
     pub(crate) fn flush(&mut self) {
         if self.pending_rows > 0 {
-            Arch::new().dispatch(|| self.flush_pending());
+            let rows = self.pending_rows;
+            Arch::new().dispatch(AddChunkOp {
+                chunk: &self.pending[..rows * self.padded],
+                dims: self.dims,
+                padded: self.padded,
+                chunk_sum: &mut self.chunk_sum,
+                sum: &mut self.sum,
+                cross: &mut self.cross,
+            });
+            self.pending_rows = 0;
         }
     }
 
@@ -123,15 +146,13 @@ impl CrossSums {
         if self.pending_rows > 0 {
             let mut chunk_sum = vec![0.0; self.dims];
             let rows = self.pending_rows;
-            Arch::new().dispatch(|| {
-                add_chunk(
-                    &self.pending[..rows * self.padded],
-                    self.dims,
-                    self.padded,
-                    &mut chunk_sum,
-                    &mut sum,
-                    &mut cross,
-                )
+            Arch::new().dispatch(AddChunkOp {
+                chunk: &self.pending[..rows * self.padded],
+                dims: self.dims,
+                padded: self.padded,
+                chunk_sum: &mut chunk_sum,
+                sum: &mut sum,
+                cross: &mut cross,
             });
         }
         (sum, cross)
@@ -141,6 +162,46 @@ impl CrossSums {
     pub(crate) fn set_totals(&mut self, sum: Vec<f64>, cross: Vec<f64>) {
         self.sum = sum;
         self.cross = cross;
+    }
+}
+
+struct IngestOp<'a> {
+    sums: &'a mut CrossSums,
+    rows: &'a [f64],
+    shift: &'a [f64],
+}
+
+impl WithSimd for IngestOp<'_> {
+    type Output = bool;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) -> bool {
+        self.sums.ingest_impl(self.rows, self.shift)
+    }
+}
+
+struct AddChunkOp<'a> {
+    chunk: &'a [f64],
+    dims: usize,
+    padded: usize,
+    chunk_sum: &'a mut [f64],
+    sum: &'a mut [f64],
+    cross: &'a mut [f64],
+}
+
+impl WithSimd for AddChunkOp<'_> {
+    type Output = ();
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) {
+        add_chunk(
+            self.chunk,
+            self.dims,
+            self.padded,
+            self.chunk_sum,
+            self.sum,
+            self.cross,
+        );
     }
 }
 
@@ -194,14 +255,28 @@ const CENTRE_BLOCK: usize = 32;
 const CENTRE_LANES: usize = 8;
 
 /// Centres stored dimension-major (`coords[d * padded + c]`), padded to a multiple of
-/// [`CENTRE_LANES`] so one point is compared with all centres in vector lanes.
+/// [`CENTRE_LANES`] so one point is compared with all centres in vector lanes; plus, for the
+/// hinted path, the centres row-major and each centre's other centres sorted by distance.
 #[derive(Debug, Clone)]
 pub(crate) struct CentreTable {
     dims: usize,
     count: usize,
     padded: usize,
     coords: Vec<f64>,
+    /// Row-major copy, `count × dims`.
+    rows: Vec<f64>,
+    /// For centre `a`, entries `a·(count-1) ..`: the other centres by increasing distance
+    /// (ties by index) ...
+    neighbours: Vec<u32>,
+    /// ... and those distances.
+    neighbour_dist: Vec<f64>,
 }
+
+/// Relative safety margin of the triangle-inequality test (rounding errors are ~1e-16).
+const TRIANGLE_MARGIN: f64 = 1e-9;
+/// The hinted path is used when at most this many centres survive the triangle test; beyond that
+/// the vector path over all centres is faster.
+const HINT_MAX_CANDIDATES: usize = 16;
 
 impl CentreTable {
     /// From row-major centres (`count × dims`).
@@ -209,28 +284,81 @@ impl CentreTable {
         let count = centres.len().checked_div(dims).unwrap_or(0);
         let padded = count.div_ceil(CENTRE_LANES).max(1) * CENTRE_LANES;
         let mut coords = vec![0.0; dims * padded];
-        for (c, centre) in centres.chunks_exact(dims.max(1)).enumerate().take(count) {
+        let rows = centres[..count * dims].to_vec();
+        for (c, centre) in rows.chunks_exact(dims.max(1)).enumerate() {
             for (d, &v) in centre.iter().enumerate() {
                 coords[d * padded + c] = v;
             }
+        }
+        let others = count.saturating_sub(1);
+        let mut neighbours = Vec::with_capacity(count * others);
+        let mut neighbour_dist = Vec::with_capacity(count * others);
+        let mut row: Vec<(f64, u32)> = Vec::with_capacity(others);
+        for a in 0..count {
+            row.clear();
+            for b in (0..count).filter(|&b| b != a) {
+                let d = squared_distance(
+                    &rows[a * dims..(a + 1) * dims],
+                    &rows[b * dims..(b + 1) * dims],
+                );
+                row.push((d.sqrt(), b as u32));
+            }
+            row.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+            neighbours.extend(row.iter().map(|r| r.1));
+            neighbour_dist.extend(row.iter().map(|r| r.0));
         }
         Self {
             dims,
             count,
             padded,
             coords,
+            rows,
+            neighbours,
+            neighbour_dist,
         }
     }
 
     pub(crate) fn count(&self) -> usize {
         self.count
     }
+
+    /// The nearest centre to `x` using centre `hint` and the triangle inequality, or `None` when
+    /// too many centres could be nearer (then the caller runs the vector path).
+    ///
+    /// With `r = |x - c_hint|`, a centre `c` with `|c - c_hint| > 2r` is farther from `x` than
+    /// `c_hint` (`|x - c| >= |c - c_hint| - r > r`); the test keeps a relative margin of 1e-9 over
+    /// the rounding of the computed distances, so a skipped centre is strictly farther in the
+    /// computed values too. The candidates left are compared with the same arithmetic as the vector
+    /// path (lowest index on ties), so the answer is exactly the full argmin.
+    #[inline(always)]
+    fn nearest_with_hint(&self, x: &[f64], hint: usize) -> Option<(u32, f64)> {
+        let dims = self.dims;
+        let centre = self.rows.get(hint * dims..(hint + 1) * dims)?;
+        let r2 = squared_distance(x, centre);
+        let limit = 2.0 * r2.sqrt() * (1.0 + TRIANGLE_MARGIN);
+        let others = self.count - 1;
+        let dist = &self.neighbour_dist[hint * others..(hint + 1) * others];
+        let candidates = dist.partition_point(|&d| d <= limit);
+        if candidates > HINT_MAX_CANDIDATES {
+            return None;
+        }
+        let mut best = (hint as u32, r2);
+        for &c in &self.neighbours[hint * others..hint * others + candidates] {
+            let ci = c as usize;
+            let d2 = squared_distance(x, &self.rows[ci * dims..(ci + 1) * dims]);
+            if d2 < best.1 || (d2 == best.1 && c < best.0) {
+                best = (c, d2);
+            }
+        }
+        Some(best)
+    }
 }
 
 /// Where one assignment pass writes its results.
 #[derive(Debug)]
 pub(crate) struct AssignOutput<'a> {
-    /// In: the previous assignment (any value); out: the nearest centre of each point.
+    /// In: the previous assignment (any value; a valid centre index is used as a hint, which speeds
+    /// the pass up but never changes its result); out: the nearest centre of each point.
     pub(crate) assignments: &'a mut [u32],
     /// Out, if given: each point's squared distance to its centre.
     pub(crate) min_sq: Option<&'a mut [f64]>,
@@ -254,7 +382,22 @@ pub(crate) struct AssignTotals {
 /// least one centre; `data` holds whole points of `table.dims` values and the output slices have
 /// matching lengths (checked by the callers).
 pub(crate) fn assign(data: &[f64], table: &CentreTable, out: AssignOutput<'_>) -> AssignTotals {
-    Arch::new().dispatch(|| assign_impl(data, table, out))
+    Arch::new().dispatch(AssignOp { data, table, out })
+}
+
+struct AssignOp<'a> {
+    data: &'a [f64],
+    table: &'a CentreTable,
+    out: AssignOutput<'a>,
+}
+
+impl WithSimd for AssignOp<'_> {
+    type Output = AssignTotals;
+
+    #[inline(always)]
+    fn with_simd<S: Simd>(self, _simd: S) -> AssignTotals {
+        assign_impl(self.data, self.table, self.out)
+    }
 }
 
 #[inline(always)]
@@ -275,19 +418,30 @@ fn assign_impl(data: &[f64], table: &CentreTable, out: AssignOutput<'_>) -> Assi
     let mut changed = 0u64;
     let whole_blocks = padded / CENTRE_BLOCK * CENTRE_BLOCK;
     for (i, x) in data.chunks_exact(dims).enumerate() {
-        let mut start = 0;
-        while start < whole_blocks {
-            block_distances::<CENTRE_BLOCK>(x, &table.coords, padded, start, &mut dist);
-            start += CENTRE_BLOCK;
-        }
-        while start < padded {
-            block_distances::<CENTRE_LANES>(x, &table.coords, padded, start, &mut dist);
-            start += CENTRE_LANES;
-        }
-        for d in &mut dist[count..] {
-            *d = f64::INFINITY;
-        }
-        let (best, best_sq) = lane_argmin(&dist);
+        let hint = assignments.get(i).map_or(usize::MAX, |&a| a as usize);
+        let hinted = if hint < count {
+            table.nearest_with_hint(x, hint)
+        } else {
+            None
+        };
+        let (best, best_sq) = match hinted {
+            Some(found) => found,
+            None => {
+                let mut start = 0;
+                while start < whole_blocks {
+                    block_distances::<CENTRE_BLOCK>(x, &table.coords, padded, start, &mut dist);
+                    start += CENTRE_BLOCK;
+                }
+                while start < padded {
+                    block_distances::<CENTRE_LANES>(x, &table.coords, padded, start, &mut dist);
+                    start += CENTRE_LANES;
+                }
+                for d in &mut dist[count..] {
+                    *d = f64::INFINITY;
+                }
+                lane_argmin(&dist)
+            }
+        };
         if let Some(a) = assignments.get_mut(i) {
             if *a != best {
                 changed += 1;
@@ -311,7 +465,8 @@ fn assign_impl(data: &[f64], table: &CentreTable, out: AssignOutput<'_>) -> Assi
     AssignTotals { sse, changed }
 }
 
-/// Squared distances from `x` to centres `start..start + B`, written to `out[start..start + B]`.
+/// Squared distances from `x` to centres `start..start + B`, written to `out[start..start + B]`;
+/// dimensions are added in order.
 #[inline(always)]
 fn block_distances<const B: usize>(
     x: &[f64],
@@ -335,14 +490,21 @@ fn block_distances<const B: usize>(
 /// multiple of [`CENTRE_LANES`]).
 #[inline(always)]
 fn lane_argmin(dist: &[f64]) -> (u32, f64) {
+    // Indices as 64-bit lanes, the width of the compare mask, so selecting costs one blend.
     let mut best = [f64::INFINITY; CENTRE_LANES];
-    let mut index = [0u32; CENTRE_LANES];
-    for (block, chunk) in dist.chunks_exact(CENTRE_LANES).enumerate() {
-        let base = (block * CENTRE_LANES) as u32;
-        for (lane, ((b, ix), &v)) in best.iter_mut().zip(index.iter_mut()).zip(chunk).enumerate() {
+    let mut index = [0u64; CENTRE_LANES];
+    let mut base = [0u64; CENTRE_LANES];
+    for (lane, b) in base.iter_mut().enumerate() {
+        *b = lane as u64;
+    }
+    for chunk in dist.chunks_exact(CENTRE_LANES) {
+        for (((b, ix), &v), &here) in best.iter_mut().zip(index.iter_mut()).zip(chunk).zip(&base) {
             let better = v < *b;
             *b = if better { v } else { *b };
-            *ix = if better { base + lane as u32 } else { *ix };
+            *ix = if better { here } else { *ix };
+        }
+        for b in &mut base {
+            *b += CENTRE_LANES as u64;
         }
     }
     let mut best_index = index[0];
@@ -353,12 +515,12 @@ fn lane_argmin(dist: &[f64]) -> (u32, f64) {
             best_index = ix;
         }
     }
-    (best_index, best_value)
+    (u32::try_from(best_index).unwrap_or(u32::MAX), best_value)
 }
 
 /// Squared Euclidean distance, dimensions in order (the same order as the assignment pass, so the
 /// scalar and the vector paths agree bit for bit).
-#[inline]
+#[inline(always)]
 pub(crate) fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
     let mut acc = 0.0;
     for (&x, &y) in a.iter().zip(b) {
@@ -419,5 +581,155 @@ mod tests {
             assert_eq!(min_sq[i].to_bits(), best.1.to_bits());
         }
         assert_eq!(counts.iter().sum::<u64>(), 200);
+    }
+
+    /// FNV-1a over the bit patterns.
+    fn digest(values: &[f64]) -> u64 {
+        values.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, v| {
+            v.to_bits()
+                .to_le_bytes()
+                .iter()
+                .fold(h, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3))
+        })
+    }
+
+    /// The summation orders are part of the contract (native and wasm32 must agree bit for bit):
+    /// these digests change only if an order changes, which must be deliberate.
+    #[test]
+    fn golden_digests_of_the_fixed_order_sums() {
+        let mut rng = crate::rng::SimRng::seed_from_u64(2024);
+        let p = 13;
+        let rows: Vec<f64> = (0..1000 * p).map(|_| 125.0 + 60.0 * rng.normal()).collect();
+        let mut sums = CrossSums::new(p);
+        assert!(sums.ingest(&rows, &rows[..p]));
+        let (sum, cross) = sums.totals();
+        let cross_digest = digest(&[sum, cross].concat());
+
+        let dims = 10;
+        let points: Vec<f64> = (0..2000 * dims).map(|_| rng.normal()).collect();
+        let table = CentreTable::new(&points[..117 * dims], dims);
+        let mut assignments = vec![0u32; 2000];
+        let mut min_sq = vec![0.0; 2000];
+        let mut centre_sums = vec![0.0; 117 * dims];
+        let mut counts = vec![0u64; 117];
+        let totals = assign(
+            &points,
+            &table,
+            AssignOutput {
+                assignments: &mut assignments,
+                min_sq: Some(&mut min_sq),
+                sums: &mut centre_sums,
+                counts: &mut counts,
+            },
+        );
+        let assign_digest = digest(&[min_sq, centre_sums, vec![totals.sse]].concat());
+        assert_eq!(
+            (cross_digest, assign_digest),
+            (8_510_758_383_190_612_952, 17_585_603_351_625_763_363),
+            "update the golden digests only for a deliberate change of summation order"
+        );
+    }
+
+    /// Runs a pass with the given incoming assignments; returns (assignments, min_sq, sums, counts, sse).
+    fn pass(
+        data: &[f64],
+        table: &CentreTable,
+        hints: &[u32],
+    ) -> (Vec<u32>, Vec<f64>, Vec<f64>, Vec<u64>, f64) {
+        let n = hints.len();
+        let mut assignments = hints.to_vec();
+        let mut min_sq = vec![0.0; n];
+        let mut sums = vec![0.0; table.count() * table.dims];
+        let mut counts = vec![0u64; table.count()];
+        let totals = assign(
+            data,
+            table,
+            AssignOutput {
+                assignments: &mut assignments,
+                min_sq: Some(&mut min_sq),
+                sums: &mut sums,
+                counts: &mut counts,
+            },
+        );
+        (assignments, min_sq, sums, counts, totals.sse)
+    }
+
+    #[test]
+    fn hints_never_change_the_result() {
+        // Tight blobs around 60 centres (so the triangle test prunes almost everything), some
+        // duplicated centres (exact ties) and some far points (no pruning).
+        let dims = 6;
+        let mut rng = crate::rng::SimRng::seed_from_u64(11);
+        let mut centres: Vec<f64> = (0..50 * dims).map(|_| 10.0 * rng.normal()).collect();
+        centres.extend_from_within(..10 * dims);
+        let mut data = Vec::new();
+        for i in 0..3000 {
+            let c = i % 60;
+            let spread = if i % 7 == 0 { 8.0 } else { 0.3 };
+            for d in 0..dims {
+                data.push(centres[c * dims + d] + spread * rng.normal());
+            }
+        }
+        let table = CentreTable::new(&centres, dims);
+        let cold = pass(&data, &table, &vec![u32::MAX; 3000]);
+        let warm = pass(&data, &table, &cold.0);
+        let random: Vec<u32> = (0..3000).map(|_| rng.below(60) as u32).collect();
+        let shuffled = pass(&data, &table, &random);
+        for other in [&warm, &shuffled] {
+            assert_eq!(other.0, cold.0);
+            assert_eq!(other.4.to_bits(), cold.4.to_bits());
+            assert_eq!(digest(&other.1), digest(&cold.1));
+            assert_eq!(digest(&other.2), digest(&cold.2));
+            assert_eq!(other.3, cold.3);
+        }
+        assert!(cold.0.iter().all(|&a| a < 50), "ties go to the first copy");
+        // And against brute force.
+        for (x, &a) in data.chunks_exact(dims).zip(&cold.0) {
+            let d: Vec<f64> = centres
+                .chunks_exact(dims)
+                .map(|c| squared_distance(x, c))
+                .collect();
+            let best = (0..60).fold(0, |b, c| if d[c] < d[b] { c } else { b });
+            assert_eq!(a as usize, best);
+        }
+    }
+
+    #[test]
+    fn assign_breaks_exact_ties_to_the_lowest_centre_in_every_block() {
+        // 10 dimensions, 70 centres: whole blocks of 32 and tail blocks of 8. Centre c + 35 is a
+        // copy of centre c, so every point has at least two nearest centres.
+        let dims = 10;
+        let mut rng = crate::rng::SimRng::seed_from_u64(3);
+        let mut centres: Vec<f64> = (0..35 * dims).map(|_| rng.normal()).collect();
+        centres.extend_from_within(..);
+        let data: Vec<f64> = (0..300 * dims).map(|_| rng.normal()).collect();
+        let table = CentreTable::new(&centres, dims);
+        let mut assignments = vec![u32::MAX; 300];
+        let mut sums = vec![0.0; centres.len()];
+        let mut counts = vec![0u64; 70];
+        let totals = assign(
+            &data,
+            &table,
+            AssignOutput {
+                assignments: &mut assignments,
+                min_sq: None,
+                sums: &mut sums,
+                counts: &mut counts,
+            },
+        );
+        assert_eq!(totals.changed, 300);
+        let mut sse = 0.0;
+        for (x, &a) in data.chunks_exact(dims).zip(&assignments) {
+            let d: Vec<f64> = centres
+                .chunks_exact(dims)
+                .map(|c| squared_distance(x, c))
+                .collect();
+            let best = (0..70).fold(0, |b, c| if d[c] < d[b] { c } else { b });
+            assert_eq!(a as usize, best);
+            assert!(best < 35);
+            sse += d[best];
+        }
+        assert_eq!(totals.sse, sse);
+        assert!(counts[35..].iter().all(|&c| c == 0));
     }
 }
