@@ -185,7 +185,10 @@ pub fn learn_cmd(a: LearnArgs) -> Result<String> {
     let (dataset, test) = match a.holdout_fraction {
         Some(f) => {
             let cut = ((1.0 - f) * full.len() as f64).round() as usize;
-            (full.filter(|i, _| i < cut), Some(full.filter(|i, _| i >= cut)))
+            (
+                full.filter(|i, _| i < cut),
+                Some(full.filter(|i, _| i >= cut)),
+            )
         }
         None => (full, None),
     };
