@@ -488,6 +488,37 @@ impl SegmentIndex {
         (best_id != u32::MAX).then(|| self.hit(origin, dir_unit, best_t, best_id))
     }
 
+    /// Every segment endpoint within `radius_cm` of `p` (each once), found through the grid,
+    /// so the cost depends on the walls near `p`, not on the size of the world. Used for the
+    /// sonar's edge echoes.
+    pub fn endpoints_near(&self, p: DVec2, radius_cm: f64, out: &mut Vec<DVec2>) {
+        out.clear();
+        if !(p.is_finite() && radius_cm >= 0.0) || self.segments.is_empty() {
+            return;
+        }
+        let (x0, y0) = self.cell_of(p - DVec2::splat(radius_cm));
+        let (x1, y1) = self.cell_of(p + DVec2::splat(radius_cm));
+        let mut ids: Vec<u32> = Vec::new();
+        for cy in y0..=y1 {
+            for cx in x0..=x1 {
+                ids.extend_from_slice(self.cell_ids(cx, cy));
+            }
+        }
+        ids.sort_unstable();
+        ids.dedup();
+        let r2 = radius_cm * radius_cm;
+        for id in ids {
+            let seg = &self.segments[id as usize];
+            for e in [seg.a, seg.b] {
+                if (e - p).length_squared() <= r2 {
+                    out.push(e);
+                }
+            }
+        }
+        out.sort_unstable_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+        out.dedup();
+    }
+
     /// The clamped cell containing `p` (which may lie outside the grid).
     fn cell_of(&self, p: DVec2) -> (usize, usize) {
         // `as usize` saturates (negative and NaN to 0), so this is a clamped floor (and avoids a
@@ -708,6 +739,48 @@ mod tests {
         let h = idx.cast(v(0.0, 0.0), v(1.0, 0.0), 100.0);
         assert_eq!(h.map(|h| h.segment), Some(1));
         assert_eq!(idx.bounds(), (v(10.0, -1.0), v(10.0, 1.0)));
+    }
+
+    #[test]
+    fn endpoints_near_equals_brute_force() {
+        let mut rng = crate::rng::SimRng::seed_from_u64(4);
+        let segs: Vec<Segment> = (0..300)
+            .map(|_| {
+                let a = v(
+                    rng.uniform_range(0.0, 2000.0),
+                    rng.uniform_range(0.0, 2000.0),
+                );
+                a_to(
+                    a,
+                    v(
+                        rng.uniform_range(-80.0, 80.0),
+                        rng.uniform_range(-80.0, 80.0),
+                    ),
+                )
+            })
+            .collect();
+        let index = SegmentIndex::new(segs.clone());
+        let mut got = Vec::new();
+        for _ in 0..200 {
+            let p = v(
+                rng.uniform_range(-100.0, 2100.0),
+                rng.uniform_range(-100.0, 2100.0),
+            );
+            let r = rng.uniform_range(0.0, 400.0);
+            index.endpoints_near(p, r, &mut got);
+            let mut want: Vec<DVec2> = segs
+                .iter()
+                .flat_map(|s| [s.a, s.b])
+                .filter(|e| (*e - p).length_squared() <= r * r)
+                .collect();
+            want.sort_unstable_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+            want.dedup();
+            assert_eq!(got, want, "p {p:?} r {r}");
+        }
+    }
+
+    fn a_to(a: DVec2, d: DVec2) -> Segment {
+        Segment::new(a, a + d)
     }
 
     #[test]

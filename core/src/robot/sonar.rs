@@ -432,19 +432,11 @@ impl SonarModel {
 
     /// Segment endpoints that could echo for a robot at `pose` (within edge range of any sensor).
     fn vertices_near(&self, index: &SegmentIndex, pose: &Pose) -> Vec<DVec2> {
-        if self.edge_echo_range_cm <= 0.0 {
-            return Vec::new();
-        }
-        // Sensors sit on the body rim; 100 cm covers any sane ring offset.
-        let reach = self.edge_echo_range_cm + 100.0;
-        let c = pose.position();
         let mut out = Vec::new();
-        for seg in index.segments() {
-            for p in [seg.a, seg.b] {
-                if (p - c).length_squared() <= reach * reach {
-                    out.push(p);
-                }
-            }
+        if self.edge_echo_range_cm > 0.0 {
+            // Sensors sit on the body rim; 100 cm covers any sane ring offset.
+            let reach = self.edge_echo_range_cm.min(self.max_range_cm) + 100.0;
+            index.endpoints_near(pose.position(), reach, &mut out);
         }
         out
     }
