@@ -1,0 +1,266 @@
+//! Learning: PCA → ISODATA → transition graph, the map file, and the numbers the panels show.
+
+use crate::error::{invalid, JsContext, JsResult};
+use crate::explore::DatasetHandle;
+use crate::world::to_plain;
+use serde::Serialize;
+use sonarmap_core::learn::{learn, ComponentSelection, LearnSettings, Map};
+use sonarmap_core::render::figures::TransitionPanel;
+use wasm_bindgen::prelude::*;
+
+/// The default learning settings as a plain object (`{normalize, selection: {variance: 0.8},
+/// whiten, isodata: {...}, smoothing, peak_threshold, exemplars}`, core's serde names).
+#[wasm_bindgen(js_name = defaultLearnSettings)]
+pub fn default_learn_settings() -> JsResult<JsValue> {
+    to_plain(&LearnSettings::default())
+}
+
+/// Learn a map from a dataset with a settings object (missing keys take the defaults). Throws
+/// with the stage and the reason (an empty dataset, a bad ISODATA parameter, ...).
+#[wasm_bindgen(js_name = learnMap)]
+pub fn learn_map(dataset: &DatasetHandle, settings: JsValue) -> JsResult<MapHandle> {
+    let settings: LearnSettings = if settings.is_undefined() || settings.is_null() {
+        LearnSettings::default()
+    } else {
+        serde_wasm_bindgen::from_value(settings).js("learning settings")?
+    };
+    let learned = learn(&dataset.dataset, &settings).js("learning")?;
+    Ok(MapHandle {
+        map: learned.map,
+        assignments: Some(learned.assignments),
+    })
+}
+
+/// A learned map (`Map` in JS), with the state of each training sequence when known.
+#[wasm_bindgen(js_name = Map)]
+#[derive(Debug, Clone)]
+pub struct MapHandle {
+    pub(crate) map: Map,
+    pub(crate) assignments: Option<Vec<u32>>,
+}
+
+#[derive(Serialize)]
+struct StateInfo {
+    id: u32,
+    members: u32,
+    spread: f64,
+    exemplars: Vec<u32>,
+}
+
+#[derive(Serialize)]
+struct Edge {
+    from: u32,
+    action: u32,
+    to: u32,
+    count: u32,
+    p: f64,
+}
+
+#[wasm_bindgen(js_class = Map)]
+impl MapHandle {
+    /// Parse and check a map file. Throws naming the JSON path or the inconsistency.
+    #[wasm_bindgen(js_name = fromJson)]
+    pub fn from_json(text: &str) -> JsResult<MapHandle> {
+        let map = Map::from_json(text).js("map file")?;
+        Ok(MapHandle {
+            map,
+            assignments: None,
+        })
+    }
+
+    /// The map file (pretty JSON).
+    #[wasm_bindgen(js_name = toJson)]
+    pub fn to_json(&self) -> String {
+        self.map.to_json()
+    }
+
+    /// `{sequences, dims, components, cumulative, states, mean_entropy_bits, normalize}`: the
+    /// same keys as `sonarmap learn`.
+    pub fn summary(&self) -> JsResult<JsValue> {
+        to_plain(&self.map.summary())
+    }
+
+    /// The settings the map was learned with (plain object).
+    pub fn settings(&self) -> JsResult<JsValue> {
+        to_plain(&self.map.settings)
+    }
+
+    /// Number of states.
+    #[wasm_bindgen(getter, js_name = stateCount)]
+    pub fn state_count(&self) -> u32 {
+        self.map.states.len() as u32
+    }
+
+    /// Number of principal components kept (k).
+    #[wasm_bindgen(getter)]
+    pub fn components(&self) -> u32 {
+        self.map.pca.kept() as u32
+    }
+
+    /// Cumulative proportion of variance for 1..=p components.
+    pub fn cumulative(&self) -> Vec<f64> {
+        self.map.pca.cumulative.clone()
+    }
+
+    /// The 80 % line of Fig. 5: the variance threshold, or the cumulative share of a fixed k.
+    pub fn threshold(&self) -> f64 {
+        threshold_of(&self.map)
+    }
+
+    /// `[{id, members, spread, exemplars}]`, largest state first.
+    pub fn states(&self) -> JsResult<JsValue> {
+        let v: Vec<StateInfo> = self
+            .map
+            .states
+            .iter()
+            .map(|s| StateInfo {
+                id: s.id,
+                members: s.members,
+                spread: s.spread,
+                exemplars: s.exemplars.clone(),
+            })
+            .collect();
+        to_plain(&v)
+    }
+
+    /// Labels of the action table, by id.
+    #[wasm_bindgen(js_name = actionLabels)]
+    pub fn action_labels(&self) -> Vec<String> {
+        self.map
+            .layout
+            .actions
+            .iter()
+            .map(|a| a.label.clone())
+            .collect()
+    }
+
+    /// Every transition with `Pr(s, a, s') >= min_p`: `[{from, action, to, count, p}]`, in
+    /// `(from, action, to)` order.
+    pub fn edges(&self, min_p: f64) -> JsResult<JsValue> {
+        let g = &self.map.graph;
+        let mut out = Vec::new();
+        for (s, a) in g.observed_rows() {
+            for (to, p) in g.row(s, a).unwrap_or_default() {
+                if p >= min_p {
+                    out.push(Edge {
+                        from: s,
+                        action: a,
+                        to,
+                        count: g.count(s, a, to),
+                        p,
+                    });
+                }
+            }
+        }
+        to_plain(&out)
+    }
+
+    /// The state of each training sequence, when this map was learned here (`undefined` for a
+    /// loaded map file until [`MapHandle::classify_dataset`] fills it).
+    pub fn assignments(&self) -> Option<Vec<u32>> {
+        self.assignments.clone()
+    }
+
+    /// Classify every sequence of `dataset` with this map (nearest state centre), keep the result
+    /// as this map's assignments and return it. Throws when the layouts differ.
+    #[wasm_bindgen(js_name = classifyDataset)]
+    pub fn classify_dataset(&mut self, dataset: &DatasetHandle) -> JsResult<Vec<u32>> {
+        let d = &dataset.dataset;
+        if d.dims() != self.map.pca.dims as usize {
+            return Err(invalid(format!(
+                "the dataset has {} values per sequence, the map expects {}",
+                d.dims(),
+                self.map.pca.dims
+            )));
+        }
+        let out = (0..d.len())
+            .map(|i| self.map.classify(d.sequence(i)))
+            .collect::<Result<Vec<u32>, _>>()
+            .js("classifying")?;
+        self.assignments = Some(out.clone());
+        Ok(out)
+    }
+
+    /// Use these per-sequence states (e.g. from the worker that learned the map).
+    #[wasm_bindgen(js_name = setAssignments)]
+    pub fn set_assignments(&mut self, assignments: Vec<u32>) -> JsResult<()> {
+        let n = self.map.states.len() as u32;
+        if let Some(bad) = assignments.iter().find(|&&s| s >= n) {
+            return Err(invalid(format!(
+                "assignment {bad} is not a state of this map ({n} states)"
+            )));
+        }
+        self.assignments = Some(assignments);
+        Ok(())
+    }
+
+    /// The colour of each state, `[r, g, b, a, ...]` (the same palette as every figure).
+    pub fn palette(&self) -> Vec<u8> {
+        sonarmap_core::render::scene::state_palette(self.map.states.len())
+            .into_iter()
+            .flatten()
+            .collect()
+    }
+}
+
+pub(crate) fn threshold_of(map: &Map) -> f64 {
+    match map.settings.selection {
+        ComponentSelection::Variance(t) => t,
+        ComponentSelection::Fixed(k) => map
+            .pca
+            .cumulative
+            .get((k as usize).saturating_sub(1))
+            .copied()
+            .unwrap_or(1.0),
+    }
+}
+
+/// Fig. 8 data for state `s`: rows = the actions ever observed in the graph, columns = the (at most
+/// `max_next`) most likely next states of `s` over all actions, in id order.
+pub(crate) fn transition_panel(map: &Map, s: u32, max_next: usize) -> TransitionPanel {
+    let g = &map.graph;
+    let mut actions: Vec<u32> = g.observed_rows().map(|(_, a)| a).collect();
+    actions.sort_unstable();
+    actions.dedup();
+    let mut weight = vec![0.0f64; g.n_states() as usize];
+    for &a in &actions {
+        for (to, p) in g.row(s, a).unwrap_or_default() {
+            if let Some(w) = weight.get_mut(to as usize) {
+                *w += p;
+            }
+        }
+    }
+    let mut next: Vec<u32> = (0..g.n_states())
+        .filter(|&t| weight[t as usize] > 0.0)
+        .collect();
+    next.sort_by(|a, b| {
+        weight[*b as usize]
+            .total_cmp(&weight[*a as usize])
+            .then(a.cmp(b))
+    });
+    next.truncate(max_next);
+    next.sort_unstable();
+    let label = |a: u32| {
+        map.layout
+            .actions
+            .iter()
+            .find(|d| d.id == a)
+            .map_or_else(|| format!("a{a}"), |d| d.label.clone())
+    };
+    let probs = actions
+        .iter()
+        .map(|&a| match g.row(s, a) {
+            None => Vec::new(),
+            Some(row) => next
+                .iter()
+                .map(|t| Some(row.iter().find(|(to, _)| to == t).map_or(0.0, |(_, p)| *p)))
+                .collect(),
+        })
+        .collect();
+    TransitionPanel {
+        state: s,
+        action_labels: actions.iter().map(|&a| label(a)).collect(),
+        next_states: next,
+        probs,
+    }
+}

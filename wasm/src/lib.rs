@@ -1,0 +1,47 @@
+//! # sonarmap-wasm
+//!
+//! The browser face of [`sonarmap_core`]: a small `#[wasm_bindgen]` API of newtypes around core
+//! types, used by the page in `www/` (main thread) and its Web Worker (`www/worker.js`).
+//!
+//! | JS class / function | wraps | what for |
+//! |---|---|---|
+//! | [`WorldHandle`] (`World`) | [`sonarmap_core::world::World`] | parse/check/save world files, the editor's spec |
+//! | [`ExplorerHandle`] (`Explorer`) | [`sonarmap_core::explore::Explorer`] | animated or instant exploration |
+//! | [`DatasetHandle`] (`Dataset`) | [`sonarmap_core::dataset::Dataset`] | CSV in/out, ring-log import |
+//! | [`MapHandle`] (`Map`) / [`learn_map`] | [`sonarmap_core::learn`] | learning, the map file, figures data |
+//! | [`WorldView`] | [`sonarmap_core::render::world_view`] | the world picture on a canvas |
+//! | [`Figure`] | [`sonarmap_core::render::figures`] | the paper's figures 5-8 as canvas pixels or PNG |
+//!
+//! Conventions: JS names are camelCase (`#[wasm_bindgen(js_name)]`); every fallible call returns
+//! a JS `Error` whose message is the core error's text, converted in one place ([`error`]); a panic
+//! shows its message on the page ([`panic`]). Plain settings objects cross the boundary through
+//! serde-wasm-bindgen with core's own serde names (snake_case, as in the files).
+
+pub mod error;
+pub mod explore;
+pub mod figures;
+pub mod learn;
+pub mod panic;
+pub mod view;
+pub mod world;
+
+pub use error::JsResult;
+pub use explore::{DatasetHandle, ExplorerHandle};
+pub use figures::Figure;
+pub use learn::{learn_map, MapHandle};
+pub use view::WorldView;
+pub use world::WorldHandle;
+
+use wasm_bindgen::prelude::*;
+
+/// Runs when the module is instantiated (page or worker): installs the panic hook.
+#[wasm_bindgen(start)]
+pub fn start() {
+    panic::install();
+}
+
+/// The crate version, shown in the page footer.
+#[wasm_bindgen]
+pub fn version() -> String {
+    env!("CARGO_PKG_VERSION").to_string()
+}

@@ -1,0 +1,457 @@
+//! The world view on a canvas: the same tiny-skia renderer as `sonarmap render`, redrawn every
+//! animation frame into one reused pixmap, with zoom and pan.
+
+use crate::error::{invalid, JsContext, JsResult};
+use crate::explore::{DatasetHandle, ExplorerHandle};
+use crate::learn::MapHandle;
+use crate::world::{parse_raw, WorldHandle};
+use sonarmap_core::explore::RobotConfig;
+use sonarmap_core::geom::DVec2;
+use sonarmap_core::render::draw::{self, Pen};
+use sonarmap_core::render::scene::{self, state_palette, View};
+use sonarmap_core::render::world_view::{draw_world_into, fit_world, RobotOverlay, WorldOverlay};
+use sonarmap_core::render::{encode_png, new_pixmap, Pixmap, Rgba};
+use sonarmap_core::robot::Pose;
+use wasm_bindgen::prelude::*;
+use wasm_bindgen::Clamped;
+use web_sys::ImageData;
+
+#[derive(Debug, Clone)]
+struct RobotState {
+    pose: Pose,
+    readings_cm: Vec<f64>,
+    bearings_rad: Vec<f64>,
+    beam_width_rad: f64,
+    max_range_cm: f64,
+    radius_cm: f64,
+}
+
+impl RobotState {
+    fn of_config(pose: Pose, readings_cm: Vec<f64>, config: &RobotConfig) -> Self {
+        RobotState {
+            pose,
+            readings_cm,
+            bearings_rad: config.ring.mounts.iter().map(|m| m.bearing_rad).collect(),
+            beam_width_rad: config.sonar.beam_width_deg.to_radians(),
+            max_range_cm: config.sonar.max_range_cm,
+            radius_cm: config.body_radius_cm,
+        }
+    }
+}
+
+/// The world picture of the page (`WorldView` in JS).
+#[wasm_bindgen]
+#[derive(Debug)]
+pub struct WorldView {
+    view: View,
+    pixmap: Option<Pixmap>,
+    trail: Vec<DVec2>,
+    trail_colors: Option<Vec<Rgba>>,
+    robot: Option<RobotState>,
+    highlight: Vec<(DVec2, f64)>,
+    highlight_color: Rgba,
+    highlight_len_cm: f64,
+    regions: bool,
+}
+
+#[wasm_bindgen]
+impl WorldView {
+    /// A view of `width × height` pixels (call [`WorldView::fit`] to frame a world).
+    #[wasm_bindgen(constructor)]
+    pub fn new(width_px: u32, height_px: u32) -> WorldView {
+        WorldView {
+            view: View::fit(
+                DVec2::splat(-100.0),
+                DVec2::splat(100.0),
+                width_px.max(1),
+                height_px.max(1),
+                16.0,
+            ),
+            pixmap: None,
+            trail: Vec::new(),
+            trail_colors: None,
+            robot: None,
+            highlight: Vec::new(),
+            highlight_color: draw::RED,
+            highlight_len_cm: 60.0,
+            regions: false,
+        }
+    }
+
+    /// Change the pixel size, keeping the centre and scale.
+    pub fn resize(&mut self, width_px: u32, height_px: u32) {
+        self.view.width_px = width_px.max(1);
+        self.view.height_px = height_px.max(1);
+    }
+
+    /// Frame the whole world.
+    pub fn fit(&mut self, world: &WorldHandle) {
+        self.view = fit_world(&world.world, self.view.width_px, self.view.height_px);
+    }
+
+    /// Frame the box `[min_x, min_y, max_x, max_y]` (cm).
+    #[wasm_bindgen(js_name = fitBox)]
+    pub fn fit_box(&mut self, min_x: f64, min_y: f64, max_x: f64, max_y: f64) {
+        self.view = View::fit(
+            DVec2::new(min_x, min_y),
+            DVec2::new(max_x, max_y),
+            self.view.width_px,
+            self.view.height_px,
+            16.0,
+        );
+    }
+
+    /// Zoom by `factor` (> 1 zooms in) keeping the world point under pixel `(x, y)` in place.
+    pub fn zoom(&mut self, factor: f64, x_px: f64, y_px: f64) {
+        if !(factor.is_finite() && factor > 0.0) {
+            return;
+        }
+        let anchor = self.view.px_to_world(DVec2::new(x_px, y_px));
+        self.view.cm_per_px = (self.view.cm_per_px / factor).clamp(0.05, 500.0);
+        let moved = self.view.px_to_world(DVec2::new(x_px, y_px));
+        self.view.center_cm += anchor - moved;
+    }
+
+    /// Move the picture by `(dx, dy)` pixels (drag).
+    pub fn pan(&mut self, dx_px: f64, dy_px: f64) {
+        let s = self.view.cm_per_px;
+        self.view.center_cm.x -= dx_px * s;
+        self.view.center_cm.y += dy_px * s;
+    }
+
+    #[wasm_bindgen(getter, js_name = cmPerPx)]
+    pub fn cm_per_px(&self) -> f64 {
+        self.view.cm_per_px
+    }
+
+    #[wasm_bindgen(getter)]
+    pub fn width(&self) -> u32 {
+        self.view.width_px
+    }
+
+    #[wasm_bindgen(getter)]
+    pub fn height(&self) -> u32 {
+        self.view.height_px
+    }
+
+    /// The world point `[x_cm, y_cm]` under pixel `(x, y)`.
+    #[wasm_bindgen(js_name = pxToWorld)]
+    pub fn px_to_world(&self, x_px: f64, y_px: f64) -> Vec<f64> {
+        let p = self.view.px_to_world(DVec2::new(x_px, y_px));
+        vec![p.x, p.y]
+    }
+
+    /// The pixel `[x, y]` of world point `(x_cm, y_cm)`.
+    #[wasm_bindgen(js_name = worldToPx)]
+    pub fn world_to_px(&self, x_cm: f64, y_cm: f64) -> Vec<f64> {
+        let p = self.view.world_to_px(DVec2::new(x_cm, y_cm));
+        vec![p.x, p.y]
+    }
+
+    /// Show a running exploration: its trail, the robot and its latest scan.
+    #[wasm_bindgen(js_name = showExplorer)]
+    pub fn show_explorer(&mut self, explorer: &ExplorerHandle) {
+        let e = explorer.inner();
+        self.trail.clear();
+        self.trail.extend_from_slice(e.trail());
+        self.trail_colors = None;
+        self.robot = Some(RobotState::of_config(
+            e.pose(),
+            e.last_scan().to_vec(),
+            e.config(),
+        ));
+    }
+
+    /// Show the robot at `[x, y, heading_deg]` with a noiseless scan of `world` (default sonar
+    /// model, or the `sonar` object of the exploration settings).
+    #[wasm_bindgen(js_name = showRobotAt)]
+    pub fn show_robot_at(
+        &mut self,
+        world: &WorldHandle,
+        x_cm: f64,
+        y_cm: f64,
+        heading_deg: f64,
+        sonar: JsValue,
+    ) -> JsResult<()> {
+        let mut config = RobotConfig::default();
+        if !(sonar.is_undefined() || sonar.is_null()) {
+            config.sonar = serde_wasm_bindgen::from_value(sonar).js("sonar settings")?;
+            config.sonar.validate().js("sonar settings")?;
+        }
+        let pose = Pose::new(x_cm, y_cm, heading_deg.to_radians());
+        let mut scan = vec![0.0; config.ring.len()];
+        config
+            .sonar
+            .scan_noiseless(&config.ring, world.world.index(), &pose, &mut scan);
+        self.robot = Some(RobotState::of_config(pose, scan, &config));
+        Ok(())
+    }
+
+    /// The robot at `[x, y, heading_deg]` with given readings (a replay or a real robot).
+    #[wasm_bindgen(js_name = setRobot)]
+    pub fn set_robot(&mut self, x_cm: f64, y_cm: f64, heading_deg: f64, readings_cm: Vec<f64>) {
+        let config = RobotConfig::default();
+        let pose = Pose::new(x_cm, y_cm, heading_deg.to_radians());
+        self.robot = Some(RobotState::of_config(pose, readings_cm, &config));
+    }
+
+    #[wasm_bindgen(js_name = clearRobot)]
+    pub fn clear_robot(&mut self) {
+        self.robot = None;
+    }
+
+    /// Show a dataset's trajectory (its sequences' snapshot positions).
+    #[wasm_bindgen(js_name = showDataset)]
+    pub fn show_dataset(&mut self, dataset: &DatasetHandle) {
+        self.dataset_trail(dataset, None);
+    }
+
+    /// [`WorldView::show_dataset`] coloured by the states of `map` (when it holds assignments for
+    /// this dataset).
+    #[wasm_bindgen(js_name = showDatasetStates)]
+    pub fn show_dataset_states(&mut self, dataset: &DatasetHandle, map: &MapHandle) {
+        self.dataset_trail(dataset, Some(map));
+    }
+
+    #[wasm_bindgen(js_name = clearTrail)]
+    pub fn clear_trail(&mut self) {
+        self.trail.clear();
+        self.trail_colors = None;
+    }
+
+    /// Mark sequences of `dataset` on the world (Fig. 7 on the world view): a dot at each start
+    /// and its straight path, in colour `[r, g, b, a]`.
+    pub fn highlight(&mut self, dataset: &DatasetHandle, ids: Vec<u32>, rgba: Vec<u8>) {
+        let d = &dataset.dataset;
+        self.highlight = ids
+            .iter()
+            .filter_map(|&i| d.meta().get(i as usize)?.start_pose)
+            .map(|p| (p.position(), p.heading_rad))
+            .collect();
+        self.highlight_len_cm = f64::from(d.steps.saturating_sub(1)) * d.step_cm;
+        if let [r, g, b, a] = rgba[..] {
+            self.highlight_color = [r, g, b, a];
+        }
+    }
+
+    #[wasm_bindgen(js_name = clearHighlight)]
+    pub fn clear_highlight(&mut self) {
+        self.highlight.clear();
+    }
+
+    /// Draw the labelled ground-truth regions.
+    #[wasm_bindgen(js_name = setRegions)]
+    pub fn set_regions(&mut self, on: bool) {
+        self.regions = on;
+    }
+
+    /// Draw the world and everything shown on it; returns the `ImageData` to put on the canvas
+    /// at (0, 0).
+    pub fn render(&mut self, world: &WorldHandle) -> JsResult<ImageData> {
+        let pixmap = self.draw(world)?;
+        image_data(pixmap.data(), pixmap.width(), pixmap.height())
+    }
+
+    /// The current picture as PNG bytes.
+    pub fn png(&mut self, world: &WorldHandle) -> JsResult<Vec<u8>> {
+        let pixmap = self.draw(world)?;
+        encode_png(pixmap).js("PNG")
+    }
+
+    /// The editor's picture (returned as `ImageData`) of a raw world spec (JSON text, not necessarily valid yet): walls,
+    /// obstacles, the start pose and a handle on every vertex; `selected` is `[]` or `[kind, i, j]`
+    /// (kind 0 = wall vertex, 1 = obstacle vertex, 2 = start) drawn highlighted.
+    #[wasm_bindgen(js_name = renderSpec)]
+    pub fn render_spec(&mut self, spec_json: &str, selected: Vec<i32>) -> JsResult<ImageData> {
+        let spec = parse_raw(spec_json)?;
+        let pts = |v: &[sonarmap_core::world::PointSpec]| {
+            v.iter()
+                .map(|p| DVec2::new(p.0[0], p.0[1]))
+                .collect::<Vec<_>>()
+        };
+        let walls: Vec<Vec<DVec2>> = spec.walls.iter().map(|w| pts(w)).collect();
+        let obstacles: Vec<Vec<DVec2>> = spec.obstacles.iter().map(|o| pts(o)).collect();
+        let view = self.view;
+        let pixmap = self.pixmap_sized()?;
+        pixmap.fill(tiny_skia::Color::WHITE);
+        draw_grid(pixmap, &view);
+        scene::draw_walls(pixmap, &view, &walls, &obstacles);
+        let start = DVec2::new(spec.start.x_cm, spec.start.y_cm);
+        scene::draw_robot(
+            pixmap,
+            &view,
+            (start, spec.start.heading_deg.to_radians()),
+            sonarmap_core::world::DEFAULT_BODY_RADIUS_CM,
+        );
+        let sel = match selected[..] {
+            [k, i, j] => Some((k, i, j)),
+            _ => None,
+        };
+        let handle = |pixmap: &mut Pixmap, p: DVec2, on: bool| {
+            let q = view.world_to_px(p);
+            let (fill, r) = if on {
+                (draw::RED, 6.0)
+            } else {
+                ([255, 255, 255, 255], 4.0)
+            };
+            draw::circle(
+                pixmap,
+                q.x as f32,
+                q.y as f32,
+                r,
+                Some(fill),
+                Some(Pen::solid([40, 40, 40, 255], 1.2)),
+            );
+        };
+        for (kind, list) in [(0, &walls), (1, &obstacles)] {
+            for (i, poly) in list.iter().enumerate() {
+                for (j, p) in poly.iter().enumerate() {
+                    handle(pixmap, *p, sel == Some((kind, i as i32, j as i32)));
+                }
+            }
+        }
+        if sel.is_some_and(|s| s.0 == 2) {
+            handle(pixmap, start, true);
+        }
+        scene::draw_scale_bar(pixmap, &view);
+        image_data(pixmap.data(), pixmap.width(), pixmap.height())
+    }
+}
+
+impl WorldView {
+    fn dataset_trail(&mut self, dataset: &DatasetHandle, map: Option<&MapHandle>) {
+        let d = &dataset.dataset;
+        let states = map.and_then(|m| {
+            m.assignments
+                .as_ref()
+                .filter(|a| a.len() == d.len())
+                .map(|a| (a.clone(), state_palette(m.map.states.len())))
+        });
+        let mut points = Vec::with_capacity(d.len() * d.steps as usize + 8);
+        let mut colors = Vec::with_capacity(points.capacity());
+        let mut episode = None;
+        for (i, m) in d.meta().iter().enumerate() {
+            let Some(p) = m.start_pose else { continue };
+            let color = states
+                .as_ref()
+                .and_then(|(a, pal)| pal.get(a[i] as usize).copied())
+                .unwrap_or([31, 119, 180, 220]);
+            if episode.is_some() && episode != Some(m.episode) {
+                points.push(DVec2::NAN);
+                colors.push(color);
+            }
+            episode = Some(m.episode);
+            let f = p.forward();
+            for k in 0..d.steps {
+                points.push(p.position() + f * (f64::from(k) * d.step_cm));
+                colors.push(color);
+            }
+        }
+        self.trail = points;
+        self.trail_colors = states.map(|_| colors);
+    }
+
+    fn pixmap_sized(&mut self) -> JsResult<&mut Pixmap> {
+        let (w, h) = (self.view.width_px, self.view.height_px);
+        let stale = self
+            .pixmap
+            .as_ref()
+            .is_none_or(|p| p.width() != w || p.height() != h);
+        if stale {
+            self.pixmap = Some(new_pixmap(w, h, draw::WHITE).js("world view")?);
+        }
+        self.pixmap
+            .as_mut()
+            .ok_or_else(|| invalid("world view: no pixmap"))
+    }
+
+    fn draw(&mut self, world: &WorldHandle) -> JsResult<&Pixmap> {
+        self.pixmap_sized()?;
+        let mut pixmap = self
+            .pixmap
+            .take()
+            .ok_or_else(|| invalid("world view: no pixmap"))?;
+        let overlay = WorldOverlay {
+            trail: &self.trail,
+            trail_colors: self.trail_colors.as_deref(),
+            robot: self.robot.as_ref().map(|r| RobotOverlay {
+                pose: r.pose,
+                radius_cm: r.radius_cm,
+                bearings_rad: &r.bearings_rad,
+                readings_cm: &r.readings_cm,
+                beam_width_rad: r.beam_width_rad,
+                max_range_cm: r.max_range_cm,
+            }),
+            regions: self.regions,
+        };
+        draw_world_into(&mut pixmap, &world.world, &self.view, &overlay);
+        if !self.highlight.is_empty() {
+            scene::draw_sequences(
+                &mut pixmap,
+                &self.view,
+                &self.highlight,
+                self.highlight_len_cm,
+                self.highlight_color,
+            );
+        }
+        Ok(self.pixmap.insert(pixmap))
+    }
+}
+
+/// A light 1 m grid for the editor.
+fn draw_grid(pixmap: &mut Pixmap, view: &View) {
+    let step_cm = if view.len_px(100.0) >= 12.0 {
+        100.0
+    } else {
+        500.0
+    };
+    let lo = view.px_to_world(DVec2::new(0.0, f64::from(view.height_px)));
+    let hi = view.px_to_world(DVec2::new(f64::from(view.width_px), 0.0));
+    let pen = Pen::solid([236, 236, 236, 255], 1.0);
+    let mut x = (lo.x / step_cm).floor() * step_cm;
+    while x <= hi.x {
+        let a = view.world_to_px(DVec2::new(x, lo.y));
+        draw::line(
+            pixmap,
+            a.x as f32,
+            0.0,
+            a.x as f32,
+            view.height_px as f32,
+            pen,
+        );
+        x += step_cm;
+    }
+    let mut y = (lo.y / step_cm).floor() * step_cm;
+    while y <= hi.y {
+        let a = view.world_to_px(DVec2::new(lo.x, y));
+        draw::line(
+            pixmap,
+            0.0,
+            a.y as f32,
+            view.width_px as f32,
+            a.y as f32,
+            pen,
+        );
+        y += step_cm;
+    }
+}
+
+/// Canvas `ImageData` from straight-alpha RGBA bytes. A pixmap drawn on an opaque white
+/// background can pass its premultiplied data as is (premultiplied equals straight when every
+/// pixel is opaque); others go through [`demultiplied`] first.
+pub(crate) fn image_data(rgba: &[u8], width: u32, height: u32) -> JsResult<ImageData> {
+    ImageData::new_with_u8_clamped_array_and_sh(Clamped(rgba), width, height)
+        .map_err(|e| invalid(format!("canvas: {e:?}")))
+}
+
+/// Straight-alpha RGBA bytes of a pixmap (for canvas `ImageData` of pictures with transparency).
+pub(crate) fn demultiplied(pixmap: &Pixmap) -> Vec<u8> {
+    pixmap
+        .pixels()
+        .iter()
+        .flat_map(|p| {
+            let c = p.demultiply();
+            [c.red(), c.green(), c.blue(), c.alpha()]
+        })
+        .collect()
+}
