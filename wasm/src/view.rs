@@ -187,12 +187,34 @@ impl WorldView {
         Ok(())
     }
 
-    /// The robot at `[x, y, heading_deg]` with given readings (a replay or a real robot).
+    /// The robot at `[x, y, heading_deg]` with given readings (the end of an exploration done in
+    /// the worker, a replay, a real robot); `sonar` as in [`WorldView::show_robot_at`].
     #[wasm_bindgen(js_name = setRobot)]
-    pub fn set_robot(&mut self, x_cm: f64, y_cm: f64, heading_deg: f64, readings_cm: Vec<f64>) {
-        let config = RobotConfig::default();
+    pub fn set_robot(
+        &mut self,
+        x_cm: f64,
+        y_cm: f64,
+        heading_deg: f64,
+        readings_cm: Vec<f64>,
+        sonar: JsValue,
+    ) -> JsResult<()> {
+        let mut config = RobotConfig::default();
+        if !(sonar.is_undefined() || sonar.is_null()) {
+            config.sonar = serde_wasm_bindgen::from_value(sonar).js("sonar settings")?;
+        }
         let pose = Pose::new(x_cm, y_cm, heading_deg.to_radians());
         self.robot = Some(RobotState::of_config(pose, readings_cm, &config));
+        Ok(())
+    }
+
+    /// Show a trail given as `[x0, y0, x1, y1, ...]` (NaN pairs break it), uncoloured.
+    #[wasm_bindgen(js_name = setTrail)]
+    pub fn set_trail(&mut self, xy: Vec<f64>) {
+        self.trail = xy
+            .chunks_exact(2)
+            .map(|p| DVec2::new(p[0], p[1]))
+            .collect();
+        self.trail_colors = None;
     }
 
     #[wasm_bindgen(js_name = clearRobot)]

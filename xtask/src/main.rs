@@ -9,6 +9,7 @@
 mod serve;
 mod test;
 mod util;
+mod web;
 
 use std::process::ExitCode;
 

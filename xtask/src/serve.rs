@@ -4,75 +4,14 @@
 //! `application/wasm`, no directory listing outside `www/`). A static copy of `www/` is all a
 //! host needs; this server only exists so the README's one command works.
 
-use crate::util::{self, root, Result};
+use crate::util::{root, Result};
 use std::io::{BufRead, BufReader, Write};
 use std::net::{TcpListener, TcpStream};
 use std::path::{Component, Path, PathBuf};
 
-/// Build everything the page needs into `www/pkg/` (ignored by git).
+/// Build everything the page needs into `www/pkg/` (ignored by git): see [`crate::web::build`].
 pub fn build_site() -> Result<()> {
-    let root = root();
-    let pkg = root.join("www").join("pkg");
-    std::fs::create_dir_all(&pkg).map_err(|e| format!("creating {}: {e}", pkg.display()))?;
-    util::run("cargo", &["build", "--release", "-p", "sonarmap-cli"])?;
-    let bin = root.join("target").join("release").join("sonarmap");
-    let bin = bin.to_string_lossy().to_string();
-    let data = pkg.join("data.csv").to_string_lossy().to_string();
-    let png = pkg.join("world.png").to_string_lossy().to_string();
-    util::run(
-        &bin,
-        &[
-            "explore",
-            "--world",
-            "worlds/corridors.json",
-            "--sequences",
-            "300",
-            "--seed",
-            "7",
-            "--out",
-            &data,
-        ],
-    )?;
-    util::run(
-        &bin,
-        &[
-            "render",
-            "--world",
-            "worlds/corridors.json",
-            "--data",
-            &data,
-            "--out",
-            &png,
-        ],
-    )?;
-    copy_worlds(&root, &pkg)?;
-    Ok(())
-}
-
-/// Copy the bundled worlds into the served tree so a static host has them.
-fn copy_worlds(root: &Path, pkg: &Path) -> Result<()> {
-    let dst = pkg.join("worlds");
-    std::fs::create_dir_all(&dst).map_err(|e| e.to_string())?;
-    let mut names = Vec::new();
-    for entry in std::fs::read_dir(root.join("worlds")).map_err(|e| e.to_string())? {
-        let path = entry.map_err(|e| e.to_string())?.path();
-        if path.extension().and_then(|e| e.to_str()) == Some("json") {
-            if let Some(name) = path.file_name() {
-                std::fs::copy(&path, dst.join(name)).map_err(|e| e.to_string())?;
-                names.push(name.to_string_lossy().to_string());
-            }
-        }
-    }
-    names.sort();
-    let index = format!(
-        "[{}]",
-        names
-            .iter()
-            .map(|n| format!("\"{n}\""))
-            .collect::<Vec<_>>()
-            .join(",")
-    );
-    std::fs::write(dst.join("index.json"), index).map_err(|e| e.to_string())
+    crate::web::build()
 }
 
 pub fn run(args: &[String]) -> Result<()> {

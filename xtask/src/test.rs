@@ -4,7 +4,8 @@
 //! 2. `cargo fmt --check`;
 //! 3. clippy `-D warnings` on the workspace (all targets) and on the wasm32 crates;
 //! 4. every native test (`cargo test --workspace`; dependencies are optimised in dev builds);
-//! 5. `cargo check -p sonarmap-core --target wasm32-unknown-unknown`.
+//! 5. `cargo check -p sonarmap-core --target wasm32-unknown-unknown`;
+//! 6. the browser app (`web.rs`): build, browser tests, wasm-bindgen-test.
 
 use crate::util::{self, output, Result};
 
@@ -58,6 +59,7 @@ pub fn run(args: &[String]) -> Result<()> {
         ],
     )?;
     util::run("cargo", &["test", "--workspace"])?;
+    crate::web::test()?;
     eprintln!("\nxtask test: all checks passed");
     Ok(())
 }

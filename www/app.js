@@ -1,0 +1,1043 @@
+// sonarmap in the browser: the page's thin JS layer over the wasm bindings (www/pkg/, built by
+// `cargo xtask build-web`). Drawing is done by core's tiny-skia renderer (WorldView, Figure); only
+// the node-link graph uses Canvas 2D, for its labels. Heavy work (instant exploration, learning)
+// runs in worker.js so the page never freezes; the current world, dataset and map live in
+// IndexedDB (store.js) and survive a reload.
+
+import init, * as wasm from './pkg/sonarmap_wasm.js';
+import * as store from './store.js';
+import * as graph from './graph.js';
+import { Editor, emptyRoom } from './editor.js';
+
+const $ = (id) => document.getElementById(id);
+const t0 = performance.now();
+
+const state = {
+  world: null, // wasm World
+  worldKey: null, // "bundled:NAME.json" or "custom"
+  dataset: null, // wasm Dataset
+  datasetCsv: null,
+  map: null, // wasm Map (with assignments when they belong to the dataset)
+  explorer: null, // wasm Explorer while an animated exploration runs
+  paused: false,
+  busy: null, // 'explore' | 'learn' while the worker works
+  editor: null,
+  selected: [],
+  hover: null,
+  figures: {},
+  graphLayout: null,
+  dirty: true,
+  metrics: { firstRenderMs: null, frames: 0 },
+};
+let view = null;
+let worker = null;
+
+// ---------------------------------------------------------------- messages and status
+
+function showMessage(text, kind = 'error') {
+  const box = $('message');
+  $('message-text').textContent = text;
+  box.classList.toggle('info', kind === 'info');
+  box.hidden = false;
+  box.dataset.kind = kind;
+}
+
+function hideMessage() {
+  $('message').hidden = true;
+}
+
+function status(text) {
+  $('status').textContent = text;
+}
+
+function errorText(e) {
+  return e && e.message ? e.message : String(e);
+}
+
+window.addEventListener('error', (e) => showMessage(`Unexpected error: ${errorText(e.error || e.message)}`));
+window.addEventListener('unhandledrejection', (e) => showMessage(`Unexpected error: ${errorText(e.reason)}`));
+
+function progress(done, total, label) {
+  const wrap = $('progress-wrap');
+  const bar = $('progress');
+  wrap.hidden = false;
+  if (total > 0) {
+    bar.max = total;
+    bar.value = done;
+  } else {
+    bar.removeAttribute('value'); // indeterminate
+  }
+  $('progress-label').textContent = label;
+}
+
+function progressDone() {
+  $('progress-wrap').hidden = true;
+}
+
+// ---------------------------------------------------------------- worker
+
+let nextId = 1;
+const pending = new Map();
+
+function startWorker() {
+  worker = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
+  worker.onmessage = (e) => {
+    const { id, type } = e.data;
+    const job = pending.get(id);
+    if (!job) return;
+    if (type === 'progress') job.onProgress(e.data);
+    else {
+      pending.delete(id);
+      if (type === 'result') job.resolve(e.data.result);
+      else job.reject(new Error(e.data.message));
+    }
+  };
+  worker.onerror = (e) => {
+    // A panic in the worker arrives here: fail every waiting job with its message, restart.
+    e.preventDefault();
+    const msg = e.message || 'the worker stopped';
+    for (const job of pending.values()) job.reject(new Error(msg));
+    pending.clear();
+    worker.terminate();
+    startWorker();
+  };
+}
+
+function request(type, payload, onProgress = () => {}) {
+  const id = nextId++;
+  return new Promise((resolve, reject) => {
+    pending.set(id, { resolve, reject, onProgress });
+    worker.postMessage({ id, type, ...payload });
+  });
+}
+
+// ---------------------------------------------------------------- settings
+
+const num = (id) => Number($(id).value);
+
+function exploreSettings() {
+  const sonar = { ...state.defaults.explore.sonar };
+  for (const el of document.querySelectorAll('[data-sonar]')) {
+    const key = el.dataset.sonar;
+    sonar[key] = el.type === 'checkbox' ? el.checked : Number(el.value);
+  }
+  return {
+    sequences: Math.round(num('sequences')),
+    steps: Math.round(num('steps')),
+    step_cm: num('step-cm'),
+    episodes: 1,
+    seed: Math.round(num('seed')),
+    sonar,
+  };
+}
+
+function learnSettings() {
+  const s = structuredClone(state.defaults.learn);
+  s.normalize = $('normalize').value;
+  const v = num('selection-value');
+  s.selection = $('selection-kind').value === 'fixed' ? { fixed: Math.round(v) } : { variance: v };
+  s.whiten = $('whiten').checked;
+  for (const el of document.querySelectorAll('[data-iso]')) s.isodata[el.dataset.iso] = Number(el.value);
+  s.smoothing = num('smoothing');
+  s.peak_threshold = num('peak-threshold');
+  s.exemplars = Math.round(num('exemplars'));
+  return s;
+}
+
+function fillForms(explore, learn) {
+  for (const el of document.querySelectorAll('[data-sonar]')) {
+    const v = explore.sonar[el.dataset.sonar];
+    if (el.type === 'checkbox') el.checked = !!v;
+    else el.value = v;
+  }
+  for (const el of document.querySelectorAll('[data-iso]')) el.value = learn.isodata[el.dataset.iso];
+  $('normalize').value = learn.normalize;
+  if ('fixed' in learn.selection) {
+    $('selection-kind').value = 'fixed';
+    $('selection-value').value = learn.selection.fixed;
+  } else {
+    $('selection-kind').value = 'variance';
+    $('selection-value').value = learn.selection.variance;
+  }
+  $('whiten').checked = learn.whiten;
+  $('smoothing').value = learn.smoothing;
+  $('peak-threshold').value = learn.peak_threshold;
+  $('exemplars').value = learn.exemplars;
+}
+
+function saveSettings() {
+  store.set('settings', {
+    explore: exploreSettings(),
+    learn: learnSettings(),
+    speed: speed(),
+    perFrame: num('per-frame'),
+  });
+}
+
+const speed = () => document.querySelector('input[name=speed]:checked').value;
+
+// ---------------------------------------------------------------- world view
+
+function canvasSize() {
+  const canvas = $('world-canvas');
+  const dpr = Math.min(window.devicePixelRatio || 1, 2);
+  const w = Math.max(50, Math.round(canvas.clientWidth * dpr));
+  const h = Math.max(50, Math.round(canvas.clientHeight * dpr));
+  return { w, h, dpr };
+}
+
+function resizeCanvas(fit) {
+  const canvas = $('world-canvas');
+  const { w, h } = canvasSize();
+  if (canvas.width !== w || canvas.height !== h) {
+    canvas.width = w;
+    canvas.height = h;
+    view.resize(w, h);
+    if (fit && state.world) view.fit(state.world);
+  }
+  state.dirty = true;
+}
+
+function datasetBelongsToWorld() {
+  if (!state.dataset || !state.world) return false;
+  const s = state.dataset.summary();
+  if (!s.has_poses) return false;
+  // Simulated datasets name their world in the source ("simulator world=NAME seed=S").
+  const m = /world=(.*) seed=/.exec(s.source);
+  return !m || m[1] === state.world.name;
+}
+
+function refreshTrail() {
+  if (state.explorer) return;
+  if (datasetBelongsToWorld()) {
+    if (state.map && state.map.assignments()) view.showDatasetStates(state.dataset, state.map);
+    else view.showDataset(state.dataset);
+  } else {
+    view.clearTrail();
+  }
+  state.dirty = true;
+}
+
+function drawWorld() {
+  const ctx = $('world-canvas').getContext('2d');
+  let image;
+  if (state.editor) {
+    image = view.renderSpec(state.editor.previewJson(), new Int32Array(state.editor.selected));
+  } else if (state.world) {
+    image = view.render(state.world);
+  } else {
+    return;
+  }
+  ctx.putImageData(image, 0, 0);
+  if (state.metrics.firstRenderMs === null) {
+    state.metrics.firstRenderMs = performance.now();
+    document.body.dataset.firstRender = String(Math.round(state.metrics.firstRenderMs));
+  }
+}
+
+function frame() {
+  state.metrics.frames++;
+  if (state.explorer && !state.paused) {
+    const n = state.explorer.step(Math.max(1, num('per-frame')));
+    view.showExplorer(state.explorer);
+    state.dirty = true;
+    const done = state.explorer.recorded;
+    progress(done, state.explorer.total, `exploring ${done}/${state.explorer.total}`);
+    updateExploreStats(state.explorer.stats());
+    if (n === 0 || state.explorer.done) finishAnimatedExplore();
+  }
+  if (state.dirty) {
+    state.dirty = false;
+    try {
+      drawWorld();
+    } catch (e) {
+      showMessage(`Drawing the world failed: ${errorText(e)}`);
+    }
+  }
+  requestAnimationFrame(frame);
+}
+
+function updateExploreStats(s) {
+  $('explore-stats').textContent = s
+    ? `${s.sequences} sequences · ${s.snapshots} snapshots · ${s.avoidances} avoidance turns · ${s.bumps} bumps`
+    : '';
+}
+
+function updateWorldInfo() {
+  const w = state.world;
+  $('world-info').textContent = w ? `${w.name}${w.description ? ' — ' + w.description : ''}` : '';
+}
+
+function showRobotAtStart() {
+  const [x, y, h] = state.world.start();
+  try {
+    view.showRobotAt(state.world, x, y, h, exploreSettings().sonar);
+  } catch (e) {
+    view.showRobotAt(state.world, x, y, h, null);
+  }
+  state.dirty = true;
+}
+
+// ---------------------------------------------------------------- world selection
+
+async function setWorld(world, key, { persist = true, fit = true } = {}) {
+  if (state.world && state.world !== world) state.world.free();
+  state.world = world;
+  state.worldKey = key;
+  stopAnimatedExplore();
+  if (fit) view.fit(world);
+  showRobotAtStart();
+  refreshTrail();
+  updateWorldInfo();
+  selectWorldOption(key);
+  if (persist) {
+    await store.set('world', world.toJson());
+    await store.set('worldKey', key);
+  }
+}
+
+function selectWorldOption(key) {
+  const sel = $('world-select');
+  let opt = [...sel.options].find((o) => o.value === key);
+  if (!opt && key === 'custom') {
+    opt = new Option(`(custom) ${state.world.name}`, 'custom');
+    sel.add(opt);
+  } else if (opt && key === 'custom') {
+    opt.text = `(custom) ${state.world.name}`;
+  }
+  sel.value = key;
+}
+
+async function loadBundledWorld(file) {
+  const res = await fetch(`pkg/worlds/${file}`);
+  if (!res.ok) throw new Error(`cannot fetch ${file}: HTTP ${res.status}`);
+  return wasm.World.fromJson(await res.text());
+}
+
+// ---------------------------------------------------------------- dataset and map
+
+async function setDataset(dataset, csv, { persist = true } = {}) {
+  if (state.dataset && state.dataset !== dataset) state.dataset.free();
+  state.dataset = dataset;
+  state.datasetCsv = csv ?? dataset.toCsv();
+  setMap(null, { persist });
+  updateDatasetSummary();
+  refreshTrail();
+  if (persist) await store.set('dataset', state.datasetCsv);
+}
+
+function updateDatasetSummary() {
+  const d = state.dataset;
+  if (!d) {
+    $('summary-dataset').textContent = 'none';
+    return;
+  }
+  const s = d.summary();
+  $('summary-dataset').textContent =
+    `${s.sequences} sequences of ${s.steps} × ${s.sensors} readings (p = ${s.dims}) · ${s.source}`;
+  $('summary-dataset').dataset.sequences = String(s.sequences);
+}
+
+function setMap(map, { persist = true } = {}) {
+  if (state.map && state.map !== map) state.map.free();
+  state.map = map;
+  state.selected = [];
+  state.hover = null;
+  state.graphLayout = null;
+  for (const f of Object.values(state.figures)) f && f.free();
+  state.figures = {};
+  view.clearHighlight();
+  const set = (id, text) => { $(id).textContent = text; };
+  if (!map) {
+    set('summary-components', '–');
+    set('summary-cumulative', '–');
+    set('summary-states', '–');
+    set('summary-entropy', '–');
+    if (persist) store.del('map');
+  } else {
+    const s = map.summary();
+    set('summary-components', String(s.components));
+    set('summary-cumulative', `${(100 * s.cumulative).toFixed(1)} % (normalize: ${s.normalize})`);
+    set('summary-states', String(s.states));
+    set('summary-entropy', `${s.mean_entropy_bits.toFixed(3)} bits`);
+    if (persist) store.set('map', map.toJson());
+  }
+  $('fig6-picks').value = map ? firstK(map) : '1,2,3,4';
+  buildStateList();
+  refreshTrail();
+  renderActiveTab();
+}
+
+const firstK = (map) => Array.from({ length: Math.min(map.components, 12) }, (_, i) => i + 1).join(',');
+
+/** Adopt a map: its assignments when they belong to the current dataset, else classify it. */
+function attachMapToDataset(map) {
+  if (!state.dataset) return;
+  const a = map.assignments();
+  if (a && a.length === state.dataset.length) return;
+  try {
+    map.classifyDataset(state.dataset);
+  } catch (e) {
+    showMessage(`The map does not fit the current dataset (${errorText(e)}); the trail is not coloured.`, 'info');
+  }
+}
+
+// ---------------------------------------------------------------- explore
+
+function setBusy(what) {
+  state.busy = what;
+  document.body.dataset.busy = what || '';
+  $('explore').disabled = !!what;
+  $('learn').disabled = !!what;
+  $('edit-world').disabled = !!what;
+}
+
+function stopAnimatedExplore() {
+  if (state.explorer) {
+    state.explorer.free();
+    state.explorer = null;
+    progressDone();
+    setBusy(null);
+  }
+  $('pause').disabled = true;
+  state.paused = false;
+  $('pause').textContent = 'Pause';
+}
+
+async function explore() {
+  hideMessage();
+  if (!state.world || state.busy) return;
+  stopAnimatedExplore();
+  saveSettings();
+  const settings = exploreSettings();
+  if (speed() === 'instant') {
+    setBusy('explore');
+    const started = performance.now();
+    progress(0, settings.sequences, 'exploring…');
+    try {
+      const r = await request('explore', { worldJson: state.world.toJson(), settings }, (p) =>
+        progress(p.done, p.total, `exploring ${p.done}/${p.total}`));
+      const dataset = wasm.Dataset.fromCsv(r.csv);
+      await setDataset(dataset, r.csv);
+      view.setTrail(r.trail);
+      view.setRobot(r.pose[0], r.pose[1], r.pose[2], new Float64Array(r.scan), settings.sonar);
+      refreshTrail();
+      // Show the true trail of the run (not only the snapshot positions) right after exploring.
+      view.setTrail(r.trail);
+      state.dirty = true;
+      updateExploreStats(r.stats);
+      state.metrics.exploreMs = r.ms;
+      state.metrics.exploreWallMs = performance.now() - started;
+      status(`explored ${r.stats.sequences} sequences in ${(r.ms / 1000).toFixed(2)} s`);
+    } catch (e) {
+      showMessage(`Exploration failed: ${errorText(e)}`);
+    } finally {
+      progressDone();
+      setBusy(null);
+    }
+    return;
+  }
+  try {
+    state.explorer = new wasm.Explorer(state.world, settings);
+  } catch (e) {
+    showMessage(`Cannot explore: ${errorText(e)}`);
+    return;
+  }
+  setBusy('explore');
+  $('pause').disabled = false;
+  state.exploreStarted = performance.now();
+  view.clearHighlight();
+}
+
+async function finishAnimatedExplore() {
+  const e = state.explorer;
+  state.explorer = null;
+  $('pause').disabled = true;
+  progressDone();
+  const dataset = e.dataset();
+  const trail = e.trail();
+  updateExploreStats(e.stats());
+  e.free();
+  setBusy(null);
+  await setDataset(dataset);
+  view.setTrail(trail);
+  state.dirty = true;
+  status(`explored ${dataset.length} sequences`);
+}
+
+// ---------------------------------------------------------------- learn
+
+async function learnMap() {
+  hideMessage();
+  if (state.busy) return;
+  if (!state.dataset || state.dataset.length === 0) {
+    showMessage('There is no dataset to learn from: explore a world or import a dataset first.');
+    return;
+  }
+  saveSettings();
+  setBusy('learn');
+  const started = performance.now();
+  progress(0, 0, 'learning…');
+  try {
+    const r = await request('learn', { csv: state.datasetCsv, settings: learnSettings() }, (p) =>
+      progress(0, 0, p.stage));
+    const map = wasm.Map.fromJson(r.mapJson);
+    map.setAssignments(r.assignments);
+    setMap(map);
+    state.metrics.learnMs = r.ms;
+    state.metrics.learnWallMs = performance.now() - started;
+    const ex = state.metrics.exploreMs;
+    $('summary-timing').textContent =
+      `learn ${(r.ms / 1000).toFixed(2)} s` + (ex ? ` · explore ${(ex / 1000).toFixed(2)} s` : '');
+    status(`learned ${map.stateCount} states on ${map.components} components`);
+  } catch (e) {
+    showMessage(`Learning failed: ${errorText(e)}. The previous map (if any) is unchanged.`);
+  } finally {
+    progressDone();
+    setBusy(null);
+  }
+}
+
+// ---------------------------------------------------------------- learning panels
+
+function activeTab() {
+  const b = document.querySelector('.tabs button[aria-selected=true]');
+  return b ? b.dataset.tab : 'summary';
+}
+
+function showTab(name) {
+  for (const b of document.querySelectorAll('.tabs button')) b.setAttribute('aria-selected', String(b.dataset.tab === name));
+  for (const p of document.querySelectorAll('.tab-panel')) p.hidden = p.id !== `tab-${name}`;
+  renderActiveTab();
+}
+
+function putFigure(canvasId, key, make) {
+  const canvas = $(canvasId);
+  const ctx = canvas.getContext('2d');
+  if (!state.map) {
+    canvas.width = 480;
+    canvas.height = 60;
+    ctx.fillStyle = '#fff';
+    ctx.fillRect(0, 0, canvas.width, canvas.height);
+    ctx.fillStyle = '#666';
+    ctx.font = '14px system-ui, sans-serif';
+    ctx.fillText('No map yet: explore, then "Learn map".', 10, 35);
+    return;
+  }
+  try {
+    if (state.figures[key]) state.figures[key].free();
+    const fig = make();
+    state.figures[key] = fig;
+    canvas.width = fig.width;
+    canvas.height = fig.height;
+    ctx.putImageData(fig.imageData(), 0, 0);
+  } catch (e) {
+    showMessage(`Drawing ${key} failed: ${errorText(e)}`);
+  }
+}
+
+function chosenStates(max) {
+  if (state.selected.length) return state.selected.slice(0, max);
+  const n = state.map ? state.map.stateCount : 0;
+  return Array.from({ length: Math.min(n, max) }, (_, i) => i);
+}
+
+function renderActiveTab() {
+  const tab = activeTab();
+  const map = state.map;
+  if (tab === 'fig5') putFigure('fig5-canvas', 'fig5', () => wasm.Figure.cumulative(map));
+  if (tab === 'fig6') {
+    const picks = $('fig6-picks').value.split(',').map((s) => Number(s.trim()) - 1).filter((v) => Number.isInteger(v) && v >= 0);
+    putFigure('fig6-canvas', 'fig6', () => wasm.Figure.components(map, new Uint32Array(picks)));
+  }
+  if (tab === 'states') {
+    const states = new Uint32Array(chosenStates(6));
+    const withPoses = state.dataset && datasetBelongsToWorld();
+    putFigure('fig7-canvas', 'fig7', () => (withPoses
+      ? wasm.Figure.states(map, state.dataset, state.world, states, $('fig7-exemplars').checked)
+      : wasm.Figure.rings(map, state.dataset, states)));
+  }
+  if (tab === 'fig8') {
+    const states = chosenStates(3);
+    $('fig8-which').textContent = map ? `states ${states.join(', ')} (select states in the Fig. 7 tab)` : '';
+    putFigure('fig8-canvas', 'fig8', () => wasm.Figure.transitions(map, new Uint32Array(states)));
+  }
+  if (tab === 'graph') drawGraph();
+}
+
+function buildStateList() {
+  const list = $('state-list');
+  list.textContent = '';
+  if (!state.map) return;
+  const states = state.map.states();
+  const pal = state.map.palette();
+  for (const s of states) {
+    const chip = document.createElement('span');
+    chip.className = 'state-chip';
+    chip.dataset.state = String(s.id);
+    chip.title = `state ${s.id}: ${s.members} sequences, spread ${s.spread.toFixed(2)}`;
+    const sw = document.createElement('span');
+    sw.className = 'swatch';
+    sw.style.background = `rgb(${pal[4 * s.id]},${pal[4 * s.id + 1]},${pal[4 * s.id + 2]})`;
+    chip.append(sw, `${s.id} · ${s.members}`);
+    chip.addEventListener('mouseenter', () => hoverState(s.id));
+    chip.addEventListener('mouseleave', () => hoverState(null));
+    chip.addEventListener('click', (e) => selectState(s.id, e.shiftKey));
+    list.append(chip);
+  }
+}
+
+function highlightStates() {
+  const ids = state.hover !== null ? [state.hover] : state.selected;
+  view.clearHighlight();
+  if (!state.map || !state.dataset || !datasetBelongsToWorld() || ids.length === 0) {
+    state.dirty = true;
+    return;
+  }
+  const states = state.map.states();
+  const pal = state.map.palette();
+  // One colour per call: highlight the last id on top.
+  const id = ids[ids.length - 1];
+  const exemplars = ids.flatMap((i) => states[i].exemplars);
+  view.highlight(state.dataset, new Uint32Array(exemplars), new Uint8Array([pal[4 * id], pal[4 * id + 1], pal[4 * id + 2], 255]));
+  state.dirty = true;
+}
+
+function hoverState(id) {
+  state.hover = id;
+  highlightStates();
+}
+
+function selectState(id, add) {
+  if (add) {
+    const i = state.selected.indexOf(id);
+    if (i >= 0) state.selected.splice(i, 1);
+    else state.selected.push(id);
+  } else {
+    state.selected = state.selected.length === 1 && state.selected[0] === id ? [] : [id];
+  }
+  for (const c of document.querySelectorAll('.state-chip')) c.classList.toggle('selected', state.selected.includes(Number(c.dataset.state)));
+  highlightStates();
+  renderActiveTab();
+}
+
+function drawGraph() {
+  const canvas = $('graph-canvas');
+  const ctx = canvas.getContext('2d');
+  if (!state.map) {
+    ctx.fillStyle = '#fff';
+    ctx.fillRect(0, 0, canvas.width, canvas.height);
+    ctx.fillStyle = '#666';
+    ctx.font = '14px system-ui, sans-serif';
+    ctx.fillText('No map yet: explore, then "Learn map".', 10, 35);
+    return;
+  }
+  const minP = num('graph-min-p');
+  const key = `${minP}|${$('graph-self').checked}`;
+  if (!state.graphLayout || state.graphLayout.key !== key) {
+    const states = state.map.states();
+    const edges = graph.collapse(state.map.edges(minP), $('graph-self').checked);
+    const pos = graph.layout(states.length, edges, canvas.width, canvas.height);
+    state.graphLayout = { key, states, edges, pos, palette: state.map.palette(), actionLabels: state.map.actionLabels() };
+  }
+  graph.draw(ctx, { ...state.graphLayout, selected: state.selected });
+}
+
+// ---------------------------------------------------------------- files
+
+function download(name, data, type) {
+  const blob = data instanceof Blob ? data : new Blob([data], { type });
+  const a = document.createElement('a');
+  a.href = URL.createObjectURL(blob);
+  a.download = name;
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(a.href), 10000);
+}
+
+const baseName = () => (state.world ? state.world.name.replace(/[^\w.-]+/g, '_') : 'sonarmap');
+
+async function readFile(input) {
+  const file = input.files && input.files[0];
+  input.value = '';
+  if (!file) return null;
+  return { name: file.name, text: await file.text() };
+}
+
+async function importCsv(input) {
+  const f = await readFile(input);
+  if (!f) return;
+  let dataset;
+  try {
+    dataset = wasm.Dataset.fromCsv(f.text);
+  } catch (e) {
+    showMessage(`Could not read ${f.name}: ${errorText(e)}. Nothing was changed.`);
+    return;
+  }
+  hideMessage();
+  stopAnimatedExplore();
+  await setDataset(dataset, f.text);
+  status(`imported ${dataset.length} sequences from ${f.name}`);
+}
+
+async function importRingLog(input) {
+  const f = await readFile(input);
+  if (!f) return;
+  const opts = {};
+  for (const el of document.querySelectorAll('[data-ring]')) {
+    const k = el.dataset.ring;
+    if (el.type === 'number') {
+      if (el.value !== '') opts[k] = Number(el.value);
+    } else {
+      opts[k] = el.value;
+    }
+  }
+  let out;
+  try {
+    out = wasm.Dataset.importRingLog(f.text, opts);
+  } catch (e) {
+    showMessage(`Could not import ${f.name}: ${errorText(e)}. Nothing was changed.`);
+    return;
+  }
+  stopAnimatedExplore();
+  await setDataset(out.dataset);
+  const skipped = out.skipped.length
+    ? ` ${out.skipped.length} rows skipped (first: line ${out.skipped[0].line}: ${out.skipped[0].reason}).`
+    : '';
+  showMessage(`Imported ${out.dataset.length} sequences from ${out.rows} rows of ${f.name}; ${out.clamped} readings clamped to the maximum range.${skipped}`, 'info');
+}
+
+async function importMap(input) {
+  const f = await readFile(input);
+  if (!f) return;
+  let map;
+  try {
+    map = wasm.Map.fromJson(f.text);
+  } catch (e) {
+    showMessage(`Could not read ${f.name}: ${errorText(e)}. Nothing was changed.`);
+    return;
+  }
+  hideMessage();
+  attachMapToDataset(map);
+  setMap(map);
+  status(`loaded map ${f.name}: ${map.stateCount} states`);
+}
+
+async function importWorld(input) {
+  const f = await readFile(input);
+  if (!f) return;
+  let world;
+  try {
+    world = wasm.World.fromJson(f.text);
+  } catch (e) {
+    showMessage(`Could not read ${f.name}: ${errorText(e)}. Nothing was changed.`);
+    return;
+  }
+  hideMessage();
+  await setWorld(world, 'custom');
+  status(`loaded world ${world.name}`);
+}
+
+function downloadFigure(which) {
+  if (which === 'graph') {
+    $('graph-canvas').toBlob((b) => download(`${baseName()}-graph.png`, b));
+    return;
+  }
+  const fig = state.figures[which];
+  if (!fig) {
+    showMessage('Nothing to download yet: learn a map first.', 'info');
+    return;
+  }
+  download(`${baseName()}-${which}.png`, new Blob([fig.png()], { type: 'image/png' }));
+}
+
+// ---------------------------------------------------------------- editor
+
+function enterEditor() {
+  if (state.busy) return;
+  stopAnimatedExplore();
+  state.editor = new Editor(state.world.spec());
+  $('editor-bar').hidden = false;
+  $('editor-name').value = state.editor.spec.name;
+  $('world-canvas').classList.add('editing');
+  $('edit-world').disabled = true;
+  document.querySelector('input[name=tool][value=move]').checked = true;
+  checkEditor();
+}
+
+function leaveEditor() {
+  state.editor = null;
+  $('editor-bar').hidden = true;
+  $('world-canvas').classList.remove('editing');
+  $('edit-world').disabled = false;
+  state.dirty = true;
+}
+
+function checkEditor() {
+  const err = wasm.checkWorldJson(state.editor.json());
+  const el = $('editor-check');
+  el.textContent = err ? `not valid yet: ${err}` : 'valid world';
+  el.dataset.valid = err ? 'false' : 'true';
+  $('editor-apply').disabled = !!err;
+  state.dirty = true;
+}
+
+async function applyEditor() {
+  state.editor.finish();
+  state.editor.spec.name = $('editor-name').value.trim() || 'my world';
+  let world;
+  try {
+    world = wasm.World.fromJson(state.editor.json());
+  } catch (e) {
+    showMessage(`This world cannot be used yet: ${errorText(e)}`);
+    return;
+  }
+  leaveEditor();
+  await setWorld(world, 'custom', { fit: false });
+  status(`using the edited world ${world.name}`);
+}
+
+function editorDraw() {
+  state.dirty = true;
+}
+
+// ---------------------------------------------------------------- pointer: zoom, pan, edit
+
+function setupPointer() {
+  const canvas = $('world-canvas');
+  let panning = null;
+  const pos = (e) => {
+    const { dpr } = canvasSize();
+    const r = canvas.getBoundingClientRect();
+    return [(e.clientX - r.left) * dpr, (e.clientY - r.top) * dpr];
+  };
+  canvas.addEventListener('wheel', (e) => {
+    e.preventDefault();
+    const [x, y] = pos(e);
+    view.zoom(Math.exp(-e.deltaY * 0.0015), x, y);
+    state.dirty = true;
+  }, { passive: false });
+  canvas.addEventListener('pointerdown', (e) => {
+    const [x, y] = pos(e);
+    canvas.setPointerCapture(e.pointerId);
+    if (state.editor && state.editor.pointerDown(view, x, y)) {
+      checkEditor();
+      return;
+    }
+    panning = [x, y];
+  });
+  canvas.addEventListener('pointermove', (e) => {
+    const [x, y] = pos(e);
+    if (panning) {
+      view.pan(x - panning[0], y - panning[1]);
+      panning = [x, y];
+      state.dirty = true;
+    } else if (state.editor && state.editor.pointerMove(view, x, y)) {
+      editorDraw();
+    }
+  });
+  const up = () => {
+    panning = null;
+    if (state.editor && state.editor.pointerUp()) checkEditor();
+  };
+  canvas.addEventListener('pointerup', up);
+  canvas.addEventListener('pointercancel', up);
+  canvas.addEventListener('dblclick', () => {
+    if (state.editor && state.editor.finish()) checkEditor();
+  });
+  window.addEventListener('keydown', (e) => {
+    if (!state.editor) return;
+    if (e.key === 'Enter' && state.editor.finish()) checkEditor();
+    if (e.key === 'Escape') {
+      state.editor.drawing = null;
+      state.editor.hover = null;
+      checkEditor();
+    }
+  });
+}
+
+// ---------------------------------------------------------------- wiring
+
+function wire() {
+  $('message-close').onclick = hideMessage;
+  $('explore').onclick = explore;
+  $('learn').onclick = learnMap;
+  $('pause').onclick = () => {
+    state.paused = !state.paused;
+    $('pause').textContent = state.paused ? 'Resume' : 'Pause';
+  };
+  $('world-select').onchange = async (e) => {
+    const key = e.target.value;
+    if (key === 'custom') return;
+    try {
+      await setWorld(await loadBundledWorld(key.replace(/^bundled:/, '')), key);
+    } catch (err) {
+      showMessage(`Cannot load the world: ${errorText(err)}`);
+      selectWorldOption(state.worldKey);
+    }
+  };
+  $('show-regions').onchange = (e) => {
+    view.setRegions(e.target.checked);
+    state.dirty = true;
+  };
+  $('fit-view').onclick = () => {
+    if (state.editor) {
+      const s = state.editor.spec;
+      const pts = [...s.walls.flat(), ...s.obstacles.flat()];
+      if (pts.length) view.fitBox(Math.min(...pts.map((p) => p[0])), Math.min(...pts.map((p) => p[1])), Math.max(...pts.map((p) => p[0])), Math.max(...pts.map((p) => p[1])));
+    } else view.fit(state.world);
+    state.dirty = true;
+  };
+  const zoomBy = (f) => {
+    view.zoom(f, view.width / 2, view.height / 2);
+    state.dirty = true;
+  };
+  $('zoom-in').onclick = () => zoomBy(1.25);
+  $('zoom-out').onclick = () => zoomBy(0.8);
+  $('download-world').onclick = () => download(`${baseName()}-world.png`, new Blob([view.png(state.world)], { type: 'image/png' }));
+  $('edit-world').onclick = enterEditor;
+  $('editor-apply').onclick = applyEditor;
+  $('editor-cancel').onclick = leaveEditor;
+  $('editor-finish').onclick = () => {
+    if (state.editor.finish()) checkEditor();
+  };
+  $('editor-new').onclick = () => {
+    state.editor = new Editor(emptyRoom($('editor-name').value || 'my room'));
+    view.fitBox(0, 0, 600, 400);
+    checkEditor();
+  };
+  $('editor-name').oninput = (e) => {
+    if (state.editor) state.editor.spec.name = e.target.value;
+  };
+  for (const r of document.querySelectorAll('input[name=tool]')) {
+    r.onchange = () => {
+      state.editor.setTool(r.value);
+      checkEditor();
+    };
+  }
+  for (const b of document.querySelectorAll('.tabs button')) b.onclick = () => showTab(b.dataset.tab);
+  $('import-csv').onchange = (e) => importCsv(e.target);
+  $('import-map').onchange = (e) => importMap(e.target);
+  $('import-world').onchange = (e) => importWorld(e.target);
+  $('import-ringlog').onchange = (e) => importRingLog(e.target);
+  $('export-csv').onclick = () => {
+    if (!state.dataset) return showMessage('There is no dataset to export yet.', 'info');
+    download(`${baseName()}-dataset.csv`, state.datasetCsv, 'text/csv');
+  };
+  $('export-map').onclick = () => {
+    if (!state.map) return showMessage('There is no map to save yet.', 'info');
+    download(`${baseName()}-map.json`, state.map.toJson(), 'application/json');
+  };
+  $('export-world').onclick = () => download(`${baseName()}.json`, state.world.toJson(), 'application/json');
+  for (const b of document.querySelectorAll('.download-fig')) b.onclick = () => downloadFigure(b.dataset.fig);
+  $('fig6-picks').onchange = renderActiveTab;
+  $('fig6-first').onclick = () => {
+    if (state.map) $('fig6-picks').value = firstK(state.map);
+    renderActiveTab();
+  };
+  $('fig7-exemplars').onchange = renderActiveTab;
+  $('graph-min-p').onchange = renderActiveTab;
+  $('graph-self').onchange = renderActiveTab;
+  $('graph-canvas').addEventListener('click', (e) => {
+    if (!state.graphLayout) return;
+    const c = $('graph-canvas');
+    const r = c.getBoundingClientRect();
+    const x = ((e.clientX - r.left) * c.width) / r.width;
+    const y = ((e.clientY - r.top) * c.height) / r.height;
+    const i = graph.hit(state.graphLayout.pos, state.graphLayout.states, x, y);
+    if (i >= 0) selectState(i, e.shiftKey);
+  });
+  for (const el of document.querySelectorAll('#sonar-form input')) {
+    el.addEventListener('change', () => {
+      if (!state.explorer && !state.busy) showRobotAtStart();
+      saveSettings();
+    });
+  }
+  for (const el of document.querySelectorAll('#controls input, #controls select')) el.addEventListener('change', saveSettings);
+  $('clear-storage').onclick = async () => {
+    await store.clear();
+    showMessage('Saved data forgotten: a reload starts fresh (what is on the page stays until then).', 'info');
+  };
+  new ResizeObserver(() => resizeCanvas(true)).observe($('canvas-wrap'));
+  setupPointer();
+}
+
+async function main() {
+  await init();
+  $('version').textContent = `sonarmap ${wasm.version()}`;
+  state.defaults = { explore: wasm.defaultExploreSettings(), learn: wasm.defaultLearnSettings() };
+  fillForms(state.defaults.explore, state.defaults.learn);
+  view = new wasm.WorldView(100, 100);
+  startWorker();
+  wire();
+
+  const [saved, savedWorld, savedKey, savedCsv, savedMap, worldList] = await Promise.all([
+    store.get('settings'), store.get('world'), store.get('worldKey'), store.get('dataset'), store.get('map'),
+    fetch('pkg/worlds/index.json').then((r) => (r.ok ? r.json() : [])).catch(() => []),
+  ]);
+  const sel = $('world-select');
+  for (const f of worldList) sel.add(new Option(f.replace(/\.json$/, ''), `bundled:${f}`));
+
+  if (saved) {
+    try {
+      fillForms(saved.explore, saved.learn);
+      $('sequences').value = saved.explore.sequences;
+      $('steps').value = saved.explore.steps;
+      $('step-cm').value = saved.explore.step_cm;
+      $('seed').value = saved.explore.seed;
+      document.querySelector(`input[name=speed][value=${saved.speed}]`).checked = true;
+      $('per-frame').value = saved.perFrame;
+    } catch (e) {
+      console.warn('ignoring saved settings', e);
+    }
+  }
+
+  resizeCanvas(false);
+  let world = null;
+  let key = savedKey;
+  if (savedWorld) {
+    try {
+      world = wasm.World.fromJson(savedWorld);
+    } catch (e) {
+      showMessage(`The saved world could not be read (${errorText(e)}); using a bundled one.`);
+    }
+  }
+  if (!world) {
+    const file = worldList.includes('corridors.json') ? 'corridors.json' : worldList[0];
+    if (!file) throw new Error('no bundled worlds found (pkg/worlds/index.json): run `cargo xtask build-web`');
+    world = await loadBundledWorld(file);
+    key = `bundled:${file}`;
+  }
+  await setWorld(world, key || 'custom', { persist: !savedWorld });
+  // Draw the world now: the first render should not wait for the saved dataset.
+  drawWorld();
+  requestAnimationFrame(frame);
+
+  if (savedCsv) {
+    try {
+      await setDataset(wasm.Dataset.fromCsv(savedCsv), savedCsv, { persist: false });
+    } catch (e) {
+      showMessage(`The saved dataset could not be read (${errorText(e)}); it was not loaded.`);
+    }
+  }
+  if (savedMap) {
+    try {
+      const map = wasm.Map.fromJson(savedMap);
+      attachMapToDataset(map);
+      setMap(map, { persist: false });
+    } catch (e) {
+      showMessage(`The saved map could not be read (${errorText(e)}); it was not loaded.`);
+    }
+  }
+  status(`ready in ${Math.round(performance.now() - t0)} ms`);
+  document.body.dataset.ready = '1';
+}
+
+// For tests and curious users: the state and the timings.
+window.sonarmap = { state, wasm, get view() { return view; }, metrics: state.metrics };
+
+main().catch((e) => {
+  showMessage(`sonarmap could not start: ${errorText(e)}`);
+  status('failed to start');
+});

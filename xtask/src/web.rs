@@ -1,0 +1,260 @@
+//! The browser app: build it (`cargo xtask build-web`, also run by `serve`) and test it in a real
+//! headless Chromium (`web::test`, run by `cargo xtask test`).
+//!
+//! Build: `sonarmap-wasm` for wasm32 with the `wasm-release` profile, `wasm-bindgen --target web`
+//! into `www/pkg/` (ignored by git), the bundled `worlds/*.json` copied to `www/pkg/worlds/` with an
+//! `index.json`. The wasm-bindgen CLI must be the exact version the crate pins
+//! (`wasm/Cargo.toml`); it is installed with `cargo install` only when the one on the PATH differs.
+//! A static copy of `www/` is then all a host needs (`docs/hosting.md`).
+//!
+//! Test, on a fresh Debian machine as root: Chromium and its driver from apt when missing,
+//! `npm ci` (playwright-core only, never a browser download), clippy for wasm32, the site, the
+//! native CLI (the reference numbers), a static server on a free port, `node --test tests/`, then
+//! the `wasm-bindgen-test` tests of the bindings in headless Chromium.
+
+use crate::util::{self, output, root, Result};
+use std::path::{Path, PathBuf};
+
+const WASM_TARGET: &str = "wasm32-unknown-unknown";
+const PROFILE: &str = "wasm-release";
+const CHROMIUM: &str = "/usr/bin/chromium";
+const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
+
+/// The cargo target directory (honours `CARGO_TARGET_DIR`).
+fn target_dir() -> PathBuf {
+    match std::env::var_os("CARGO_TARGET_DIR") {
+        Some(d) if !d.is_empty() => {
+            let d = PathBuf::from(d);
+            if d.is_absolute() {
+                d
+            } else {
+                root().join(d)
+            }
+        }
+        _ => root().join("target"),
+    }
+}
+
+/// The exact wasm-bindgen version pinned in `wasm/Cargo.toml` (`wasm-bindgen = "=X.Y.Z"`).
+fn pinned_wasm_bindgen() -> Result<String> {
+    let path = root().join("wasm").join("Cargo.toml");
+    let text =
+        std::fs::read_to_string(&path).map_err(|e| format!("reading {}: {e}", path.display()))?;
+    text.lines()
+        .map(str::trim)
+        .find_map(|l| {
+            let rest = l.strip_prefix("wasm-bindgen")?.trim_start();
+            let rest = rest.strip_prefix('=')?.trim();
+            let v = rest.trim_matches('"').strip_prefix('=')?;
+            Some(v.to_string())
+        })
+        .ok_or_else(|| {
+            format!(
+                "{}: expected a line `wasm-bindgen = \"=X.Y.Z\"`",
+                path.display()
+            )
+        })
+}
+
+/// Install the wasm-bindgen CLI matching the crate when the one on the PATH differs.
+pub fn ensure_wasm_bindgen() -> Result<()> {
+    let want = pinned_wasm_bindgen()?;
+    let have = output("wasm-bindgen", &["--version"]).unwrap_or_default();
+    if have.split_whitespace().nth(1) == Some(want.as_str()) {
+        return Ok(());
+    }
+    eprintln!("xtask: wasm-bindgen {want} is needed (found {have:?}); installing it");
+    // No --locked: its lock file asks for crate versions the registry here lacks (DESIGN.md).
+    util::run(
+        "cargo",
+        &["install", "wasm-bindgen-cli", "--version", &want],
+    )
+}
+
+/// Build the site into `www/pkg/`: the wasm module, its JS glue and the bundled worlds.
+pub fn build() -> Result<()> {
+    crate::test::ensure_wasm_target()?;
+    ensure_wasm_bindgen()?;
+    let root = root();
+    util::run(
+        "cargo",
+        &[
+            "build",
+            "--profile",
+            PROFILE,
+            "-p",
+            "sonarmap-wasm",
+            "--target",
+            WASM_TARGET,
+        ],
+    )?;
+    let wasm = target_dir()
+        .join(WASM_TARGET)
+        .join(PROFILE)
+        .join("sonarmap_wasm.wasm");
+    let pkg = root.join("www").join("pkg");
+    std::fs::create_dir_all(&pkg).map_err(|e| format!("creating {}: {e}", pkg.display()))?;
+    let pkg_s = pkg.to_string_lossy().to_string();
+    let wasm_s = wasm.to_string_lossy().to_string();
+    util::run(
+        "wasm-bindgen",
+        &["--target", "web", "--out-dir", &pkg_s, &wasm_s],
+    )?;
+    let bg = pkg.join("sonarmap_wasm_bg.wasm");
+    optimize(&bg)?;
+    copy_worlds(&root, &pkg)?;
+    let size = std::fs::metadata(&bg).map(|m| m.len()).unwrap_or(0);
+    eprintln!(
+        "xtask: site built in {} (sonarmap_wasm_bg.wasm: {:.2} MB)",
+        root.join("www").display(),
+        size as f64 / 1e6
+    );
+    Ok(())
+}
+
+/// Run `wasm-opt` from the npm `binaryen` package when it is installed (`npm ci`); Debian's
+/// binaryen is never used (its output is rejected by Chromium with this wasm-bindgen).
+fn optimize(wasm: &Path) -> Result<()> {
+    let opt = root()
+        .join("node_modules")
+        .join("binaryen")
+        .join("bin")
+        .join("wasm-opt");
+    if !opt.is_file() {
+        eprintln!("xtask: npm binaryen not installed (run `npm ci`); skipping wasm-opt");
+        return Ok(());
+    }
+    let w = wasm.to_string_lossy().to_string();
+    util::run(
+        &opt.to_string_lossy(),
+        &[
+            "-O3",
+            "--enable-bulk-memory",
+            "--enable-nontrapping-float-to-int",
+            "--enable-sign-ext",
+            "--enable-mutable-globals",
+            "--enable-reference-types",
+            "--enable-multivalue",
+            &w,
+            "-o",
+            &w,
+        ],
+    )
+}
+
+/// Copy the bundled worlds into the served tree with an `index.json` listing them, so a static
+/// host has them.
+pub fn copy_worlds(root: &Path, pkg: &Path) -> Result<()> {
+    let dst = pkg.join("worlds");
+    std::fs::create_dir_all(&dst).map_err(|e| e.to_string())?;
+    let mut names = Vec::new();
+    for entry in std::fs::read_dir(root.join("worlds")).map_err(|e| e.to_string())? {
+        let path = entry.map_err(|e| e.to_string())?.path();
+        if path.extension().and_then(|e| e.to_str()) == Some("json") {
+            if let Some(name) = path.file_name() {
+                std::fs::copy(&path, dst.join(name)).map_err(|e| e.to_string())?;
+                names.push(name.to_string_lossy().to_string());
+            }
+        }
+    }
+    names.sort();
+    let index = format!(
+        "[{}]",
+        names
+            .iter()
+            .map(|n| format!("\"{n}\""))
+            .collect::<Vec<_>>()
+            .join(",")
+    );
+    std::fs::write(dst.join("index.json"), index).map_err(|e| e.to_string())
+}
+
+/// Chromium and its WebDriver from Debian when missing (root on a fresh machine).
+fn ensure_chromium() -> Result<()> {
+    if Path::new(CHROMIUM).is_file() && Path::new(CHROMEDRIVER).is_file() {
+        return Ok(());
+    }
+    util::run("apt-get", &["update"])?;
+    util::run(
+        "apt-get",
+        &[
+            "install",
+            "-y",
+            "--no-install-recommends",
+            "chromium",
+            "chromium-driver",
+        ],
+    )
+}
+
+/// A free TCP port on 127.0.0.1.
+fn free_port() -> Result<u16> {
+    let l = std::net::TcpListener::bind(("127.0.0.1", 0)).map_err(|e| e.to_string())?;
+    l.local_addr().map(|a| a.port()).map_err(|e| e.to_string())
+}
+
+/// Everything about the browser app that `cargo xtask test` checks.
+pub fn test() -> Result<()> {
+    let root = root();
+    ensure_chromium()?;
+    util::run_in(
+        &root,
+        "npm",
+        &["ci", "--no-audit", "--no-fund"],
+        &[("PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD", "1")],
+    )?;
+    util::run(
+        "cargo",
+        &[
+            "clippy",
+            "-p",
+            "sonarmap-wasm",
+            "--all-targets",
+            "--target",
+            WASM_TARGET,
+            "--",
+            "-D",
+            "warnings",
+        ],
+    )?;
+    build()?;
+    // The native reference for the browser's numbers.
+    util::run("cargo", &["build", "--release", "-p", "sonarmap-cli"])?;
+    let cli = target_dir().join("release").join("sonarmap");
+
+    let port = free_port()?;
+    let www = root.join("www");
+    std::thread::spawn(move || {
+        if let Err(e) = crate::serve::serve_dir(&www, port) {
+            eprintln!("xtask: static server: {e}");
+        }
+    });
+    let url = format!("http://127.0.0.1:{port}/");
+    let shots = target_dir().join("screenshots");
+    util::run_in(
+        &root,
+        "node",
+        &["--test", "--test-concurrency=1", "tests/"],
+        &[
+            ("SONARMAP_URL", &url),
+            ("SONARMAP_CLI", &cli.to_string_lossy()),
+            ("SONARMAP_SCREENSHOTS", &shots.to_string_lossy()),
+            ("CHROMIUM", CHROMIUM),
+        ],
+    )?;
+
+    // wasm-bindgen-test in headless Chromium (wasm/webdriver.json adds --no-sandbox for root).
+    util::run_in(
+        &root.join("wasm"),
+        "cargo",
+        &["test", "-p", "sonarmap-wasm", "--target", WASM_TARGET],
+        &[
+            (
+                "CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER",
+                "wasm-bindgen-test-runner",
+            ),
+            ("CHROMEDRIVER", CHROMEDRIVER),
+            ("WASM_BINDGEN_TEST_TIMEOUT", "300"),
+        ],
+    )
+}
