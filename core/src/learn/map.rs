@@ -139,9 +139,14 @@ pub fn learn(dataset: &Dataset, settings: &LearnSettings) -> Result<Learned, Map
     if !(settings.peak_threshold > 0.0 && settings.peak_threshold <= 1.0) {
         return Err(MapError::BadPeakThreshold(settings.peak_threshold));
     }
-    let checked: CheckedIsodataParams = settings.isodata.clone().check()?;
+    let checked: CheckedIsodataParams = settings.isodata.check()?;
     let p = dataset.dims();
-    let pca = PcaModel::fit(dataset.readings(), p, settings.normalize, settings.selection)?;
+    let pca = PcaModel::fit(
+        dataset.readings(),
+        p,
+        settings.normalize,
+        settings.selection,
+    )?;
     let k = pca.kept();
     let mut scores = pca.transform(dataset.readings())?;
     if settings.whiten {
