@@ -1,0 +1,286 @@
+//! The browser app end to end in Debian's headless Chromium: it loads cleanly and renders fast;
+//! Explore 3000 sequences + Learn map shows the same numbers as the native `sonarmap run` for the
+//! same world and seed (and the very same dataset, byte for byte); the page keeps animating while
+//! the worker learns; every main view is drawn (screenshots in target/screenshots/, checked
+//! non-blank); datasets survive a reload and a broken CSV changes nothing; the world editor round
+//! trips. Performance figures are printed, not asserted.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { execFileSync } from 'node:child_process';
+import { mkdtempSync, readFileSync, statSync, writeFileSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+import { serve, launch, open, idle, shot, ROOT, WWW } from './helpers.mjs';
+
+const WORLD = 'corridors.json';
+const SEED = 7;
+const SEQUENCES = 3000;
+
+let server;
+before(async () => {
+  server = await serve();
+});
+after(async () => {
+  await server.close();
+});
+
+function report(name, value) {
+  console.log(`# perf ${name}: ${value}`);
+}
+
+/** The native run for the same world and seed: numbers, dataset and wall times. */
+function nativeRun() {
+  const out = mkdtempSync(join(tmpdir(), 'sonarmap-native-'));
+  const world = join(ROOT, 'worlds', WORLD);
+  const cli = process.env.SONARMAP_CLI;
+  const run = (args) => {
+    const t = process.hrtime.bigint();
+    let stdout;
+    try {
+      stdout = cli
+        ? execFileSync(cli, args, { cwd: ROOT, encoding: 'utf8', stdio: ['ignore', 'pipe', 'inherit'] })
+        : execFileSync('cargo', ['run', '--quiet', '--release', '-p', 'sonarmap-cli', '--', ...args], {
+          cwd: ROOT, encoding: 'utf8', stdio: ['ignore', 'pipe', 'inherit'],
+        });
+    } catch (e) {
+      throw new Error(`the native reference \`sonarmap ${args[0]}\` failed (is the CLI built and does it have \`${args[0]}\`?): ${e.message}`);
+    }
+    return { json: JSON.parse(stdout.trim().split('\n').pop()), ms: Number(process.hrtime.bigint() - t) / 1e6 };
+  };
+  const common = ['--world', world, '--sequences', String(SEQUENCES), '--seed', String(SEED)];
+  const summary = run(['run', ...common, '--out', out]).json;
+  // Time exploration and learning alone (`run` also draws the report figures).
+  const csv = join(out, 'timed.csv');
+  const explore = run(['explore', ...common, '--out', csv]);
+  const learn = run(['learn', '--data', csv, '--out', join(out, 'timed-map.json')]);
+  return { summary, csv: readFileSync(join(out, 'data.csv'), 'utf8'), ms: explore.ms + learn.ms, exploreMs: explore.ms, learnMs: learn.ms };
+}
+
+test('loads with no console errors and draws the world at once', async () => {
+  const { page, errors, close } = await launch();
+  try {
+    const t = Date.now();
+    await open(page, server.url);
+    const firstRender = await page.evaluate(() => {
+      const nav = performance.getEntriesByType('navigation')[0];
+      return window.sonarmap.metrics.firstRenderMs - (nav ? nav.startTime : 0);
+    });
+    report('first render after navigation start (ms)', firstRender.toFixed(0));
+    report('ready after goto (ms)', Date.now() - t);
+    const wasm = statSync(join(WWW, 'pkg', 'sonarmap_wasm_bg.wasm')).size;
+    report('wasm size (bytes)', `${wasm} (${(wasm / 1e6).toFixed(2)} MB, target < 1.5 MB)`);
+    assert.equal(await page.locator('#world-select option').count() >= 4, true, 'bundled worlds listed');
+    assert.equal(await page.isDisabled('#navigate'), true);
+    assert.match(await page.getAttribute('#connect', 'title'), /own issue/);
+    const s = await shot(page.locator('#world-canvas'), '01-world-start');
+    assert.ok(s.colors > 20 && s.nonBackground > 0.02, `world view looks blank: ${JSON.stringify(s)}`);
+    await shot(page.locator('body'), '00-page-start');
+    assert.deepEqual(errors, []);
+  } finally {
+    await close();
+  }
+});
+
+test('Explore 3000 + Learn map equals the native run, and the page keeps animating', async () => {
+  const { page, errors, close } = await launch();
+  try {
+    await open(page, server.url);
+    await page.selectOption('#world-select', `bundled:${WORLD}`);
+    await page.fill('#seed', String(SEED));
+    await page.fill('#sequences', String(SEQUENCES));
+    await page.check('#speed-instant');
+    const t0 = Date.now();
+    await page.click('#explore');
+    await page.waitForFunction(() => document.body.dataset.busy === 'explore' || window.sonarmap.state.dataset, null, { timeout: 10000 });
+    await idle(page);
+    const exploreWall = Date.now() - t0;
+    assert.equal(await page.getAttribute('#summary-dataset', 'data-sequences'), String(SEQUENCES));
+    await shot(page.locator('#world-canvas'), '02-world-explored');
+
+    // Count animation frames on the page while the worker learns.
+    await page.evaluate(() => {
+      window.__frames = [];
+      window.__counting = true;
+      const tick = (t) => {
+        window.__frames.push(t);
+        if (window.__counting) requestAnimationFrame(tick);
+      };
+      requestAnimationFrame(tick);
+    });
+    const t1 = Date.now();
+    await page.click('#learn');
+    await page.waitForFunction(() => document.body.dataset.busy === 'learn' || window.sonarmap.state.map, null, { timeout: 10000 });
+    await idle(page);
+    const learnWall = Date.now() - t1;
+    const frames = await page.evaluate(() => {
+      window.__counting = false;
+      const f = window.__frames;
+      let gap = 0;
+      for (let i = 1; i < f.length; i++) gap = Math.max(gap, f[i] - f[i - 1]);
+      return { n: f.length, maxGapMs: gap, spanMs: f.length > 1 ? f[f.length - 1] - f[0] : 0 };
+    });
+    const m = await page.evaluate(() => window.sonarmap.metrics);
+    report('frames during Learn map', `${frames.n} in ${learnWall} ms (longest gap ${frames.maxGapMs.toFixed(0)} ms)`);
+    assert.ok(frames.n >= Math.max(5, (m.learnMs / 1000) * 10), `the page froze while learning: ${JSON.stringify(frames)} over ${m.learnMs} ms`);
+    assert.ok(frames.maxGapMs < 1000, `a frame took ${frames.maxGapMs} ms`);
+
+    const components = Number(await page.textContent('#summary-components'));
+    const states = Number(await page.textContent('#summary-states'));
+    const browserCsv = await page.evaluate(() => window.sonarmap.state.datasetCsv);
+
+    const native = nativeRun();
+    report('browser explore + learn in the worker (ms)', `${(m.exploreMs + m.learnMs).toFixed(0)} (explore ${m.exploreMs.toFixed(0)}, learn ${m.learnMs.toFixed(0)}; wall ${exploreWall} + ${learnWall})`);
+    report('native explore + learn, CLI wall (ms)', `${native.ms.toFixed(0)} (explore ${native.exploreMs.toFixed(0)}, learn ${native.learnMs.toFixed(0)})`);
+    report('browser / native ratio', `${((m.exploreMs + m.learnMs) / native.ms).toFixed(2)} (target within 2)`);
+    console.log(`# browser: components ${components}, states ${states}; native: components ${native.summary.components}, states ${native.summary.states}`);
+    assert.equal(browserCsv === native.csv, true, 'the browser dataset differs from the native one for the same world and seed');
+    assert.equal(components, native.summary.components, 'components');
+    assert.equal(states, native.summary.states, 'states');
+
+    // Every main view, drawn and not blank.
+    const views = [
+      ['summary', '#tab-summary', '03-summary'],
+      ['fig5', '#fig5-canvas', '04-fig5-cumulative'],
+      ['fig6', '#fig6-canvas', '05-fig6-components'],
+      ['states', '#fig7-canvas', '06-fig7-states'],
+      ['fig8', '#fig8-canvas', '07-fig8-transitions'],
+      ['graph', '#graph-canvas', '08-graph'],
+    ];
+    for (const [tab, sel, name] of views) {
+      await page.click(`.tabs button[data-tab=${tab}]`);
+      const s = await shot(page.locator(sel), name);
+      assert.ok(s.colors > 8 && s.nonBackground > 0.01, `${name} looks blank: ${JSON.stringify(s)}`);
+    }
+    // Hover a state: its exemplars are drawn on the world (Fig. 7 on the world view).
+    await page.click('.tabs button[data-tab=states]');
+    await page.hover('.state-chip[data-state="3"]');
+    await page.waitForTimeout(100);
+    await shot(page.locator('#world-canvas'), '09-world-state-exemplars');
+    await page.click('.state-chip[data-state="3"]');
+    await page.click('.tabs button[data-tab=fig8]');
+    assert.match(await page.textContent('#fig8-which'), /states 3/);
+    await page.mouse.move(0, 0);
+    await shot(page.locator('#world-canvas'), '10-world-by-state');
+    await shot(page.locator('body'), '11-page-learned');
+
+    // A figure downloads as PNG.
+    await page.click('.tabs button[data-tab=fig5]');
+    const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#tab-fig5 .download-fig')]);
+    const png = readFileSync(await dl.path());
+    assert.equal(png.subarray(1, 4).toString(), 'PNG');
+    assert.deepEqual(errors, []);
+  } finally {
+    await close();
+  }
+});
+
+test('an imported CSV survives a reload; a broken CSV shows an error and keeps it', async () => {
+  const { page, errors, close } = await launch();
+  const dir = mkdtempSync(join(tmpdir(), 'sonarmap-csv-'));
+  try {
+    await open(page, server.url);
+    // A small dataset made in the page itself (animated exploration of 40 sequences).
+    await page.fill('#sequences', '40');
+    await page.fill('#per-frame', '10');
+    await page.click('#explore');
+    await page.waitForFunction(() => document.body.dataset.busy === 'explore', null, { timeout: 10000 });
+    await shot(page.locator('#world-canvas'), '12-world-exploring');
+    await idle(page, 60000);
+    const csv = await page.evaluate(() => window.sonarmap.state.datasetCsv);
+    const good = join(dir, 'good.csv');
+    writeFileSync(good, csv);
+    // Start over, then import the file.
+    await page.evaluate(() => indexedDB.deleteDatabase('sonarmap'));
+    await page.reload();
+    await page.waitForSelector('body[data-ready="1"]');
+    assert.equal(await page.textContent('#summary-dataset'), 'none');
+    await page.setInputFiles('#import-csv', good);
+    await page.waitForFunction(() => window.sonarmap.state.dataset && window.sonarmap.state.dataset.length === 40);
+    await page.waitForTimeout(200); // IndexedDB write
+    await page.reload();
+    await page.waitForSelector('body[data-ready="1"]');
+    assert.equal(await page.getAttribute('#summary-dataset', 'data-sequences'), '40');
+    assert.equal(await page.evaluate(() => window.sonarmap.state.datasetCsv), csv);
+
+    const broken = join(dir, 'broken.csv');
+    const lines = csv.split('\n');
+    const row = lines.findIndex((l) => /^\d/.test(l));
+    lines[row + 3] = lines[row + 3].replace(/,[^,]*,/, ',not-a-number,');
+    writeFileSync(broken, lines.join('\n'));
+    await page.setInputFiles('#import-csv', broken);
+    await page.waitForSelector('#message:not([hidden])');
+    const msg = await page.textContent('#message-text');
+    assert.match(msg, /broken\.csv/);
+    assert.match(msg, /line \d+/);
+    assert.match(msg, /Nothing was changed/);
+    await shot(page.locator('body'), '13-broken-csv-message');
+    assert.equal(await page.evaluate(() => window.sonarmap.state.datasetCsv), csv, 'the old dataset is kept');
+    await page.reload();
+    await page.waitForSelector('body[data-ready="1"]');
+    assert.equal(await page.evaluate(() => window.sonarmap.state.datasetCsv), csv, 'and still saved');
+    assert.deepEqual(errors, []);
+  } finally {
+    await close();
+  }
+});
+
+test('world editor: edit, save, reload, same world', async () => {
+  const { page, errors, close } = await launch();
+  const dir = mkdtempSync(join(tmpdir(), 'sonarmap-world-'));
+  try {
+    await open(page, server.url);
+    await page.selectOption('#world-select', 'bundled:lab.json');
+    const before = JSON.parse(await page.evaluate(() => window.sonarmap.state.world.toJson()));
+    await page.click('#edit-world');
+    const canvas = page.locator('#world-canvas');
+    // Find a free spot near the start pose on screen and draw a small square obstacle there.
+    const [sx, sy] = await page.evaluate(() => {
+      const v = window.sonarmap.view;
+      const [x, y] = window.sonarmap.state.world.start();
+      const dpr = Math.min(window.devicePixelRatio || 1, 2);
+      const p = v.worldToPx(x + 60, y + 60);
+      return [p[0] / dpr, p[1] / dpr];
+    });
+    await page.check('input[name=tool][value=obstacle]');
+    const box = await canvas.boundingBox();
+    for (const [dx, dy] of [[0, 0], [20, 0], [20, 20], [0, 20]]) {
+      await page.mouse.click(box.x + sx + dx, box.y + sy - dy);
+    }
+    await page.click('#editor-finish');
+    await page.fill('#editor-name', 'lab edited');
+    await page.dispatchEvent('#editor-name', 'input');
+    await page.waitForSelector('#editor-check[data-valid="true"]');
+    await shot(canvas, '14-editor');
+    await page.click('#editor-apply');
+    const edited = JSON.parse(await page.evaluate(() => window.sonarmap.state.world.toJson()));
+    assert.equal(edited.name, 'lab edited');
+    assert.equal((edited.obstacles || []).length, (before.obstacles || []).length + 1, 'one obstacle more');
+
+    const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#export-world')]);
+    const saved = readFileSync(await dl.path(), 'utf8');
+    assert.deepEqual(JSON.parse(saved), edited, 'the saved file is the edited world');
+
+    await page.waitForTimeout(200);
+    await page.reload();
+    await page.waitForSelector('body[data-ready="1"]');
+    assert.deepEqual(JSON.parse(await page.evaluate(() => window.sonarmap.state.world.toJson())), edited, 'same world after reload');
+    assert.equal(await page.inputValue('#world-select'), 'custom');
+
+    // Load the saved file on a fresh start: the same world again; a broken one changes nothing.
+    await page.selectOption('#world-select', 'bundled:loop.json');
+    const file = join(dir, 'lab-edited.json');
+    writeFileSync(file, saved);
+    await page.setInputFiles('#import-world', file);
+    await page.waitForFunction(() => window.sonarmap.state.world.name === 'lab edited');
+    assert.deepEqual(JSON.parse(await page.evaluate(() => window.sonarmap.state.world.toJson())), edited);
+    const bad = join(dir, 'bad.json');
+    writeFileSync(bad, saved.replace('"units"', '"colour": 3, "units"'));
+    await page.setInputFiles('#import-world', bad);
+    await page.waitForSelector('#message:not([hidden])');
+    assert.match(await page.textContent('#message-text'), /bad\.json.*colour.*Nothing was changed/s);
+    assert.equal(await page.evaluate(() => window.sonarmap.state.world.name), 'lab edited');
+    assert.deepEqual(errors, []);
+  } finally {
+    await close();
+  }
+});
