@@ -181,10 +181,16 @@ test('an imported CSV survives a reload; a broken CSV shows an error and keeps i
     await open(page, server.url);
     // A small dataset made in the page itself (animated exploration of 40 sequences).
     await page.fill('#sequences', '40');
-    await page.fill('#per-frame', '10');
+    await page.fill('#per-frame', '1');
     await page.click('#explore');
-    await page.waitForFunction(() => document.body.dataset.busy === 'explore', null, { timeout: 10000 });
+    await page.waitForFunction(() => window.sonarmap.state.explorer && window.sonarmap.state.explorer.recorded >= 10, null, { timeout: 20000 });
+    await page.click('#pause');
+    const paused = await page.evaluate(() => window.sonarmap.state.explorer.recorded);
+    await page.waitForTimeout(300);
+    assert.equal(await page.evaluate(() => window.sonarmap.state.explorer.recorded), paused, 'Pause stops the robot');
     await shot(page.locator('#world-canvas'), '12-world-exploring');
+    await page.click('#pause');
+    await page.waitForFunction(() => window.sonarmap.state.dataset && window.sonarmap.state.dataset.length === 40, null, { timeout: 60000 });
     await idle(page, 60000);
     const csv = await page.evaluate(() => window.sonarmap.state.datasetCsv);
     const good = join(dir, 'good.csv');

@@ -16,6 +16,9 @@ use wasm_bindgen::prelude::*;
 use wasm_bindgen::Clamped;
 use web_sys::ImageData;
 
+/// The trail's colour while sequences are highlighted on it.
+const DIMMED_TRAIL: Rgba = [210, 210, 210, 255];
+
 #[derive(Debug, Clone)]
 struct RobotState {
     pose: Pose,
@@ -393,9 +396,11 @@ impl WorldView {
             .pixmap
             .take()
             .ok_or_else(|| invalid("world view: no pixmap"))?;
+        // While sequences are highlighted the trail steps back in light grey.
+        let dimmed = (!self.highlight.is_empty()).then(|| vec![DIMMED_TRAIL; self.trail.len()]);
         let overlay = WorldOverlay {
             trail: &self.trail,
-            trail_colors: self.trail_colors.as_deref(),
+            trail_colors: dimmed.as_deref().or(self.trail_colors.as_deref()),
             robot: self.robot.as_ref().map(|r| RobotOverlay {
                 pose: r.pose,
                 radius_cm: r.radius_cm,
