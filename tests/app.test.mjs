@@ -76,6 +76,19 @@ test('loads with no console errors and draws the world at once', async () => {
     assert.ok(s.colors > 20 && s.nonBackground > 0.02, `world view looks blank: ${JSON.stringify(s)}`);
     await shot(page.locator('body'), '00-page-start');
     assert.deepEqual(errors, []);
+
+    // A panic in Rust shows its message on the page.
+    const thrown = await page.evaluate(() => {
+      try {
+        window.sonarmap.wasm.__panicForTests('test panic 42');
+        return 'no error';
+      } catch (e) {
+        return String(e);
+      }
+    });
+    assert.notEqual(thrown, 'no error');
+    await page.waitForSelector('#panic-message:not([hidden])');
+    assert.match(await page.textContent('#panic-message'), /test panic 42/);
   } finally {
     await close();
   }

@@ -1,7 +1,7 @@
 //! Exploration and datasets: the animated or instant explorer, dataset CSV and ring-log import.
 
 use crate::error::{invalid, JsContext, JsResult};
-use crate::world::{lend, to_plain, WorldHandle};
+use crate::world::{from_plain, lend, to_plain, WorldHandle};
 use serde::{Deserialize, Serialize};
 use sonarmap_core::dataset::{import_ring_log, Dataset, ImportOptions, RangeUnit};
 use sonarmap_core::explore::{ExploreParams, Explorer, RobotConfig};
@@ -74,7 +74,7 @@ impl ExplorerHandle {
         let settings: ExploreSettings = if settings.is_undefined() || settings.is_null() {
             ExploreSettings::default()
         } else {
-            serde_wasm_bindgen::from_value(settings).js("exploration settings")?
+            from_plain(&settings, "exploration settings")?
         };
         let (config, params) = settings.split();
         let explorer =
@@ -229,7 +229,7 @@ impl DatasetHandle {
     /// `{dataset, rows, skipped: [{line, reason}], clamped}`.
     #[wasm_bindgen(js_name = importRingLog)]
     pub fn import_ring_log(text: &str, options: JsValue) -> JsResult<JsValue> {
-        let s: ImportSettings = serde_wasm_bindgen::from_value(options).js("import options")?;
+        let s: ImportSettings = from_plain(&options, "import options")?;
         let unit: RangeUnit = s.range_unit.parse().js("import options")?;
         let opts = ImportOptions {
             range_columns: s.range_columns,

@@ -2,7 +2,7 @@
 
 use crate::error::{invalid, JsContext, JsResult};
 use crate::explore::DatasetHandle;
-use crate::world::to_plain;
+use crate::world::{from_plain, to_plain};
 use serde::Serialize;
 use sonarmap_core::learn::{learn, ComponentSelection, LearnSettings, Map};
 use sonarmap_core::render::figures::TransitionPanel;
@@ -22,7 +22,7 @@ pub fn learn_map(dataset: &DatasetHandle, settings: JsValue) -> JsResult<MapHand
     let settings: LearnSettings = if settings.is_undefined() || settings.is_null() {
         LearnSettings::default()
     } else {
-        serde_wasm_bindgen::from_value(settings).js("learning settings")?
+        from_plain(&settings, "learning settings")?
     };
     let learned = learn(&dataset.dataset, &settings).js("learning")?;
     Ok(MapHandle {

@@ -22,3 +22,10 @@ fn show_on_page(message: &str) {
         let _ = el.remove_attribute("hidden");
     }
 }
+
+/// Panics on purpose with `message`, so the browser tests can check that a panic reaches the page.
+#[doc(hidden)]
+#[wasm_bindgen::prelude::wasm_bindgen(js_name = __panicForTests)]
+pub fn panic_for_tests(message: &str) {
+    panic!("{message}");
+}

@@ -4,7 +4,7 @@
 use crate::error::{invalid, JsContext, JsResult};
 use crate::explore::{DatasetHandle, ExplorerHandle};
 use crate::learn::MapHandle;
-use crate::world::{parse_raw, WorldHandle};
+use crate::world::{from_plain, parse_raw, WorldHandle};
 use sonarmap_core::explore::RobotConfig;
 use sonarmap_core::geom::DVec2;
 use sonarmap_core::render::draw::{self, Pen};
@@ -178,7 +178,7 @@ impl WorldView {
     ) -> JsResult<()> {
         let mut config = RobotConfig::default();
         if !(sonar.is_undefined() || sonar.is_null()) {
-            config.sonar = serde_wasm_bindgen::from_value(sonar).js("sonar settings")?;
+            config.sonar = from_plain(&sonar, "sonar settings")?;
             config.sonar.validate().js("sonar settings")?;
         }
         let pose = Pose::new(x_cm, y_cm, heading_deg.to_radians());
@@ -203,7 +203,7 @@ impl WorldView {
     ) -> JsResult<()> {
         let mut config = RobotConfig::default();
         if !(sonar.is_undefined() || sonar.is_null()) {
-            config.sonar = serde_wasm_bindgen::from_value(sonar).js("sonar settings")?;
+            config.sonar = from_plain(&sonar, "sonar settings")?;
         }
         let pose = Pose::new(x_cm, y_cm, heading_deg.to_radians());
         self.robot = Some(RobotState::of_config(pose, readings_cm, &config));
@@ -213,10 +213,7 @@ impl WorldView {
     /// Show a trail given as `[x0, y0, x1, y1, ...]` (NaN pairs break it), uncoloured.
     #[wasm_bindgen(js_name = setTrail)]
     pub fn set_trail(&mut self, xy: Vec<f64>) {
-        self.trail = xy
-            .chunks_exact(2)
-            .map(|p| DVec2::new(p[0], p[1]))
-            .collect();
+        self.trail = xy.chunks_exact(2).map(|p| DVec2::new(p[0], p[1])).collect();
         self.trail_colors = None;
     }
 

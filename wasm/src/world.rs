@@ -25,7 +25,7 @@ impl WorldHandle {
     /// Check a raw spec object (the shape of the file, as `spec()` returns it).
     #[wasm_bindgen(js_name = fromSpec)]
     pub fn from_spec(spec: JsValue) -> JsResult<WorldHandle> {
-        let spec: WorldSpec = serde_wasm_bindgen::from_value(spec).js("world")?;
+        let spec: WorldSpec = from_plain(&spec, "world")?;
         let world =
             World::from_spec(spec, sonarmap_core::world::DEFAULT_BODY_RADIUS_CM).js("world")?;
         Ok(WorldHandle { world })
@@ -93,6 +93,33 @@ pub fn check_world_json(text: &str) -> Option<String> {
 /// a world that is not valid yet.
 pub(crate) fn parse_raw(text: &str) -> JsResult<WorldSpec> {
     parse_spec(text).js("world file")
+}
+
+/// Read a plain JS object (settings, a world spec, import options) into a serde type, through its
+/// JSON text: serde-wasm-bindgen only looks up the fields a struct declares, so a misspelt key
+/// would be ignored silently; through JSON, `deny_unknown_fields` names it and the error carries
+/// its path (`sonar.beam_width_deg: invalid type ...`).
+pub(crate) fn from_plain<T: serde::de::DeserializeOwned>(
+    value: &JsValue,
+    context: &str,
+) -> JsResult<T> {
+    let text: String = js_sys::JSON::stringify(value)
+        .map_err(|_| crate::error::invalid(format!("{context}: not a plain object")))?
+        .into();
+    let de = &mut serde_json::Deserializer::from_str(&text);
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner().to_string();
+        let inner = match inner.rfind(" at line ") {
+            Some(i) => inner[..i].to_string(),
+            None => inner,
+        };
+        if path == "." {
+            crate::error::invalid(format!("{context}: {inner}"))
+        } else {
+            crate::error::invalid(format!("{context}: {path}: {inner}"))
+        }
+    })
 }
 
 /// Serialize a value to a plain JS object (numbers, arrays, objects; no `Map`s or `BigInt`s).

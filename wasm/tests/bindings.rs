@@ -58,8 +58,21 @@ fn exploration_is_reproducible_and_the_csv_lossless() {
     assert_eq!(a.length(), 60);
     assert_eq!(a.digest(), b.digest(), "same seed, same data");
     assert_ne!(a.digest(), c.digest(), "another seed, other data");
+    // The CSV keeps every reading and action exactly (headings go through degrees, so poses only
+    // to ~1e-12).
     let back = DatasetHandle::from_csv(&a.to_csv()).expect("csv");
-    assert_eq!(back.digest(), a.digest());
+    assert_eq!(back.length(), a.length());
+    for i in 0..a.length() {
+        assert_eq!(back.sequence(i).expect("row"), a.sequence(i).expect("row"));
+        let (p, q) = (
+            back.start_pose(i).expect("pose"),
+            a.start_pose(i).expect("pose"),
+        );
+        assert!(
+            p.iter().zip(&q).all(|(x, y)| (x - y).abs() < 1e-9),
+            "{p:?} {q:?}"
+        );
+    }
     assert_eq!(a.sequence(0).expect("row").len(), 48);
     assert!(a.start_pose(0).is_some());
 }
@@ -94,7 +107,11 @@ fn learning_gives_a_map_that_classifies_its_own_data() {
     let mut loaded = MapHandle::from_json(&map.to_json()).expect("map round trip");
     assert!(loaded.assignments().is_none());
     assert_eq!(loaded.classify_dataset(&d).expect("classify"), learned);
-    assert_eq!(loaded.to_json(), map.to_json());
+    // Through JSON the map keeps its shape; floats may differ in the last bit (serde_json parses
+    // without `float_roundtrip`), so compare what the page shows.
+    assert_eq!(loaded.components(), map.components());
+    assert_eq!(loaded.state_count(), map.state_count());
+    assert_eq!(loaded.action_labels(), map.action_labels());
     map.set_assignments(vec![u32::MAX; 400])
         .expect_err("out of range states are refused");
 }
@@ -139,4 +156,39 @@ fn the_world_view_and_figures_draw_pixels() {
     let spec = world.to_json();
     view.render_spec(&spec, vec![0, 0, 1])
         .expect("editor picture");
+}
+
+#[wasm_bindgen_test]
+fn ring_logs_import_with_the_cli_options() {
+    let mut log = String::from("S1,S2,S3,OUT\n");
+    for i in 0..9 {
+        log.push_str(&format!(
+            "0.{i}5,1.2,9.0,{}\n",
+            if i % 2 == 0 { "F" } else { "L" }
+        ));
+    }
+    log.push_str("bad,row,here,F\n");
+    let opts = js_sys::Object::new();
+    for (k, v) in [
+        ("range_columns", JsValue::from("S1-S3")),
+        ("range_unit", "m".into()),
+        ("max_range", 5.0.into()),
+        ("first_bearing_deg", 0.0.into()),
+        ("bearing_step_deg", (-120.0).into()),
+        ("action_column", "OUT".into()),
+        ("steps", 3.into()),
+    ] {
+        js_sys::Reflect::set(&opts, &k.into(), &v).expect("set");
+    }
+    let out = DatasetHandle::import_ring_log(&log, opts.into()).expect("import");
+    let get = |k: &str| js_sys::Reflect::get(&out, &k.into()).expect("key");
+    assert_eq!(get("rows").as_f64(), Some(10.0));
+    assert_eq!(get("clamped").as_f64(), Some(9.0), "9.0 m clamps to 5 m");
+    let skipped = js_sys::Array::from(&get("skipped"));
+    assert_eq!(skipped.length(), 1);
+    let e = message(
+        DatasetHandle::import_ring_log(&log, JsValue::from(js_sys::Object::new()))
+            .expect_err("options missing"),
+    );
+    assert!(e.starts_with("import options: "), "{e}");
 }
