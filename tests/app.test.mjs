@@ -10,7 +10,7 @@ import { execFileSync } from 'node:child_process';
 import { mkdtempSync, readFileSync, statSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
-import { serve, launch, open, idle, shot, ROOT, WWW } from './helpers.mjs';
+import { serve, launch, open, idle, shot, ROOT, WWW, SHOTS } from './helpers.mjs';
 
 const WORLD = 'corridors.json';
 const SEED = 7;
@@ -175,6 +175,14 @@ test('Explore 3000 + Learn map equals the native run, and the page keeps animati
     await page.mouse.move(0, 0);
     await shot(page.locator('#world-canvas'), '10-world-by-state');
     await shot(page.locator('body'), '11-page-learned');
+    // The README's picture: the states tab with one state's exemplars on the world.
+    await page.click('.tabs button[data-tab=states]');
+    await page.click('.state-chip[data-state="3"]');
+    await page.click('.state-chip[data-state="2"]');
+    await page.setViewportSize({ width: 1400, height: 1250 });
+    await page.evaluate(() => window.scrollTo(0, 0));
+    await page.waitForTimeout(200);
+    await page.screenshot({ path: join(SHOTS, '15-readme.png') });
 
     // A figure downloads as PNG.
     await page.click('.tabs button[data-tab=fig5]');

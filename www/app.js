@@ -969,7 +969,6 @@ async function main() {
   state.defaults = { explore: wasm.defaultExploreSettings(), learn: wasm.defaultLearnSettings() };
   fillForms(state.defaults.explore, state.defaults.learn);
   view = new wasm.WorldView(100, 100);
-  startWorker();
   wire();
 
   const [saved, savedWorld, savedKey, savedCsv, savedMap, worldList] = await Promise.all([
@@ -1013,6 +1012,8 @@ async function main() {
   // Draw the world now: the first render should not wait for the saved dataset.
   drawWorld();
   requestAnimationFrame(frame);
+  // The worker compiles its own copy of the module: start it once the world is on screen.
+  startWorker();
 
   if (savedCsv) {
     try {
