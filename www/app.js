@@ -17,7 +17,7 @@ const state = {
   worldKey: null, // "bundled:NAME.json" or "custom"
   dataset: null, // wasm Dataset
   datasetCsv: null,
-  map: null, // wasm Map (with assignments when they belong to the dataset)
+  map: null, // wasm StateMap (with assignments when they belong to the dataset)
   explorer: null, // wasm Explorer while an animated exploration runs
   paused: false,
   busy: null, // 'explore' | 'learn' while the worker works
@@ -400,6 +400,7 @@ function stopAnimatedExplore() {
     setBusy(null);
   }
   $('pause').disabled = true;
+  $('stop').disabled = true;
   state.paused = false;
   $('pause').textContent = 'Pause';
 }
@@ -445,6 +446,7 @@ async function explore() {
   }
   setBusy('explore');
   $('pause').disabled = false;
+  $('stop').disabled = false;
   state.exploreStarted = performance.now();
   view.clearHighlight();
 }
@@ -452,7 +454,10 @@ async function explore() {
 async function finishAnimatedExplore() {
   const e = state.explorer;
   state.explorer = null;
+  state.paused = false;
+  $('pause').textContent = 'Pause';
   $('pause').disabled = true;
+  $('stop').disabled = true;
   progressDone();
   const dataset = e.dataset();
   const trail = e.trail();
@@ -481,7 +486,7 @@ async function learnMap() {
   try {
     const r = await request('learn', { csv: state.datasetCsv, settings: learnSettings() }, (p) =>
       progress(0, 0, p.stage));
-    const map = wasm.Map.fromJson(r.mapJson);
+    const map = wasm.StateMap.fromJson(r.mapJson);
     map.setAssignments(r.assignments);
     setMap(map);
     state.metrics.learnMs = r.ms;
@@ -511,17 +516,27 @@ function showTab(name) {
   renderActiveTab();
 }
 
-function putFigure(canvasId, key, make) {
+function putNote(canvas, text) {
+  const ctx = canvas.getContext('2d');
+  canvas.width = 640;
+  canvas.height = 60;
+  ctx.fillStyle = '#fff';
+  ctx.fillRect(0, 0, canvas.width, canvas.height);
+  ctx.fillStyle = '#666';
+  ctx.font = '14px system-ui, sans-serif';
+  ctx.fillText(text, 10, 35);
+}
+
+function putFigure(canvasId, key, make, needsDataset = false) {
   const canvas = $(canvasId);
   const ctx = canvas.getContext('2d');
   if (!state.map) {
-    canvas.width = 480;
-    canvas.height = 60;
-    ctx.fillStyle = '#fff';
-    ctx.fillRect(0, 0, canvas.width, canvas.height);
-    ctx.fillStyle = '#666';
-    ctx.font = '14px system-ui, sans-serif';
-    ctx.fillText('No map yet: explore, then "Learn map".', 10, 35);
+    putNote(canvas, 'No map yet: explore, then "Learn map".');
+    return;
+  }
+  const a = state.map.assignments();
+  if (needsDataset && !(state.dataset && a && a.length === state.dataset.length)) {
+    putNote(canvas, 'This figure needs the dataset the map was learned from (explore or import it).');
     return;
   }
   try {
@@ -555,7 +570,7 @@ function renderActiveTab() {
     const withPoses = state.dataset && datasetBelongsToWorld();
     putFigure('fig7-canvas', 'fig7', () => (withPoses
       ? wasm.Figure.states(map, state.dataset, state.world, states, $('fig7-exemplars').checked)
-      : wasm.Figure.rings(map, state.dataset, states)));
+      : wasm.Figure.rings(map, state.dataset, states)), true);
   }
   if (tab === 'fig8') {
     const states = chosenStates(3);
@@ -713,7 +728,7 @@ async function importMap(input) {
   if (!f) return;
   let map;
   try {
-    map = wasm.Map.fromJson(f.text);
+    map = wasm.StateMap.fromJson(f.text);
   } catch (e) {
     showMessage(`Could not read ${f.name}: ${errorText(e)}. Nothing was changed.`);
     return;
@@ -866,6 +881,9 @@ function wire() {
   $('pause').onclick = () => {
     state.paused = !state.paused;
     $('pause').textContent = state.paused ? 'Resume' : 'Pause';
+  };
+  $('stop').onclick = () => {
+    if (state.explorer) finishAnimatedExplore();
   };
   $('world-select').onchange = async (e) => {
     const key = e.target.value;
@@ -1024,7 +1042,7 @@ async function main() {
   }
   if (savedMap) {
     try {
-      const map = wasm.Map.fromJson(savedMap);
+      const map = wasm.StateMap.fromJson(savedMap);
       attachMapToDataset(map);
       setMap(map, { persist: false });
     } catch (e) {

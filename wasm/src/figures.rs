@@ -2,15 +2,13 @@
 
 use crate::error::{invalid, JsContext, JsResult};
 use crate::explore::DatasetHandle;
-use crate::learn::{threshold_of, transition_panel, MapHandle};
+use crate::learn::MapHandle;
 use crate::view::{demultiplied, image_data};
 use crate::world::WorldHandle;
 use sonarmap_core::geom::DVec2;
-use sonarmap_core::render::figures::{
-    fig5_cumulative, fig6_components, fig8_transitions, ring_pattern,
-};
 use sonarmap_core::render::scene::fig7_states;
 use sonarmap_core::render::{encode_png, Pixmap, RenderError};
+use sonarmap_core::report;
 use wasm_bindgen::prelude::*;
 use web_sys::ImageData;
 
@@ -21,6 +19,14 @@ pub struct Figure {
     pixmap: Pixmap,
 }
 
+/// The map's states for `dataset`'s sequences (learned here, or classified after loading).
+fn assignments_for<'a>(map: &'a MapHandle, dataset: &DatasetHandle) -> JsResult<&'a [u32]> {
+    map.assignments
+        .as_deref()
+        .filter(|a| a.len() == dataset.dataset.len())
+        .ok_or_else(|| invalid("this figure needs the states of the dataset's sequences (learn or load a map for it)"))
+}
+
 fn figure(result: Result<Pixmap, RenderError>) -> JsResult<Figure> {
     Ok(Figure {
         pixmap: result.js("figure")?,
@@ -29,27 +35,16 @@ fn figure(result: Result<Pixmap, RenderError>) -> JsResult<Figure> {
 
 #[wasm_bindgen]
 impl Figure {
-    /// Fig. 5: cumulative contribution of the components, the threshold line and k.
+    /// Fig. 5: cumulative contribution of the components, the threshold line and k (as
+    /// `sonarmap report` draws it).
     pub fn cumulative(map: &MapHandle) -> JsResult<Figure> {
-        let m = &map.map;
-        figure(fig5_cumulative(
-            &m.pca.cumulative,
-            threshold_of(m),
-            m.pca.kept(),
-        ))
+        figure(report::fig5(&map.map))
     }
 
-    /// Fig. 6: the chosen components (0-based) as sensor × time-step maps.
+    /// Fig. 6: the chosen components (0-based, among the k kept) as sensor × time-step maps.
     pub fn components(map: &MapHandle, picks: Vec<u32>) -> JsResult<Figure> {
-        let m = &map.map;
         let picks: Vec<usize> = picks.into_iter().map(|p| p as usize).collect();
-        figure(fig6_components(
-            &m.pca.components,
-            &picks,
-            m.layout.bearings_deg.len(),
-            m.layout.steps as usize,
-            &m.layout.bearings_deg,
-        ))
+        figure(report::fig6(&map.map, &picks))
     }
 
     /// Fig. 7: for each chosen state, its sequences on the world (needs a dataset with poses and
@@ -61,37 +56,25 @@ impl Figure {
         states: Vec<u32>,
         exemplars_only: bool,
     ) -> JsResult<Figure> {
-        let m = &map.map;
         let d = &dataset.dataset;
-        let assignments = map
-            .assignments
-            .as_ref()
-            .filter(|a| a.len() == d.len())
-            .ok_or_else(|| invalid("Fig. 7 needs the states of this dataset's sequences"))?;
-        let start = |i: usize| {
-            d.meta()
-                .get(i)
-                .and_then(|meta| meta.start_pose)
-                .map(|p| (p.position(), p.heading_rad))
-        };
+        let assignments = assignments_for(map, dataset)?;
+        if !exemplars_only {
+            return figure(report::fig7(d, assignments, Some(&world.world), &states));
+        }
         let panels: Vec<(String, Vec<(DVec2, f64)>)> = states
             .iter()
-            .filter_map(|&s| m.states.get(s as usize))
+            .filter_map(|&s| map.map.states.get(s as usize))
             .map(|st| {
-                let starts: Vec<(DVec2, f64)> = if exemplars_only {
-                    st.exemplars
-                        .iter()
-                        .filter_map(|&i| start(i as usize))
-                        .collect()
-                } else {
-                    assignments
-                        .iter()
-                        .enumerate()
-                        .filter(|(_, &a)| a == st.id)
-                        .filter_map(|(i, _)| start(i))
-                        .collect()
-                };
-                (format!("state {}", st.id), starts)
+                let starts: Vec<(DVec2, f64)> = st
+                    .exemplars
+                    .iter()
+                    .filter_map(|&i| d.meta().get(i as usize)?.start_pose)
+                    .map(|p| (p.position(), p.heading_rad))
+                    .collect();
+                (
+                    format!("State {} ({} exemplars)", st.id, starts.len()),
+                    starts,
+                )
             })
             .collect();
         let w = &world.world;
@@ -106,47 +89,16 @@ impl Figure {
     /// Fig. 7 without poses: each chosen state's mean sonar ring per snapshot, from its members in
     /// `dataset` (the map's assignments).
     pub fn rings(map: &MapHandle, dataset: &DatasetHandle, states: Vec<u32>) -> JsResult<Figure> {
-        let d = &dataset.dataset;
-        let assignments = map
-            .assignments
-            .as_ref()
-            .filter(|a| a.len() == d.len())
-            .ok_or_else(|| invalid("the ring figure needs the states of this dataset"))?;
-        let (r, steps) = (d.sensors(), d.steps as usize);
-        let panels: Vec<(String, Vec<Vec<f64>>)> = states
-            .iter()
-            .map(|&s| {
-                let mut sum = vec![0.0; r * steps];
-                let mut n = 0.0;
-                for (i, _) in assignments.iter().enumerate().filter(|(_, &a)| a == s) {
-                    for (acc, v) in sum.iter_mut().zip(d.sequence(i)) {
-                        *acc += v;
-                    }
-                    n += 1.0;
-                }
-                let mean: Vec<Vec<f64>> = (0..steps)
-                    .map(|t| {
-                        (0..r)
-                            .map(|k| if n > 0.0 { sum[t * r + k] / n } else { 0.0 })
-                            .collect()
-                    })
-                    .collect();
-                (format!("state {s}"), mean)
-            })
-            .collect();
-        figure(ring_pattern(&panels, &d.bearings_deg, d.max_range_cm))
+        let assignments = assignments_for(map, dataset)?;
+        figure(report::fig7(&dataset.dataset, assignments, None, &states))
     }
 
-    /// Fig. 8: per-state transition probabilities by action (rows = actions, columns = the most
-    /// likely next states).
+    /// Fig. 8: per-state transition probabilities by action (rows = the actions that occur in the
+    /// graph, columns = the next states reached).
     pub fn transitions(map: &MapHandle, states: Vec<u32>) -> JsResult<Figure> {
-        let m = &map.map;
-        let panels: Vec<_> = states
-            .iter()
-            .filter(|&&s| (s as usize) < m.states.len())
-            .map(|&s| transition_panel(m, s, 10))
-            .collect();
-        figure(fig8_transitions(&panels))
+        let n = map.map.states.len() as u32;
+        let states: Vec<u32> = states.into_iter().filter(|&s| s < n).collect();
+        figure(report::fig8(&map.map, &states))
     }
 
     #[wasm_bindgen(getter)]

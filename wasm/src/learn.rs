@@ -5,7 +5,6 @@ use crate::explore::DatasetHandle;
 use crate::world::{from_plain, to_plain};
 use serde::Serialize;
 use sonarmap_core::learn::{learn, ComponentSelection, LearnSettings, Map};
-use sonarmap_core::render::figures::TransitionPanel;
 use wasm_bindgen::prelude::*;
 
 /// The default learning settings as a plain object (`{normalize, selection: {variance: 0.8},
@@ -31,8 +30,8 @@ pub fn learn_map(dataset: &DatasetHandle, settings: JsValue) -> JsResult<MapHand
     })
 }
 
-/// A learned map (`Map` in JS), with the state of each training sequence when known.
-#[wasm_bindgen(js_name = Map)]
+/// A learned map (`StateMap` in JS, so it does not shadow the built-in `Map`), with the state of each training sequence when known.
+#[wasm_bindgen(js_name = StateMap)]
 #[derive(Debug, Clone)]
 pub struct MapHandle {
     pub(crate) map: Map,
@@ -56,7 +55,7 @@ struct Edge {
     p: f64,
 }
 
-#[wasm_bindgen(js_class = Map)]
+#[wasm_bindgen(js_class = StateMap)]
 impl MapHandle {
     /// Parse and check a map file. Throws naming the JSON path or the inconsistency.
     #[wasm_bindgen(js_name = fromJson)]
@@ -203,7 +202,7 @@ impl MapHandle {
     }
 }
 
-pub(crate) fn threshold_of(map: &Map) -> f64 {
+fn threshold_of(map: &Map) -> f64 {
     match map.settings.selection {
         ComponentSelection::Variance(t) => t,
         ComponentSelection::Fixed(k) => map
@@ -212,55 +211,5 @@ pub(crate) fn threshold_of(map: &Map) -> f64 {
             .get((k as usize).saturating_sub(1))
             .copied()
             .unwrap_or(1.0),
-    }
-}
-
-/// Fig. 8 data for state `s`: rows = the actions ever observed in the graph, columns = the (at most
-/// `max_next`) most likely next states of `s` over all actions, in id order.
-pub(crate) fn transition_panel(map: &Map, s: u32, max_next: usize) -> TransitionPanel {
-    let g = &map.graph;
-    let mut actions: Vec<u32> = g.observed_rows().map(|(_, a)| a).collect();
-    actions.sort_unstable();
-    actions.dedup();
-    let mut weight = vec![0.0f64; g.n_states() as usize];
-    for &a in &actions {
-        for (to, p) in g.row(s, a).unwrap_or_default() {
-            if let Some(w) = weight.get_mut(to as usize) {
-                *w += p;
-            }
-        }
-    }
-    let mut next: Vec<u32> = (0..g.n_states())
-        .filter(|&t| weight[t as usize] > 0.0)
-        .collect();
-    next.sort_by(|a, b| {
-        weight[*b as usize]
-            .total_cmp(&weight[*a as usize])
-            .then(a.cmp(b))
-    });
-    next.truncate(max_next);
-    next.sort_unstable();
-    let label = |a: u32| {
-        map.layout
-            .actions
-            .iter()
-            .find(|d| d.id == a)
-            .map_or_else(|| format!("a{a}"), |d| d.label.clone())
-    };
-    let probs = actions
-        .iter()
-        .map(|&a| match g.row(s, a) {
-            None => Vec::new(),
-            Some(row) => next
-                .iter()
-                .map(|t| Some(row.iter().find(|(to, _)| to == t).map_or(0.0, |(_, p)| *p)))
-                .collect(),
-        })
-        .collect();
-    TransitionPanel {
-        state: s,
-        action_labels: actions.iter().map(|&a| label(a)).collect(),
-        next_states: next,
-        probs,
     }
 }

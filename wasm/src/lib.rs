@@ -8,7 +8,7 @@
 //! | [`WorldHandle`] (`World`) | [`sonarmap_core::world::World`] | parse/check/save world files, the editor's spec |
 //! | [`ExplorerHandle`] (`Explorer`) | [`sonarmap_core::explore::Explorer`] | animated or instant exploration |
 //! | [`DatasetHandle`] (`Dataset`) | [`sonarmap_core::dataset::Dataset`] | CSV in/out, ring-log import |
-//! | [`MapHandle`] (`Map`) / [`learn_map`] | [`sonarmap_core::learn`] | learning, the map file, figures data |
+//! | [`MapHandle`] (`StateMap`) / [`learn_map`] | [`sonarmap_core::learn`] | learning, the map file, figures data |
 //! | [`WorldView`] | [`sonarmap_core::render::world_view`] | the world picture on a canvas |
 //! | [`Figure`] | [`sonarmap_core::render::figures`] | the paper's figures 5-8 as canvas pixels or PNG |
 //!
