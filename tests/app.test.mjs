@@ -306,6 +306,18 @@ test('world editor: edit, save, reload, same world', async () => {
     await page.waitForSelector('#message:not([hidden])');
     assert.match(await page.textContent('#message-text'), /bad\.json.*colour.*Nothing was changed/s);
     assert.equal(await page.evaluate(() => window.sonarmap.state.world.name), 'lab edited');
+
+    // The edited world can be explored; Stop keeps what was recorded so far.
+    await page.fill('#sequences', '1000');
+    await page.fill('#per-frame', '1');
+    await page.check('input[name=speed][value=animated]');
+    await page.click('#explore');
+    await page.waitForFunction(() => window.sonarmap.state.explorer && window.sonarmap.state.explorer.recorded >= 5);
+    await page.click('#stop');
+    await idle(page, 10000);
+    const n = await page.evaluate(() => window.sonarmap.state.dataset.length);
+    assert.ok(n >= 5 && n < 1000, `stopped after ${n} sequences`);
+    assert.match(await page.textContent('#summary-dataset'), /world=lab edited/);
     assert.deepEqual(errors, []);
   } finally {
     await close();
