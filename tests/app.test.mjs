@@ -175,10 +175,10 @@ test('Explore 3000 + Learn map equals the native run, and the page keeps animati
     await page.mouse.move(0, 0);
     await shot(page.locator('#world-canvas'), '10-world-by-state');
     await shot(page.locator('body'), '11-page-learned');
-    // The README's picture: the states tab with one state's exemplars on the world.
+    // The README's picture: the trail coloured by state, Fig. 7 of the largest states.
     await page.click('.tabs button[data-tab=states]');
-    await page.click('.state-chip[data-state="3"]');
-    await page.click('.state-chip[data-state="2"]');
+    await page.click('.state-chip[data-state="3"]'); // deselect
+    await page.mouse.move(0, 0);
     await page.setViewportSize({ width: 1400, height: 1250 });
     await page.evaluate(() => window.scrollTo(0, 0));
     await page.waitForTimeout(200);
