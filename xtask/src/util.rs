@@ -17,6 +17,11 @@ pub fn run(program: &str, args: &[&str]) -> Result<()> {
     run_in(&root(), program, args, &[])
 }
 
+/// Run a command with extra environment variables.
+pub fn run_env(program: &str, args: &[&str], env: &[(&str, &str)]) -> Result<()> {
+    run_in(&root(), program, args, env)
+}
+
 pub fn run_in(
     dir: &std::path::Path,
     program: &str,
