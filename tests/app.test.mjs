@@ -99,6 +99,7 @@ test('Explore 3000 + Learn map equals the native run, and the page keeps animati
   try {
     await open(page, server.url);
     await page.selectOption('#world-select', `bundled:${WORLD}`);
+    await page.waitForFunction((w) => window.sonarmap.state.worldKey === `bundled:${w}`, WORLD);
     await page.fill('#seed', String(SEED));
     await page.fill('#sequences', String(SEQUENCES));
     await page.check('#speed-instant');
@@ -257,6 +258,7 @@ test('world editor: edit, save, reload, same world', async () => {
   try {
     await open(page, server.url);
     await page.selectOption('#world-select', 'bundled:lab.json');
+    await page.waitForFunction(() => window.sonarmap.state.world.name === 'lab');
     const before = JSON.parse(await page.evaluate(() => window.sonarmap.state.world.toJson()));
     await page.click('#edit-world');
     const canvas = page.locator('#world-canvas');
@@ -295,6 +297,7 @@ test('world editor: edit, save, reload, same world', async () => {
 
     // Load the saved file on a fresh start: the same world again; a broken one changes nothing.
     await page.selectOption('#world-select', 'bundled:loop.json');
+    await page.waitForFunction(() => window.sonarmap.state.worldKey === 'bundled:loop.json');
     const file = join(dir, 'lab-edited.json');
     writeFileSync(file, saved);
     await page.setInputFiles('#import-world', file);

@@ -1,7 +1,7 @@
 //! Errors become JS errors here, and only here ("handle each error once").
 //!
 //! Every fallible binding returns [`JsResult`]; core errors (`WorldError`, `DatasetError`,
-//! `MapError`, ...) and serde-wasm-bindgen errors convert through [`to_js`], which keeps core's
+//! `MapError`, ...) and settings errors convert through [`to_js`], which keeps core's
 //! message (it names the file line, JSON path or parameter) and prefixes what was being done.
 
 use std::fmt::Display;

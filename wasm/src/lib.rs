@@ -15,7 +15,7 @@
 //! Conventions: JS names are camelCase (`#[wasm_bindgen(js_name)]`); every fallible call returns
 //! a JS `Error` whose message is the core error's text, converted in one place ([`error`]); a panic
 //! shows its message on the page ([`panic`]). Plain settings objects cross the boundary through
-//! serde-wasm-bindgen with core's own serde names (snake_case, as in the files).
+//! their JSON text with core's own serde names (snake_case, as in the files).
 
 pub mod error;
 pub mod explore;

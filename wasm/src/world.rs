@@ -96,9 +96,9 @@ pub(crate) fn parse_raw(text: &str) -> JsResult<WorldSpec> {
 }
 
 /// Read a plain JS object (settings, a world spec, import options) into a serde type, through its
-/// JSON text: serde-wasm-bindgen only looks up the fields a struct declares, so a misspelt key
-/// would be ignored silently; through JSON, `deny_unknown_fields` names it and the error carries
-/// its path (`sonar.beam_width_deg: invalid type ...`).
+/// JSON text: a field-by-field reader (such as serde-wasm-bindgen) only looks up the fields a
+/// struct declares, so a misspelt key would be ignored silently; through JSON,
+/// `deny_unknown_fields` names it and the error carries its path (`sonar.beam_width_deg: ...`).
 pub(crate) fn from_plain<T: serde::de::DeserializeOwned>(
     value: &JsValue,
     context: &str,
@@ -122,11 +122,11 @@ pub(crate) fn from_plain<T: serde::de::DeserializeOwned>(
     })
 }
 
-/// Serialize a value to a plain JS object (numbers, arrays, objects; no `Map`s or `BigInt`s).
+/// Serialize a value to a plain JS object (numbers, strings, arrays, objects) through its JSON
+/// text, the same form the files use.
 pub(crate) fn to_plain<T: serde::Serialize + ?Sized>(value: &T) -> JsResult<JsValue> {
-    value
-        .serialize(&serde_wasm_bindgen::Serializer::json_compatible())
-        .js("converting to JS")
+    let text = serde_json::to_string(value).js("converting to JS")?;
+    js_sys::JSON::parse(&text).map_err(|_| crate::error::invalid("converting to JS: bad JSON"))
 }
 
 thread_local! {
