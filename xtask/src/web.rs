@@ -169,22 +169,23 @@ pub fn copy_worlds(root: &Path, pkg: &Path) -> Result<()> {
     std::fs::write(dst.join("index.json"), index).map_err(|e| e.to_string())
 }
 
-/// Chromium and its WebDriver from Debian when missing (root on a fresh machine).
-fn ensure_chromium() -> Result<()> {
-    if Path::new(CHROMIUM).is_file() && Path::new(CHROMEDRIVER).is_file() {
+/// Chromium and its WebDriver (and Node.js for the tests) from Debian when missing (root on a
+/// fresh machine).
+fn ensure_browser_tools() -> Result<()> {
+    let mut missing: Vec<&str> = Vec::new();
+    if !Path::new(CHROMIUM).is_file() || !Path::new(CHROMEDRIVER).is_file() {
+        missing.extend(["chromium", "chromium-driver"]);
+    }
+    if output("node", &["--version"]).is_none() || output("npm", &["--version"]).is_none() {
+        missing.extend(["nodejs", "npm"]);
+    }
+    if missing.is_empty() {
         return Ok(());
     }
     util::run("apt-get", &["update"])?;
-    util::run(
-        "apt-get",
-        &[
-            "install",
-            "-y",
-            "--no-install-recommends",
-            "chromium",
-            "chromium-driver",
-        ],
-    )
+    let mut args = vec!["install", "-y"];
+    args.extend(missing);
+    util::run("apt-get", &args)
 }
 
 /// A free TCP port on 127.0.0.1.
@@ -196,7 +197,7 @@ fn free_port() -> Result<u16> {
 /// Everything about the browser app that `cargo xtask test` checks.
 pub fn test() -> Result<()> {
     let root = root();
-    ensure_chromium()?;
+    ensure_browser_tools()?;
     util::run_in(
         &root,
         "npm",
