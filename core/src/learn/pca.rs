@@ -32,7 +32,7 @@ use faer::{Mat, Side};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use super::kernels::{padded_dims, CrossSums};
+use super::kernels::CrossSums;
 
 /// Relative tolerance under which a column (or a row) counts as constant: `std <= 1e-12·|mean|`.
 const CONSTANT_REL_TOL: f64 = 1e-12;
@@ -800,12 +800,6 @@ fn check_len(found: usize, expected: usize, output: bool) -> Result<(), PcaError
 
 fn u32_saturating(x: usize) -> u32 {
     u32::try_from(x).unwrap_or(u32::MAX)
-}
-
-/// The padded row length used by the accumulator (exposed for the benches' sanity checks).
-#[doc(hidden)]
-pub fn accumulator_row_stride(dims: usize) -> usize {
-    padded_dims(dims)
 }
 
 #[cfg(test)]
