@@ -4,7 +4,8 @@
 //! - `pca_fit_1000000x48`: one-pass standardization + correlation matrix + eigendecomposition of
 //!   1,000,000 sequences of 48 values (5 latent factors plus noise, sonar-like scale in cm);
 //! - `isodata_pass_1000000x10x117`: one ISODATA assignment-and-update pass over 1,000,000 score
-//!   vectors of 10 dimensions against 117 centres;
+//!   vectors of 10 dimensions against 117 centres, cold (no previous assignment, like one Lloyd
+//!   iteration); `isodata_pass_warm_...` the same pass with the previous assignments as hints;
 //! - `explore_3000`, `learn_3000` and `paper_run_3000`: the paper-scale run on `corridors.json`
 //!   (3000 sequences: explore, learn, and both).
 //!
