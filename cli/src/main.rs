@@ -8,6 +8,7 @@ mod common;
 mod explore_cmd;
 mod import_cmd;
 mod learn_cmd;
+mod navigate_cmd;
 mod render_cmd;
 
 use clap::{Parser, Subcommand};
@@ -38,6 +39,8 @@ enum Command {
     Report(learn_cmd::ReportArgs),
     /// Explore, learn and report in one go.
     Run(learn_cmd::RunArgs),
+    /// Navigation trials to a goal region on a learned map, against random turns.
+    Navigate(navigate_cmd::NavigateArgs),
 }
 
 fn main() -> ExitCode {
@@ -49,6 +52,7 @@ fn main() -> ExitCode {
         Command::Learn(a) => learn_cmd::learn_cmd(a),
         Command::Report(a) => learn_cmd::report_cmd(a),
         Command::Run(a) => learn_cmd::run_cmd(a),
+        Command::Navigate(a) => navigate_cmd::run(a),
     };
     match result {
         Ok(json) => {

@@ -20,6 +20,7 @@ pub mod dataset;
 pub mod explore;
 pub mod geom;
 pub mod learn;
+pub mod nav;
 pub mod render;
 pub mod report;
 pub mod rng;

@@ -252,6 +252,35 @@ impl<'w> Explorer<'w> {
     /// Record one sequence and execute the turn after it. Returns the index of the new sequence,
     /// or `None` when the run is complete.
     pub fn step_sequence(&mut self) -> Option<usize> {
+        self.step_sequence_inner(None)
+    }
+
+    /// Like [`step_sequence`](Self::step_sequence), but the turn after the sequence is asked of
+    /// `choose` (given the sequence's readings, snapshot-major, cm) instead of drawn at random.
+    /// The same collision avoidance overrides a blocked choice; the executed turn is recorded as
+    /// the sequence's action (see [`Dataset::meta`]). The wanted turn is rounded to a multiple of
+    /// 30° and wrapped into (-180, 180]. No random draw replaces the random turn, so the
+    /// generator's stream differs from [`step_sequence`](Self::step_sequence) from there on.
+    pub fn step_sequence_with(&mut self, mut choose: impl FnMut(&[f64]) -> i32) -> Option<usize> {
+        self.step_sequence_inner(Some(&mut choose))
+    }
+
+    /// Put the robot at `pose` (for example a random trial start). The trail gets a break (a NaN
+    /// point) unless nothing has been recorded yet.
+    pub fn set_pose(&mut self, pose: Pose) {
+        self.pose = pose;
+        if self.dataset.is_empty() {
+            self.trail.clear();
+        } else {
+            self.trail.push(DVec2::NAN);
+        }
+        self.trail.push(pose.position());
+    }
+
+    fn step_sequence_inner(
+        &mut self,
+        choose: Option<&mut dyn FnMut(&[f64]) -> i32>,
+    ) -> Option<usize> {
         if self.is_done() {
             return None;
         }
@@ -272,8 +301,19 @@ impl<'w> Explorer<'w> {
             readings.extend_from_slice(&self.scan);
         }
         // The turn after the sequence: random, or collision avoidance on the latest scan.
-        let random_index = self.rng.below(self.params.random_turns_deg.len() as u64) as usize;
-        let wanted = self.params.random_turns_deg[random_index];
+        let wanted = match choose {
+            Some(choose) => {
+                let w = choose(&readings);
+                // Nearest multiple of 30 (ties away from zero), wrapped into (-180, 180].
+                let w = ((w as i64 + if w >= 0 { 15 } else { -15 }) / 30 * 30).rem_euclid(360);
+                (if w > 180 { w - 360 } else { w }) as i32
+            }
+            None => {
+                let random_index =
+                    self.rng.below(self.params.random_turns_deg.len() as u64) as usize;
+                self.params.random_turns_deg[random_index]
+            }
+        };
         let mut total_turn = 0i32;
         let mut avoid = false;
         let mut chains = 0;

@@ -1,0 +1,377 @@
+//! `sonarmap navigate`: navigation trials on a learned map against a random-turn baseline.
+
+use crate::common::{load_dataset, load_world, read_text, write_atomic};
+use crate::explore_cmd::SonarArgs;
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use serde_json::{json, Value};
+use sonarmap_core::explore::RobotConfig;
+use sonarmap_core::learn::Map;
+use sonarmap_core::nav::trial::{check_layout, explore_params_for, start_poses};
+use sonarmap_core::nav::{
+    run_trials, BeliefParams, Controller, Goal, NavSettings, Navigator, PlanParams, Planner, PolicyKind,
+    RegionGoal, TrialParams, TrialSummary,
+};
+use std::path::PathBuf;
+
+/// Planner and filter options (defaults documented in core, `sonarmap_core::nav`).
+#[derive(Args, Debug, Clone)]
+pub struct NavOpts {
+    /// Pseudo-count of the "unexplored" outcome in every planner row (β).
+    #[arg(long, default_value_t = 1.0)]
+    pub unexplored_pseudocount: f64,
+    /// Cost (sequences) of giving up and of an unexplored outcome (L).
+    #[arg(long, default_value_t = 100.0)]
+    pub give_up_cost: f64,
+    /// Pseudo-counts of the state frequencies in the filter's predictive rows (α).
+    #[arg(long, default_value_t = 1.0)]
+    pub transition_pseudocount: f64,
+    /// Share of the state frequencies mixed into the belief after each prediction.
+    #[arg(long, default_value_t = 0.01)]
+    pub mix: f64,
+    /// Observation log-likelihoods are divided by this.
+    #[arg(long, default_value_t = 1.0)]
+    pub temperature: f64,
+    /// Floor of a state's σ as a fraction of the median σ.
+    #[arg(long, default_value_t = 0.5)]
+    pub sigma_floor: f64,
+    /// Do not use collision avoidance overriding a request as evidence about the state.
+    #[arg(long)]
+    pub no_avoidance_evidence: bool,
+    /// Planner: `value-iteration` on the map's model, or `returns` (one step of policy
+    /// improvement over exploration from the training trajectories).
+    #[arg(long, default_value = "value-iteration")]
+    pub planner: String,
+    /// Horizon of the `returns` planner, sequences.
+    #[arg(long, default_value_t = 100.0)]
+    pub horizon: f64,
+    /// Extra planning cost of a requested turn, sequences per 90°.
+    #[arg(long, default_value_t = 3.0)]
+    pub turn_cost: f64,
+    /// Softmax temperature of the action choice, sequences (0 = always the cheapest).
+    #[arg(long, default_value_t = 0.0)]
+    pub action_temperature: f64,
+    /// Goal states are those with at least this fraction of their training sequences in the
+    /// region (0 = soft weights: the fraction itself).
+    #[arg(long, default_value_t = 0.5)]
+    pub goal_threshold: f64,
+}
+
+impl NavOpts {
+    pub fn settings(&self, policy: PolicyKind) -> NavSettings {
+        NavSettings {
+            plan: PlanParams {
+                unexplored_pseudocount: self.unexplored_pseudocount,
+                give_up_cost: self.give_up_cost,
+                ..PlanParams::default()
+            },
+            turn_cost_per_90_deg: self.turn_cost,
+            belief: BeliefParams {
+                transition_pseudocount: self.transition_pseudocount,
+                mix: self.mix,
+                temperature: self.temperature,
+                sigma_floor: self.sigma_floor,
+                avoidance_evidence: !self.no_avoidance_evidence,
+            },
+            policy,
+            planner: if self.planner == "returns" {
+                Planner::Returns {
+                    horizon: self.horizon,
+                }
+            } else {
+                Planner::ValueIteration
+            },
+            action_temperature: self.action_temperature,
+            seed: 0,
+        }
+    }
+}
+
+#[derive(Args, Debug)]
+pub struct NavigateArgs {
+    /// World file (JSON).
+    #[arg(long)]
+    pub world: PathBuf,
+    /// The learned map (JSON).
+    #[arg(long)]
+    pub map: PathBuf,
+    /// The dataset the map was learned from (gives where each state's sequences start). Default:
+    /// data.csv beside the map (what `sonarmap run` writes).
+    #[arg(long)]
+    pub data: Option<PathBuf>,
+    /// Goal: every region with this label, or `LABEL#i` for the i-th (0-based, file order).
+    #[arg(long)]
+    pub goal_region: String,
+    /// Number of trials.
+    #[arg(long, default_value_t = 50)]
+    pub trials: u32,
+    /// Seed of the start poses and the simulator noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Sequences per trial before it counts as a failure.
+    #[arg(long, default_value_t = 100)]
+    pub budget: u32,
+    /// Starts are at least this far from every goal polygon, cm.
+    #[arg(long, default_value_t = 300.0)]
+    pub min_start_cm: f64,
+    /// The map's policy: qmdp (belief), most-likely (belief's top state) or nearest (no belief).
+    #[arg(long, default_value = "qmdp")]
+    pub policy: String,
+    /// Also write the plan and step-by-step traces of the first trials (JSON) here.
+    #[arg(long)]
+    pub trace: Option<PathBuf>,
+    /// Trials traced with `--trace`.
+    #[arg(long, default_value_t = 5)]
+    pub trace_trials: u32,
+    /// Also run the diagnostic oracle: the same planner on a ground-truth grid of cells this
+    /// size (cm) × 12 headings, acting on the true cell (0 = off).
+    #[arg(long, default_value_t = 0.0)]
+    pub oracle_cell_cm: f64,
+    /// Plan with the map's executed-turn counts (as if every request went through) instead of
+    /// the requested-turn model of the training data.
+    #[arg(long)]
+    pub executed_model: bool,
+    #[command(flatten)]
+    pub nav: NavOpts,
+    #[command(flatten)]
+    pub sonar: SonarArgs,
+}
+
+pub fn parse_policy(s: &str) -> Result<PolicyKind> {
+    Ok(match s {
+        "qmdp" => PolicyKind::Qmdp,
+        "most-likely" | "most_likely" => PolicyKind::MostLikely,
+        "nearest" => PolicyKind::Nearest,
+        _ => bail!("--policy: expected qmdp, most-likely or nearest, found {s:?}"),
+    })
+}
+
+/// The JSON of a trial summary.
+pub fn summary_json(s: &TrialSummary) -> Value {
+    json!({
+        "success_rate": s.success_rate,
+        "success_ci95": [s.success_ci95.0, s.success_ci95.1],
+        "successes": s.successes,
+        "trials": s.trials,
+        "mean_sequences": s.mean_sequences,
+        "mean_sequences_all": s.mean_sequences_all,
+    })
+}
+
+pub fn run(a: NavigateArgs) -> Result<String> {
+    let world = load_world(&a.world)?;
+    let map = Map::from_json(&read_text(&a.map)?).with_context(|| a.map.display().to_string())?;
+    let data_path = match &a.data {
+        Some(p) => p.clone(),
+        None => a
+            .map
+            .parent()
+            .map(|d| d.join("data.csv"))
+            .unwrap_or_else(|| PathBuf::from("data.csv")),
+    };
+    let dataset = load_dataset(&data_path)
+        .with_context(|| "the goal region needs the map's training data (--data)")?;
+    let assignments: Vec<u32> = (0..dataset.len())
+        .map(|i| map.classify(dataset.sequence(i)))
+        .collect::<Result<_, _>>()
+        .with_context(|| format!("classifying {} with the map", data_path.display()))?;
+    let region = RegionGoal::parse(&a.goal_region)?;
+    let goal = Goal::region(
+        &world,
+        &region,
+        dataset.meta(),
+        &assignments,
+        map.states.len() as u32,
+    )?;
+    let goal = if a.nav.goal_threshold > 0.0 {
+        goal.hardened(a.nav.goal_threshold)
+    } else {
+        goal
+    };
+    let mut config = RobotConfig::default();
+    a.sonar.apply(&mut config);
+    check_layout(&map, &config)?;
+    let params = TrialParams {
+        trials: a.trials,
+        budget: a.budget,
+        min_start_distance_cm: a.min_start_cm,
+        ..TrialParams::default()
+    };
+    let starts = start_poses(
+        &world,
+        &region,
+        params.trials,
+        params.min_start_distance_cm,
+        params.max_start_attempts,
+        a.seed,
+    )?;
+    let explore = explore_params_for(&map, params.budget);
+    let chosen = parse_policy(&a.policy)?;
+    let make_nav = |policy| -> Result<Navigator> {
+        let settings = a.nav.settings(policy);
+        Ok(if a.executed_model {
+            Navigator::new(&map, goal.clone(), settings)?
+        } else {
+            Navigator::from_training(&map, dataset.meta(), &assignments, goal.clone(), settings)?
+        })
+    };
+    let mut results = serde_json::Map::new();
+    let mut main = None;
+    for policy in [PolicyKind::Qmdp, PolicyKind::Nearest, PolicyKind::MostLikely] {
+        let nav = make_nav(policy)?;
+        let mut controller = Controller::Map(Box::new(nav));
+        let s = run_trials(&world, &config, &explore, &region, &starts, &mut controller)?;
+        if policy == chosen {
+            main = Some(s.clone());
+        }
+        results.insert(policy.name().to_string(), summary_json(&s));
+    }
+    let random = run_trials(
+        &world,
+        &config,
+        &explore,
+        &region,
+        &starts,
+        &mut Controller::Random,
+    )?;
+    if let Some(path) = &a.trace {
+        let nav = make_nav(chosen)?;
+        let t = trace_json(&world, &map, &dataset, &assignments, &goal, &nav, &config, &explore, &region, &starts, a.trace_trials, path.parent())?;
+        write_atomic(path, serde_json::to_string_pretty(&t)?.as_bytes())?;
+    }
+    let straight = run_trials(
+        &world,
+        &config,
+        &explore,
+        &region,
+        &starts,
+        &mut Controller::Fixed(0),
+    )?;
+    let oracle = if a.oracle_cell_cm > 0.0 {
+        use sonarmap_core::nav::trial::{OraclePlan, PoseGrid};
+        let grid = PoseGrid::new(&world, a.oracle_cell_cm, 12)?;
+        let plan = OraclePlan::from_training(
+            &world,
+            grid,
+            dataset.meta(),
+            dataset.actions.len(),
+            &region,
+            a.nav.goal_threshold,
+            &a.nav.settings(chosen).plan.with_turn_cost(a.nav.turn_cost, |x| {
+                map.layout.actions.get(x as usize).and_then(|d| d.turn_deg)
+            }),
+        )?;
+        let mut c = Controller::Oracle(Box::new(plan));
+        Some(run_trials(&world, &config, &explore, &region, &starts, &mut c)?)
+    } else {
+        None
+    };
+    let main = main.context("no policy result")?;
+    let mut out = summary_json(&main);
+    let goal_states = goal.states_at_least(0.5);
+    if let Some(obj) = out.as_object_mut() {
+        obj.insert("policy".into(), json!(chosen.name()));
+        obj.insert("baseline_random".into(), summary_json(&random));
+        obj.insert("baseline_straight".into(), summary_json(&straight));
+        if let Some(o) = &oracle {
+            obj.insert("oracle_grid".into(), summary_json(o));
+        }
+        obj.insert(
+            "improvement_pp".into(),
+            json!(100.0 * (main.success_rate - random.success_rate)),
+        );
+        obj.insert("policies".into(), Value::Object(results));
+        obj.insert("goal".into(), json!(region.to_string()));
+        obj.insert("goal_states".into(), json!(goal_states));
+        obj.insert("goal_max_weight".into(), json!(goal.max_weight()));
+        obj.insert("budget".into(), json!(a.budget));
+        obj.insert("min_start_cm".into(), json!(a.min_start_cm));
+        obj.insert("states".into(), json!(map.states.len()));
+    }
+    Ok(out.to_string())
+}
+
+/// The plan per state (value, policy, goal weight, where its training sequences start) and traces
+/// of the first trials with the map and with random turns.
+#[allow(clippy::too_many_arguments)]
+fn trace_json(
+    world: &sonarmap_core::world::World,
+    map: &Map,
+    dataset: &sonarmap_core::dataset::Dataset,
+    assignments: &[u32],
+    goal: &Goal,
+    nav: &Navigator,
+    config: &RobotConfig,
+    explore: &sonarmap_core::explore::ExploreParams,
+    region: &RegionGoal,
+    starts: &[sonarmap_core::nav::trial::TrialStart],
+    n: u32,
+    png_dir: Option<&std::path::Path>,
+) -> Result<Value> {
+    use sonarmap_core::learn::evaluate::heading_bin;
+    use sonarmap_core::nav::trial::run_trial;
+    use std::collections::BTreeMap;
+    let mut states = Vec::new();
+    for (s, st) in map.states.iter().enumerate() {
+        let mut labels: BTreeMap<String, u32> = BTreeMap::new();
+        let mut headings: BTreeMap<u32, u32> = BTreeMap::new();
+        for (m, &a) in dataset.meta().iter().zip(assignments) {
+            if a as usize == s {
+                *labels.entry(m.region.clone().unwrap_or_default()).or_default() += 1;
+                if let Some(p) = m.start_pose {
+                    *headings.entry(heading_bin(p.heading_rad) * 30).or_default() += 1;
+                }
+            }
+        }
+        states.push(json!({
+            "state": s, "members": st.members, "spread": st.spread,
+            "sigma": nav.observation_model().sigma()[s],
+            "goal_weight": goal.weights()[s], "value": nav.plan().values()[s],
+            "policy_turn_deg": nav.turn_deg(nav.plan().policy()[s]),
+            "q": nav.plan().state_costs(s),
+            "n": nav.plan().actions().iter().map(|&a| nav.planning_model().observations(s, a as usize)).collect::<Vec<f64>>(),
+            "regions": labels, "headings_deg": headings,
+        }));
+    }
+    let mut traces = Vec::new();
+    for start in starts.iter().take(n as usize) {
+        let mut per = serde_json::Map::new();
+        for (name, mut controller) in [
+            ("map", Controller::Map(Box::new(nav.clone()))),
+            ("random", Controller::Random),
+        ] {
+            let o = run_trial(world, config, explore, region, start, &mut controller, true)?;
+            if let Some(dir) = png_dir {
+                use sonarmap_core::render::world_view::{draw_world, fit_world, WorldOverlay};
+                let view = fit_world(world, 800, 640);
+                let overlay = WorldOverlay {
+                    trail: &o.trail,
+                    regions: true,
+                    ..WorldOverlay::default()
+                };
+                let png = sonarmap_core::render::encode_png(&draw_world(world, &view, &overlay)?)?;
+                write_atomic(&dir.join(format!("trial{}_{name}.png", traces.len())), &png)?;
+            }
+            let steps: Vec<Value> = o
+                .trace
+                .iter()
+                .map(|t| {
+                    json!({
+                        "x": t.start.x_cm.round(), "y": t.start.y_cm.round(),
+                        "heading_deg": t.start.heading_deg().round(),
+                        "region": t.region, "chosen": t.chosen.and_then(|a| nav.turn_deg(a)),
+                        "executed": nav.turn_deg(t.executed), "nearest": t.nearest,
+                        "most_likely": t.most_likely, "p": t.most_likely_p,
+                        "expected_to_goal": t.expected_to_goal,
+                    })
+                })
+                .collect();
+            per.insert(
+                name.into(),
+                json!({"success": o.success, "sequences": o.sequences, "steps": steps}),
+            );
+        }
+        traces.push(Value::Object(per));
+    }
+    Ok(json!({"states": states, "traces": traces}))
+}
