@@ -20,6 +20,7 @@
 //! own kernels may use fused multiply-adds natively: eigenvectors can differ between targets in the
 //! last bits (about 1e-16 relative).
 
+pub mod auto;
 pub mod evaluate;
 pub mod graph;
 pub mod isodata;

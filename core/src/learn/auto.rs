@@ -1,0 +1,313 @@
+//! `--isodata auto`: ISODATA's parameters chosen by held-out predictive likelihood of the
+//! transitions (the paper's section 7 asks for "a consistent criterion").
+//!
+//! ## The criterion
+//! The sequences are split by episode into a fitting part and a validation part (3 : 1, every
+//! fourth episode validates; with fewer than 4 episodes, the sequences are cut into 8
+//! contiguous blocks that act as episodes). PCA is fitted once on the fitting part; each candidate
+//! clustering of its scores gives a map, and the candidate is scored by the mean over the
+//! validation transitions `(x_t, a_t, x_{t+1})` of
+//!
+//! `ln Σ_s' P(s' | ŝ_t, a_t) · N(x_{t+1}; c_s', σ_s'² I)`
+//!
+//! (see [`one_step_log_density`]): the density the map predicts for the next sequence's scores
+//! from the current sequence's nearest state and the action, with the same smoothed transitions
+//! (`α = 1` pseudo-count of the state frequencies) and per-state Gaussians (`σ = spread/√k`,
+//! floored at half the median) as the robot's localisation. It is measured in the one score space
+//! all candidates share, so it compares clusterings with different numbers of states (the
+//! next-*state* likelihood does not: one state predicts itself perfectly). Too few states predict
+//! a broad blur; too many have transition rows estimated from a handful of visits, which the
+//! validation episodes punish. The candidate with the highest mean wins (ties: the earlier one);
+//! the map is then learned on all the data with it.
+//!
+//! The candidates are a grid over `K` (desired clusters) and `θ_S` (split threshold), the two
+//! parameters that decide how many states ISODATA ends with; the others keep their defaults.
+
+use super::isodata::{self, IsodataError, IsodataParams};
+use super::map::{learn, LearnSettings, Learned, MapError};
+use super::pca::PcaModel;
+use super::TransitionGraph;
+use crate::dataset::{Dataset, SequenceMeta};
+use crate::nav::hmm::{one_step_log_density, Episode};
+use crate::nav::model::{ObservationModel, TransitionModel, DEFAULT_SIGMA_FLOOR};
+use crate::nav::NavError;
+use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+/// Errors of the automatic choice.
+#[derive(Debug, Error)]
+pub enum AutoError {
+    #[error("{0}")]
+    Map(#[from] MapError),
+    #[error("ISODATA: {0}")]
+    Isodata(#[from] IsodataError),
+    #[error("evaluating a candidate: {0}")]
+    Nav(#[from] NavError),
+    #[error("automatic ISODATA needs at least {needed} sequences, found {found}")]
+    TooSmall { needed: u32, found: u32 },
+    #[error("no candidate parameters")]
+    NoCandidates,
+}
+
+/// Settings of the automatic choice.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AutoIsodata {
+    /// Desired cluster counts `K` tried. Default 10, 20, 40, 60, 90, 135, 200, 300.
+    pub desired_clusters: Vec<u32>,
+    /// Split thresholds `θ_S` tried. Default 0.4, 0.6, 0.9, 1.3.
+    pub max_std: Vec<f64>,
+    /// Every `validation_every`-th episode (index `validation_every − 1`, `2·validation_every − 1`,
+    /// ...) validates. Default 4.
+    pub validation_every: u32,
+    /// With fewer than `validation_every` episodes, the sequences are cut into this many
+    /// contiguous blocks that act as episodes. Default 8.
+    pub blocks: u32,
+    /// Pseudo-counts of the state frequencies in the predictive rows. Default 1.
+    pub transition_pseudocount: f64,
+    /// Floor of σ as a fraction of the median σ. Default 0.5.
+    pub sigma_floor: f64,
+}
+
+impl Default for AutoIsodata {
+    fn default() -> Self {
+        Self {
+            desired_clusters: vec![10, 20, 40, 60, 90, 135, 200, 300],
+            max_std: vec![0.4, 0.6, 0.9, 1.3],
+            validation_every: 4,
+            blocks: 8,
+            transition_pseudocount: 1.0,
+            sigma_floor: DEFAULT_SIGMA_FLOOR,
+        }
+    }
+}
+
+impl AutoIsodata {
+    /// A smaller grid (K 10, 40, 135; θ_S 0.6, 1.3) for tests and quick runs.
+    pub fn quick() -> Self {
+        Self {
+            desired_clusters: vec![10, 40, 135],
+            max_std: vec![0.6, 1.3],
+            ..Self::default()
+        }
+    }
+}
+
+/// One candidate's result.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CandidateScore {
+    pub desired_clusters: u32,
+    pub max_std: f64,
+    /// States of the clustering on the fitting part.
+    pub states: u32,
+    /// Mean validation log-density per transition (nats); `None` without validation transitions.
+    pub validation_ln: Option<f64>,
+}
+
+/// What the automatic choice did.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AutoReport {
+    pub candidates: Vec<CandidateScore>,
+    /// Index of the winner in `candidates`.
+    pub chosen: u32,
+    pub fit_sequences: u32,
+    pub validation_sequences: u32,
+    pub validation_transitions: u64,
+    /// Whether contiguous blocks stood in for episodes.
+    pub blocks_as_episodes: bool,
+}
+
+impl AutoReport {
+    /// The winning candidate.
+    pub fn winner(&self) -> Option<&CandidateScore> {
+        self.candidates.get(self.chosen as usize)
+    }
+}
+
+/// The episode id used for splitting each sequence: its own, or its contiguous block when there
+/// are fewer than `every` distinct episodes.
+fn split_keys(dataset: &Dataset, every: u32, blocks: u32) -> (Vec<u32>, bool) {
+    let mut ids: Vec<u32> = dataset.meta().iter().map(|m| m.episode).collect();
+    ids.sort_unstable();
+    ids.dedup();
+    if ids.len() as u32 >= every.max(2) {
+        // Rank of the episode id, so ids need not be consecutive.
+        let keys = dataset
+            .meta()
+            .iter()
+            .map(|m| ids.binary_search(&m.episode).unwrap_or(0) as u32)
+            .collect();
+        return (keys, false);
+    }
+    let n = dataset.len().max(1) as u64;
+    let b = u64::from(blocks.max(every).max(2));
+    let keys = (0..dataset.len() as u64)
+        .map(|i| (i * b / n) as u32)
+        .collect();
+    (keys, true)
+}
+
+/// A copy of the sequences whose key satisfies `keep`, with the key as the episode (so no
+/// transition is counted across a removed block).
+fn subset(dataset: &Dataset, keys: &[u32], keep: impl Fn(u32) -> bool) -> Result<Dataset, MapError> {
+    let mut out = Dataset::new(
+        dataset.bearings_deg.clone(),
+        dataset.steps,
+        dataset.step_cm,
+        dataset.max_range_cm,
+        dataset.actions.clone(),
+        dataset.source.clone(),
+    );
+    for (i, (m, &k)) in dataset.meta().iter().zip(keys).enumerate() {
+        if keep(k) {
+            let meta = SequenceMeta {
+                episode: k,
+                ..m.clone()
+            };
+            out.push(dataset.sequence(i), meta)
+                .map_err(|e| MapError::Inconsistent(e.to_string()))?;
+        }
+    }
+    Ok(out)
+}
+
+/// Episodes (score space of `pca`) of a dataset, split at episode changes.
+fn scored_episodes(
+    pca: &PcaModel,
+    whiten: bool,
+    dataset: &Dataset,
+) -> Result<Vec<Episode>, MapError> {
+    let k = pca.kept();
+    let mut scores = pca.transform(dataset.readings())?;
+    if whiten {
+        super::scale_scores(&mut scores, k, &pca.eigenvalues);
+    }
+    let mut out: Vec<Episode> = Vec::new();
+    let mut last = None;
+    for (i, m) in dataset.meta().iter().enumerate() {
+        let x = &scores[i * k..(i + 1) * k];
+        match out.last_mut() {
+            Some(e) if last == Some(m.episode) => {
+                e.scores.extend_from_slice(x);
+                e.actions.push(m.action);
+            }
+            _ => out.push(Episode {
+                scores: x.to_vec(),
+                actions: vec![m.action],
+            }),
+        }
+        last = Some(m.episode);
+    }
+    Ok(out)
+}
+
+/// Scores every candidate on a validation split of `dataset` and returns the settings with the
+/// winner's ISODATA parameters (the other settings as in `base`).
+pub fn choose_isodata(
+    dataset: &Dataset,
+    base: &LearnSettings,
+    auto: &AutoIsodata,
+) -> Result<(LearnSettings, AutoReport), AutoError> {
+    if dataset.len() < 16 {
+        return Err(AutoError::TooSmall {
+            needed: 16,
+            found: dataset.len() as u32,
+        });
+    }
+    if auto.desired_clusters.is_empty() || auto.max_std.is_empty() {
+        return Err(AutoError::NoCandidates);
+    }
+    let every = auto.validation_every.max(2);
+    let (keys, blocks_as_episodes) = split_keys(dataset, every, auto.blocks);
+    let fit = subset(dataset, &keys, |k| k % every != every - 1)?;
+    let validation = subset(dataset, &keys, |k| k % every == every - 1)?;
+    if fit.is_empty() || validation.is_empty() {
+        return Err(AutoError::TooSmall {
+            needed: 16,
+            found: dataset.len() as u32,
+        });
+    }
+    let pca = PcaModel::fit(fit.readings(), fit.dims(), base.normalize, base.selection)?;
+    let k = pca.kept();
+    let fit_episodes = scored_episodes(&pca, base.whiten, &fit)?;
+    let fit_scores: Vec<f64> = fit_episodes
+        .iter()
+        .flat_map(|e| e.scores.iter().copied())
+        .collect();
+    let validation_episodes = scored_episodes(&pca, base.whiten, &validation)?;
+    let (actions, episodes) = fit.actions_and_episodes();
+    let mut candidates = Vec::new();
+    let mut best: Option<(f64, usize)> = None;
+    let mut transitions = 0;
+    for &kk in &auto.desired_clusters {
+        for &max_std in &auto.max_std {
+            let params = base.isodata.desired_clusters(kk).max_std(max_std);
+            let checked = params.check()?;
+            let clustering = isodata::fit(&fit_scores, k, &checked)?;
+            let n = clustering.len();
+            let graph = TransitionGraph::from_sequences(
+                &clustering.assignments,
+                &actions,
+                &episodes,
+                n as u32,
+                fit.actions.len() as u32,
+            )
+            .map_err(MapError::from)?;
+            let members: Vec<f64> = clustering.sizes.iter().map(|&s| f64::from(s)).collect();
+            let model = TransitionModel::from_graph(&graph, &members)?;
+            let centres: Vec<f64> = clustering.centres.iter().flatten().copied().collect();
+            let obs = ObservationModel::new(k, centres, &clustering.spread, auto.sigma_floor)?;
+            let score = one_step_log_density(
+                &model,
+                &obs,
+                auto.transition_pseudocount,
+                &validation_episodes,
+            )?;
+            transitions = score.terms;
+            let mean = score.mean_ln();
+            if let Some(m) = mean.filter(|m| m.is_finite()) {
+                if best.is_none_or(|(b, _)| m > b) {
+                    best = Some((m, candidates.len()));
+                }
+            }
+            candidates.push(CandidateScore {
+                desired_clusters: kk,
+                max_std,
+                states: n as u32,
+                validation_ln: mean,
+            });
+        }
+    }
+    let chosen = best.map_or(0, |b| b.1);
+    let winner = &candidates[chosen];
+    let settings = LearnSettings {
+        isodata: base
+            .isodata
+            .desired_clusters(winner.desired_clusters)
+            .max_std(winner.max_std),
+        ..base.clone()
+    };
+    let report = AutoReport {
+        chosen: chosen as u32,
+        fit_sequences: fit.len() as u32,
+        validation_sequences: validation.len() as u32,
+        validation_transitions: transitions,
+        blocks_as_episodes,
+        candidates,
+    };
+    Ok((settings, report))
+}
+
+/// [`choose_isodata`], then [`learn`] on all of `dataset` with the winner.
+pub fn learn_auto(
+    dataset: &Dataset,
+    base: &LearnSettings,
+    auto: &AutoIsodata,
+) -> Result<(Learned, AutoReport), AutoError> {
+    let (settings, report) = choose_isodata(dataset, base, auto)?;
+    Ok((learn(dataset, &settings)?, report))
+}
+
+/// The ISODATA parameters of a candidate on top of `base` (for callers that re-run one).
+pub fn candidate_params(base: &IsodataParams, c: &CandidateScore) -> IsodataParams {
+    base.desired_clusters(c.desired_clusters).max_std(c.max_std)
+}
