@@ -4,6 +4,7 @@
 //! errors are one line on stderr with a non-zero exit, and output files are written atomically
 //! (never a partial file).
 
+mod bench_cmd;
 mod common;
 mod explore_cmd;
 mod import_cmd;
@@ -41,6 +42,8 @@ enum Command {
     Run(learn_cmd::RunArgs),
     /// Navigation trials to a goal region on a learned map, against random turns.
     Navigate(navigate_cmd::NavigateArgs),
+    /// Time the headline workloads; prints each benchmark's median seconds as JSON.
+    Bench(bench_cmd::BenchArgs),
 }
 
 fn main() -> ExitCode {
@@ -53,6 +56,7 @@ fn main() -> ExitCode {
         Command::Report(a) => learn_cmd::report_cmd(a),
         Command::Run(a) => learn_cmd::run_cmd(a),
         Command::Navigate(a) => navigate_cmd::run(a),
+        Command::Bench(a) => bench_cmd::run(a),
     };
     match result {
         Ok(json) => {

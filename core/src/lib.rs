@@ -21,6 +21,7 @@ pub mod explore;
 pub mod geom;
 pub mod learn;
 pub mod nav;
+pub mod protocol;
 pub mod render;
 pub mod report;
 pub mod rng;

@@ -4,7 +4,9 @@
 //! 2. `cargo fmt --check`;
 //! 3. clippy `-D warnings` on the workspace (all targets) and on the wasm32 crates;
 //! 4. every native test (`cargo test --workspace`; dependencies are optimised in dev builds);
-//! 5. `cargo check -p sonarmap-core --target wasm32-unknown-unknown`.
+//! 5. `cargo check -p sonarmap-core --target wasm32-unknown-unknown`;
+//! 6. the reference firmware: built with Debian's Arduino tool chain, run in simavr, its
+//!    handshake and a scripted session checked with the core codec (`firmware/check.sh`).
 
 use crate::util::{self, output, Result};
 
@@ -17,6 +19,23 @@ pub fn ensure_wasm_target() -> Result<()> {
         util::run("rustup", &["target", "add", "wasm32-unknown-unknown"])?;
     }
     Ok(())
+}
+
+/// Build the reference firmware with Debian's Arduino tool chain (installed when missing), run it
+/// in simavr, and check its handshake and a scripted session with the core codec.
+fn firmware() -> Result<()> {
+    util::run("bash", &["firmware/check.sh"])?;
+    let build = "firmware/sonarmap_robot/build-mega-atmega2560";
+    let uart = format!("{build}/uart0.txt");
+    let session = format!("{build}/session.txt");
+    util::run_env(
+        "cargo",
+        &["test", "-p", "sonarmap-core", "--test", "protocol"],
+        &[
+            ("SONARMAP_FIRMWARE_UART", uart.as_str()),
+            ("SONARMAP_FIRMWARE_SESSION", session.as_str()),
+        ],
+    )
 }
 
 pub fn run(args: &[String]) -> Result<()> {
@@ -58,6 +77,7 @@ pub fn run(args: &[String]) -> Result<()> {
         ],
     )?;
     util::run("cargo", &["test", "--workspace"])?;
+    firmware()?;
     eprintln!("\nxtask test: all checks passed");
     Ok(())
 }
