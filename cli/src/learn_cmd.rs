@@ -59,6 +59,13 @@ pub struct LearnOpts {
     /// ISODATA seed of the initial draw. Default 0.
     #[arg(long)]
     pub isodata_seed: Option<u64>,
+    // --- nav (issue 6): automatic ISODATA parameters ---
+    /// ISODATA parameters: `manual` (the flags above and the defaults) or `auto` (K and θ_N
+    /// chosen by held-out one-step predictive likelihood of the transitions, see
+    /// `sonarmap_core::learn::auto`; the other flags still apply).
+    #[arg(long, default_value = "manual")]
+    pub isodata: String,
+    // --- end nav ---
     /// Additive smoothing of transition rows (0 = plain MLE, eq. 3).
     #[arg(long, default_value_t = 0.0)]
     pub smoothing: f64,
@@ -192,9 +199,12 @@ pub fn learn_cmd(a: LearnArgs) -> Result<String> {
         }
         None => (full, None),
     };
-    let learned = learn(&dataset, &settings).context("learn")?;
+    let (learned, auto) = a.learn.learn_with(&dataset, &settings)?;
     write_atomic(&a.out, learned.map.to_json().as_bytes())?;
     let mut s = summary(&learned.map, &dataset, &learned.assignments);
+    if let (Some(auto), Some(obj)) = (auto, s.as_object_mut()) {
+        obj.insert("isodata_auto".into(), auto);
+    }
     if let (Some(test), Some(obj)) = (test, s.as_object_mut()) {
         let acc = majority_action_accuracy(&learned.map, &dataset, &learned.assignments, &test)?;
         obj.insert("heldout_sequences".into(), json!(acc.test));
@@ -246,8 +256,50 @@ pub fn run_cmd(a: RunArgs) -> Result<String> {
     let settings = a.learn.settings()?;
     let world = load_world(&a.explore.world)?;
     let (dataset, _stats) = explore(&a.explore)?;
-    let learned = learn(&dataset, &settings).context("learn")?;
+    let (learned, auto) = a.learn.learn_with(&dataset, &settings)?;
     write_atomic(&a.out.join("data.csv"), dataset.to_csv().as_bytes())?;
     write_atomic(&a.out.join("map.json"), learned.map.to_json().as_bytes())?;
-    Ok(write_report(&a.out, &dataset, &learned.map, Some(&world))?.to_string())
+    let mut s = write_report(&a.out, &dataset, &learned.map, Some(&world))?;
+    if let (Some(auto), Some(obj)) = (auto, s.as_object_mut()) {
+        obj.insert("isodata_auto".into(), auto);
+    }
+    Ok(s.to_string())
 }
+
+// --- nav (issue 6): `--isodata auto` ---
+impl LearnOpts {
+    /// Learn with the settings, choosing ISODATA's parameters first when `--isodata auto`; the
+    /// second value is the choice's summary for the JSON output.
+    pub fn learn_with(
+        &self,
+        dataset: &Dataset,
+        settings: &LearnSettings,
+    ) -> Result<(sonarmap_core::learn::Learned, Option<Value>)> {
+        use sonarmap_core::learn::auto::{learn_auto, AutoIsodata};
+        match self.isodata.as_str() {
+            "manual" => Ok((learn(dataset, settings).context("learn")?, None)),
+            "auto" => {
+                let (learned, report) =
+                    learn_auto(dataset, settings, &AutoIsodata::default()).context("learn")?;
+                let winner = report.winner().cloned();
+                Ok((
+                    learned,
+                    Some(json!({
+                        "desired_clusters": winner.as_ref().map(|w| w.desired_clusters),
+                        "min_members": winner.as_ref().map(|w| w.min_members),
+                        "validation_ln": winner.as_ref().and_then(|w| w.validation_ln),
+                        "candidates": report.candidates.iter().map(|c| json!([
+                            c.desired_clusters, c.min_members, c.states, c.validation_ln,
+                            c.validation_marginal_ln
+                        ])).collect::<Vec<_>>(),
+                        "fit_sequences": report.fit_sequences,
+                        "validation_sequences": report.validation_sequences,
+                        "blocks_as_episodes": report.blocks_as_episodes,
+                    })),
+                ))
+            }
+            other => bail!("--isodata: expected auto or manual, found {other:?}"),
+        }
+    }
+}
+// --- end nav ---

@@ -11,6 +11,7 @@ mod import_cmd;
 mod learn_cmd;
 mod navigate_cmd;
 mod render_cmd;
+mod sweep_cmd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -42,6 +43,8 @@ enum Command {
     Run(learn_cmd::RunArgs),
     /// Navigation trials to a goal region on a learned map, against random turns.
     Navigate(navigate_cmd::NavigateArgs),
+    /// The experiments of docs/experiments.md: results.json and PNG plots.
+    Sweep(sweep_cmd::SweepArgs),
     /// Time the headline workloads; prints each benchmark's median seconds as JSON.
     Bench(bench_cmd::BenchArgs),
 }
@@ -56,6 +59,7 @@ fn main() -> ExitCode {
         Command::Report(a) => learn_cmd::report_cmd(a),
         Command::Run(a) => learn_cmd::run_cmd(a),
         Command::Navigate(a) => navigate_cmd::run(a),
+        Command::Sweep(a) => sweep_cmd::run(a),
         Command::Bench(a) => bench_cmd::run(a),
     };
     match result {

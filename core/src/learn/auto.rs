@@ -20,15 +20,16 @@
 //! validation episodes punish. The candidate with the highest mean wins (ties: the earlier one);
 //! the map is then learned on all the data with it.
 //!
-//! The candidates are a grid over `K` (desired clusters) and `θ_S` (split threshold), the two
-//! parameters that decide how many states ISODATA ends with; the others keep their defaults.
+//! The candidates are a grid over `K` (desired clusters) and `θ_N` (fewest members a state may
+//! keep), the two parameters that decide how many states ISODATA ends with and how well each is
+//! supported by data; the others keep the values of the base settings.
 
 use super::isodata::{self, IsodataError, IsodataParams};
 use super::map::{learn, LearnSettings, Learned, MapError};
 use super::pca::PcaModel;
 use super::TransitionGraph;
 use crate::dataset::{Dataset, SequenceMeta};
-use crate::nav::hmm::{one_step_log_density, Episode};
+use crate::nav::hmm::{marginal_log_density, one_step_log_density, Episode};
 use crate::nav::model::{ObservationModel, TransitionModel, DEFAULT_SIGMA_FLOOR};
 use crate::nav::NavError;
 use serde::{Deserialize, Serialize};
@@ -49,13 +50,23 @@ pub enum AutoError {
     NoCandidates,
 }
 
+/// What the candidates are ranked by.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Criterion {
+    /// The held-out one-step predictive log-density of the next sequence.
+    Density,
+    /// That density minus the static-mixture density of the same sequences: what the
+    /// transitions add (nats per transition).
+    Gain,
+}
+
 /// Settings of the automatic choice.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AutoIsodata {
-    /// Desired cluster counts `K` tried. Default 10, 20, 40, 60, 90, 135, 200, 300.
+    /// Desired cluster counts `K` tried. Default 10, 20, 40, 80, 160, 320, 640.
     pub desired_clusters: Vec<u32>,
-    /// Split thresholds `θ_S` tried. Default 0.4, 0.6, 0.9, 1.3.
-    pub max_std: Vec<f64>,
+    /// Fewest members per state `θ_N` tried. Default 4, 8, 16, 32.
+    pub min_members: Vec<u32>,
     /// Every `validation_every`-th episode (index `validation_every − 1`, `2·validation_every − 1`,
     /// ...) validates. Default 4.
     pub validation_every: u32,
@@ -66,27 +77,29 @@ pub struct AutoIsodata {
     pub transition_pseudocount: f64,
     /// Floor of σ as a fraction of the median σ. Default 0.5.
     pub sigma_floor: f64,
+    pub criterion: Criterion,
 }
 
 impl Default for AutoIsodata {
     fn default() -> Self {
         Self {
-            desired_clusters: vec![10, 20, 40, 60, 90, 135, 200, 300],
-            max_std: vec![0.4, 0.6, 0.9, 1.3],
+            desired_clusters: vec![10, 20, 40, 80, 160, 320, 640],
+            min_members: vec![4, 8, 16, 32],
             validation_every: 4,
             blocks: 8,
             transition_pseudocount: 1.0,
             sigma_floor: DEFAULT_SIGMA_FLOOR,
+            criterion: Criterion::Density,
         }
     }
 }
 
 impl AutoIsodata {
-    /// A smaller grid (K 10, 40, 135; θ_S 0.6, 1.3) for tests and quick runs.
+    /// A smaller grid (K 10, 40, 160; θ_N 8, 32) for tests and quick runs.
     pub fn quick() -> Self {
         Self {
-            desired_clusters: vec![10, 40, 135],
-            max_std: vec![0.6, 1.3],
+            desired_clusters: vec![10, 40, 160],
+            min_members: vec![8, 32],
             ..Self::default()
         }
     }
@@ -96,11 +109,13 @@ impl AutoIsodata {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CandidateScore {
     pub desired_clusters: u32,
-    pub max_std: f64,
+    pub min_members: u32,
     /// States of the clustering on the fitting part.
     pub states: u32,
     /// Mean validation log-density per transition (nats); `None` without validation transitions.
     pub validation_ln: Option<f64>,
+    /// The same next sequences under the map as a static mixture (no transitions), nats.
+    pub validation_marginal_ln: Option<f64>,
 }
 
 /// What the automatic choice did.
@@ -213,7 +228,7 @@ pub fn choose_isodata(
             found: dataset.len() as u32,
         });
     }
-    if auto.desired_clusters.is_empty() || auto.max_std.is_empty() {
+    if auto.desired_clusters.is_empty() || auto.min_members.is_empty() {
         return Err(AutoError::NoCandidates);
     }
     let every = auto.validation_every.max(2);
@@ -226,7 +241,8 @@ pub fn choose_isodata(
             found: dataset.len() as u32,
         });
     }
-    let pca = PcaModel::fit(fit.readings(), fit.dims(), base.normalize, base.selection)?;
+    let pca = PcaModel::fit(fit.readings(), fit.dims(), base.normalize, base.selection)
+        .map_err(MapError::from)?;
     let k = pca.kept();
     let fit_episodes = scored_episodes(&pca, base.whiten, &fit)?;
     let fit_scores: Vec<f64> = fit_episodes
@@ -239,8 +255,8 @@ pub fn choose_isodata(
     let mut best: Option<(f64, usize)> = None;
     let mut transitions = 0;
     for &kk in &auto.desired_clusters {
-        for &max_std in &auto.max_std {
-            let params = base.isodata.desired_clusters(kk).max_std(max_std);
+        for &min_members in &auto.min_members {
+            let params = base.isodata.desired_clusters(kk).min_members(min_members);
             let checked = params.check()?;
             let clustering = isodata::fit(&fit_scores, k, &checked)?;
             let n = clustering.len();
@@ -262,8 +278,15 @@ pub fn choose_isodata(
                 auto.transition_pseudocount,
                 &validation_episodes,
             )?;
+            let marginal = marginal_log_density(&model, &obs, &validation_episodes)?;
             transitions = score.terms;
-            let mean = score.mean_ln();
+            let mean = match auto.criterion {
+                Criterion::Density => score.mean_ln(),
+                Criterion::Gain => score
+                    .mean_ln()
+                    .zip(marginal.mean_ln())
+                    .map(|(c, m)| c - m),
+            };
             if let Some(m) = mean.filter(|m| m.is_finite()) {
                 if best.is_none_or(|(b, _)| m > b) {
                     best = Some((m, candidates.len()));
@@ -271,9 +294,10 @@ pub fn choose_isodata(
             }
             candidates.push(CandidateScore {
                 desired_clusters: kk,
-                max_std,
+                min_members,
                 states: n as u32,
-                validation_ln: mean,
+                validation_ln: score.mean_ln(),
+                validation_marginal_ln: marginal.mean_ln(),
             });
         }
     }
@@ -283,7 +307,7 @@ pub fn choose_isodata(
         isodata: base
             .isodata
             .desired_clusters(winner.desired_clusters)
-            .max_std(winner.max_std),
+            .min_members(winner.min_members),
         ..base.clone()
     };
     let report = AutoReport {
@@ -309,5 +333,6 @@ pub fn learn_auto(
 
 /// The ISODATA parameters of a candidate on top of `base` (for callers that re-run one).
 pub fn candidate_params(base: &IsodataParams, c: &CandidateScore) -> IsodataParams {
-    base.desired_clusters(c.desired_clusters).max_std(c.max_std)
+    base.desired_clusters(c.desired_clusters)
+        .min_members(c.min_members)
 }

@@ -254,6 +254,40 @@ pub fn one_step_log_density(
     Ok(score)
 }
 
+/// The held-out next sequences of [`one_step_log_density`] scored without the transitions:
+/// `Σ ln Σ_s' π(s') N(x_{t+1}; c_s', σ_s'²)` over the same transitions (the map as a static
+/// mixture). The difference to [`one_step_log_density`] is what the transitions add.
+pub fn marginal_log_density(
+    model: &TransitionModel,
+    obs: &ObservationModel,
+    episodes: &[Episode],
+) -> Result<LogScore, NavError> {
+    let k = obs.dims();
+    let n = model.n_states();
+    let ln_prior: Vec<f64> = model
+        .prior()
+        .iter()
+        .map(|p| if *p > 0.0 { libm::log(*p) } else { f64::NEG_INFINITY })
+        .collect();
+    let mut ll = vec![0.0; n];
+    let mut score = LogScore {
+        total_ln: 0.0,
+        terms: 0,
+    };
+    for ep in episodes {
+        check_episode(model, obs, ep)?;
+        for t in 1..ep.len() {
+            obs.log_likelihoods_into(&ep.scores[t * k..(t + 1) * k], &mut ll);
+            for (l, p) in ll.iter_mut().zip(&ln_prior) {
+                *l += p;
+            }
+            score.total_ln += log_sum_exp(&ll);
+            score.terms += 1;
+        }
+    }
+    Ok(score)
+}
+
 /// What Baum-Welch did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BaumWelchReport {

@@ -31,6 +31,7 @@
 //!   or, for comparison, the policy of the single nearest state.
 
 pub mod belief;
+pub mod experiment;
 pub mod goal;
 pub mod hmm;
 pub mod model;

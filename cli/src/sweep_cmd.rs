@@ -1,0 +1,742 @@
+//! `sonarmap sweep`: the experiments of `docs/experiments.md` (the paper's open questions and the
+//! navigation claim), written as `results.json` and PNG plots into one folder.
+//!
+//! Every run explores with several episodes and holds out every fifth episode *before* anything
+//! is tuned or learned; maps are learned on the rest.
+
+use crate::common::{load_world, write_atomic, Progress};
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use serde_json::{json, Value};
+use sonarmap_core::dataset::Dataset;
+use sonarmap_core::explore::{AvoidParams, ExploreParams, Explorer, RobotConfig};
+use sonarmap_core::learn::auto::{learn_auto, AutoIsodata};
+use sonarmap_core::learn::{learn, LearnSettings, Learned, Map};
+use sonarmap_core::nav::experiment::{
+    classify_all, compare_navigation, heldout_densities, heldout_next_state, map_controller,
+    region_goal, split_by_episode, NavComparison, NavTask, Split,
+};
+use sonarmap_core::nav::hmm::{baum_welch, episodes_of};
+use sonarmap_core::nav::navigator::requested_model;
+use sonarmap_core::nav::trial::{OraclePlan, PoseGrid};
+use sonarmap_core::nav::{
+    BeliefParams, Controller, NavSettings, Navigator, ObservationModel, PolicyKind, RegionGoal,
+    TrialParams, TrialSummary, TransitionModel,
+};
+use sonarmap_core::render::draw::{self, Marker, Pen};
+use sonarmap_core::render::plot::{
+    Axes, Axis, Canvas, Corner, LegendEntry, LegendSymbol, Ticks,
+};
+use sonarmap_core::render::{encode_png, PxRect, Rgba};
+use sonarmap_core::world::World;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    /// Output folder: results.json and the plots.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Comma-separated experiments: steps, isodata, aliasing, navigation.
+    #[arg(long, default_value = "steps,isodata,aliasing,navigation")]
+    pub experiments: String,
+    /// A reduced run (fewer sequences, trials and candidates) that finishes in seconds.
+    #[arg(long)]
+    pub quick: bool,
+    /// Folder of the bundled worlds.
+    #[arg(long, default_value = "worlds")]
+    pub worlds: PathBuf,
+    /// Seed of exploration (trial starts use seed + 1000).
+    #[arg(long, default_value_t = 7)]
+    pub seed: u64,
+    /// Sequences explored per world (default 6000; quick 1500).
+    #[arg(long)]
+    pub sequences: Option<u32>,
+    /// Episodes per exploration (default 30; quick 10); every fifth is held out.
+    #[arg(long)]
+    pub episodes: Option<u32>,
+    /// Navigation trials per controller (default 50; quick 10).
+    #[arg(long)]
+    pub trials: Option<u32>,
+    /// Margin of the relaxed avoidance in the navigation experiment's diagnostic, cm.
+    #[arg(long, default_value_t = 4.0)]
+    pub relaxed_margin_cm: f64,
+    /// Lookahead of the relaxed avoidance, cm.
+    #[arg(long, default_value_t = 0.0)]
+    pub relaxed_lookahead_cm: f64,
+}
+
+/// The navigation goal of each bundled world: a dead end where there is one, else a corner (lab
+/// and loop have no dead end or junction; `#i` picks one corner so starts can be 3 m away).
+const TASKS: [(&str, &str); 4] = [
+    ("corridors", "dead-end"),
+    ("office", "dead-end"),
+    ("loop", "corner#0"),
+    ("lab", "corner#1"),
+];
+
+struct Config {
+    sequences: u32,
+    episodes: u32,
+    trials: u32,
+    budget: u32,
+    steps: Vec<u32>,
+    step_worlds: Vec<&'static str>,
+    worlds: Vec<(&'static str, &'static str)>,
+    auto: AutoIsodata,
+    bw_iterations: u32,
+    seed: u64,
+    dir: PathBuf,
+    relaxed: AvoidParams,
+}
+
+impl Config {
+    fn new(a: &SweepArgs) -> Config {
+        let q = a.quick;
+        Config {
+            sequences: a.sequences.unwrap_or(if q { 1500 } else { 6000 }),
+            episodes: a.episodes.unwrap_or(if q { 10 } else { 30 }),
+            trials: a.trials.unwrap_or(if q { 10 } else { 50 }),
+            budget: 100,
+            steps: if q { vec![1, 2, 4, 6] } else { (1..=8).collect() },
+            step_worlds: if q {
+                vec!["loop"]
+            } else {
+                vec!["corridors", "loop"]
+            },
+            worlds: if q {
+                TASKS[..1].iter().chain(&TASKS[2..3]).copied().collect()
+            } else {
+                TASKS.to_vec()
+            },
+            auto: if q {
+                AutoIsodata::quick()
+            } else {
+                AutoIsodata::default()
+            },
+            bw_iterations: if q { 3 } else { 10 },
+            seed: a.seed,
+            dir: a.worlds.clone(),
+            relaxed: AvoidParams {
+                margin_cm: a.relaxed_margin_cm,
+                lookahead_cm: a.relaxed_lookahead_cm,
+                ..AvoidParams::default()
+            },
+        }
+    }
+
+    fn world(&self, name: &str) -> Result<World> {
+        load_world(&self.dir.join(format!("{name}.json")))
+    }
+
+    /// Explore `world` with `steps` per sequence and `avoid`, then split by episode.
+    fn data(&self, world: &World, steps: u32, avoid: &AvoidParams) -> Result<(Split, u64)> {
+        let params = ExploreParams {
+            sequences: self.sequences,
+            steps,
+            episodes: self.episodes,
+            avoid: avoid.clone(),
+            ..ExploreParams::default()
+        };
+        let mut e = Explorer::new(world, RobotConfig::default(), params, self.seed)?;
+        e.run(|_, _| {});
+        let bumps = e.stats().bumps;
+        Ok((split_by_episode(&e.into_dataset(), 5), bumps))
+    }
+
+    fn task<'a>(
+        &self,
+        world: &'a World,
+        config: &'a RobotConfig,
+        goal: &str,
+        avoid: &AvoidParams,
+        budget: u32,
+    ) -> Result<NavTask<'a>> {
+        Ok(NavTask {
+            world,
+            config,
+            avoid: avoid.clone(),
+            region: RegionGoal::parse(goal)?,
+            trials: TrialParams {
+                trials: self.trials,
+                budget,
+                ..TrialParams::default()
+            },
+            seed: self.seed + 1000,
+        })
+    }
+}
+
+fn summary(s: &TrialSummary) -> Value {
+    json!({
+        "success_rate": s.success_rate,
+        "success_ci95": [s.success_ci95.0, s.success_ci95.1],
+        "mean_sequences": s.mean_sequences,
+        "trials": s.trials,
+    })
+}
+
+fn comparison(c: &NavComparison) -> Value {
+    Value::Object(
+        c.controllers
+            .iter()
+            .map(|(n, s)| (n.clone(), summary(s)))
+            .collect(),
+    )
+}
+
+fn rate(c: &NavComparison, name: &str) -> f64 {
+    c.get(name).map_or(f64::NAN, |s| s.success_rate)
+}
+
+fn ci(c: &NavComparison, name: &str) -> (f64, f64) {
+    c.get(name).map_or((f64::NAN, f64::NAN), |s| s.success_ci95)
+}
+
+pub fn run(a: SweepArgs) -> Result<String> {
+    let start = Instant::now();
+    let cfg = Config::new(&a);
+    let wanted: Vec<&str> = a.experiments.split(',').map(str::trim).collect();
+    for w in &wanted {
+        if !["steps", "isodata", "aliasing", "navigation"].contains(w) {
+            bail!("--experiments: unknown experiment {w:?} (steps, isodata, aliasing, navigation)");
+        }
+    }
+    let mut results = serde_json::Map::new();
+    results.insert(
+        "config".into(),
+        json!({"sequences": cfg.sequences, "episodes": cfg.episodes, "held_out": "every 5th episode",
+               "trials": cfg.trials, "budget": cfg.budget, "seed": cfg.seed, "quick": a.quick}),
+    );
+    let mut written = Vec::new();
+    let mut progress = Progress::new("sweep");
+    let total = wanted.len() as u64;
+    for (i, exp) in wanted.iter().enumerate() {
+        let (value, png) = match *exp {
+            "steps" => steps_experiment(&cfg)?,
+            "isodata" => isodata_experiment(&cfg)?,
+            "aliasing" => aliasing_experiment(&cfg)?,
+            _ => navigation_experiment(&cfg)?,
+        };
+        let path = a.out.join(format!("{exp}.png"));
+        write_atomic(&path, &png)?;
+        written.push(path.display().to_string());
+        results.insert((*exp).to_string(), value);
+        progress.update(i as u64 + 1, total);
+    }
+    let results = Value::Object(results);
+    let path = a.out.join("results.json");
+    write_atomic(&path, serde_json::to_string_pretty(&results)?.as_bytes())?;
+    written.push(path.display().to_string());
+    Ok(json!({"out": a.out.display().to_string(), "files": written,
+              "seconds": start.elapsed().as_secs_f64()})
+    .to_string())
+}
+
+/// The default settings of the map controller.
+fn nav_settings() -> NavSettings {
+    NavSettings::default()
+}
+
+/// Region goal threshold used throughout (as `sonarmap navigate`'s default).
+const GOAL_THRESHOLD: f64 = 0.5;
+
+fn learn_default(train: &Dataset) -> Result<Learned> {
+    learn(train, &LearnSettings::default()).context("learn")
+}
+
+/// The map controller and the random baseline on one task.
+fn map_vs_random(task: &NavTask<'_>, map: &Map, train: &Dataset) -> Result<NavComparison> {
+    let assignments = classify_all(map, train)?;
+    let goal = region_goal(task, map, train, &assignments, GOAL_THRESHOLD)?;
+    let c = map_controller(map, train, &assignments, goal, nav_settings())?;
+    Ok(compare_navigation(task, map, vec![("map".into(), c)])?)
+}
+
+// ---------------------------------------------------------------------------------------------
+// (a) steps per sequence
+
+fn steps_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
+    let config = RobotConfig::default();
+    let mut per_world = serde_json::Map::new();
+    let mut series = Vec::new();
+    for &name in &cfg.step_worlds {
+        let world = cfg.world(name)?;
+        let goal = TASKS
+            .iter()
+            .find(|t| t.0 == name)
+            .map_or("dead-end", |t| t.1);
+        let mut rows = Vec::new();
+        for &m in &cfg.steps {
+            let (split, _) = cfg.data(&world, m, &AvoidParams::default())?;
+            let learned = learn_default(&split.train)?;
+            let map = &learned.map;
+            let ll = heldout_next_state(map, &split.test, 1.0)?;
+            let n = map.states.len() as f64;
+            let mean = ll.mean_ln();
+            // The same budget of travel (60 m) for every m; m = 1 never moves.
+            let nav = if m >= 2 {
+                let budget = (3 * cfg.budget).div_ceil(m - 1);
+                let task = cfg.task(&world, &config, goal, &AvoidParams::default(), budget)?;
+                match map_vs_random(&task, map, &split.train) {
+                    Ok(c) => Some((budget, c)),
+                    // Short sequences explore too little to ever start in a small goal region.
+                    Err(e) if e.to_string().contains("no training sequence starts there") => None,
+                    Err(e) => return Err(e),
+                }
+            } else {
+                None
+            };
+            rows.push(json!({
+                "steps": m,
+                "components": map.pca.kept(),
+                "cumulative": map.pca.cumulative_kept(),
+                "states": map.states.len(),
+                "train_sequences": split.train.len(),
+                "heldout_transitions": ll.transitions,
+                "heldout_unknown_rows": ll.unknown_rows,
+                "heldout_next_state_ln": mean,
+                "heldout_perplexity": mean.map(|m| (-m).exp()),
+                "heldout_perplexity_per_state": mean.map(|m| (-m).exp() / n),
+                "budget": nav.as_ref().map(|n| n.0),
+                "navigation": nav.as_ref().map(|n| comparison(&n.1)),
+            }));
+        }
+        series.push((name, rows.clone()));
+        per_world.insert(name.to_string(), json!({"goal": goal, "rows": rows}));
+    }
+    let png = plot_steps(&series)?;
+    Ok((Value::Object(per_world), png))
+}
+
+// ---------------------------------------------------------------------------------------------
+// (b) ISODATA parameters by held-out predictive likelihood
+
+fn isodata_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
+    let config = RobotConfig::default();
+    let mut out = serde_json::Map::new();
+    let mut bars = Vec::new();
+    let mut candidates_plot = Vec::new();
+    for &(name, goal) in &cfg.worlds {
+        let world = cfg.world(name)?;
+        let (split, _) = cfg.data(&world, 4, &AvoidParams::default())?;
+        let manual = learn_default(&split.train)?;
+        let (auto, report) = learn_auto(&split.train, &LearnSettings::default(), &cfg.auto)
+            .context("isodata auto")?;
+        let task = cfg.task(&world, &config, goal, &AvoidParams::default(), cfg.budget)?;
+        let mut row = serde_json::Map::new();
+        let mut metrics = Vec::new();
+        for (label, learned) in [("defaults", &manual), ("auto", &auto)] {
+            let map = &learned.map;
+            let model = TransitionModel::from_map(map)?;
+            let (forward, one_step) =
+                heldout_densities(map, &model, &split.test, &BeliefParams::default())?;
+            let next = heldout_next_state(map, &split.test, 1.0)?;
+            let nav = map_vs_random(&task, map, &split.train)?;
+            metrics.push((
+                one_step.mean_ln().unwrap_or(f64::NAN),
+                forward.mean_ln().unwrap_or(f64::NAN),
+                rate(&nav, "map"),
+            ));
+            row.insert(
+                label.into(),
+                json!({
+                    "states": map.states.len(),
+                    "desired_clusters": map.settings.isodata.check().map(|p| p.desired_clusters()).ok(),
+                    "min_members": map.settings.isodata.check().map(|p| p.min_members()).ok(),
+                    "test_one_step_ln_per_transition": one_step.mean_ln(),
+                    "test_forward_ln_per_sequence": forward.mean_ln(),
+                    "test_next_state_ln": next.mean_ln(),
+                    "navigation": comparison(&nav),
+                }),
+            );
+        }
+        row.insert("validation".into(), serde_json::to_value(&report)?);
+        bars.push((name, metrics));
+        candidates_plot.push((
+            name,
+            report
+                .candidates
+                .iter()
+                .filter_map(|c| c.validation_ln.map(|v| (f64::from(c.states), v)))
+                .collect::<Vec<_>>(),
+            report.winner().map(|w| f64::from(w.states)),
+        ));
+        out.insert(name.to_string(), Value::Object(row));
+    }
+    let png = plot_isodata(&candidates_plot, &bars)?;
+    Ok((Value::Object(out), png))
+}
+
+// ---------------------------------------------------------------------------------------------
+// (c) perceptual aliasing: multi-peaked rows, and Baum-Welch refinement
+
+fn aliasing_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
+    let config = RobotConfig::default();
+    let mut out = serde_json::Map::new();
+    let mut bars = Vec::new();
+    let params = BeliefParams::default();
+    for &(name, goal) in &cfg.worlds {
+        let world = cfg.world(name)?;
+        let (split, _) = cfg.data(&world, 4, &AvoidParams::default())?;
+        let learned = learn_default(&split.train)?;
+        let map = &learned.map;
+        let plain = TransitionModel::from_map(map)?;
+        let obs = ObservationModel::from_map(map, params.sigma_floor)?;
+        let episodes = episodes_of(map, &split.train, |_| true)?;
+        let (refined, report) = baum_welch(&plain, &obs, &params, &episodes, cfg.bw_iterations)?;
+        let (plain_fwd, plain_one) = heldout_densities(map, &plain, &split.test, &params)?;
+        let (bw_fwd, bw_one) = heldout_densities(map, &refined, &split.test, &params)?;
+        let (plain_multi, plain_h) = plain.aliasing_stats(0.2, 1.0);
+        let (bw_multi, bw_h) = refined.aliasing_stats(0.2, 1.0);
+        let assignments = classify_all(map, &split.train)?;
+        let task = cfg.task(&world, &config, goal, &AvoidParams::default(), cfg.budget)?;
+        let goal_w = region_goal(&task, map, &split.train, &assignments, GOAL_THRESHOLD)?;
+        let (_, clear) = requested_model(
+            map,
+            split.train.meta(),
+            &assignments,
+            &nav_settings().plan.actions,
+        )?;
+        let make = |model: &TransitionModel| -> Result<Controller> {
+            Ok(Controller::Map(Box::new(Navigator::with_models(
+                map,
+                model.clone(),
+                model.clone(),
+                Some(clear.clone()),
+                goal_w.clone(),
+                nav_settings(),
+            )?)))
+        };
+        let default = map_controller(map, &split.train, &assignments, goal_w.clone(), nav_settings())?;
+        let nav = compare_navigation(
+            &task,
+            map,
+            vec![
+                ("plain".into(), make(&plain)?),
+                ("baum_welch".into(), make(&refined)?),
+                ("default".into(), default),
+            ],
+        )?;
+        bars.push((
+            name,
+            [plain_multi, bw_multi],
+            [
+                plain_fwd.mean_ln().unwrap_or(f64::NAN),
+                bw_fwd.mean_ln().unwrap_or(f64::NAN),
+            ],
+            [rate(&nav, "plain"), rate(&nav, "baum_welch"), rate(&nav, "random")],
+        ));
+        out.insert(
+            name.to_string(),
+            json!({
+                "states": map.states.len(),
+                "rows_observed": map.graph.observed_rows().count(),
+                "plain": {"multi_peak_fraction": plain_multi, "mean_entropy_bits": plain_h,
+                          "graph_multi_peak_fraction": map.graph.multi_peak_fraction(),
+                          "test_forward_ln_per_sequence": plain_fwd.mean_ln(),
+                          "test_one_step_ln_per_transition": plain_one.mean_ln()},
+                "baum_welch": {"iterations": cfg.bw_iterations,
+                               "train_ln": report.log_likelihood,
+                               "multi_peak_fraction": bw_multi, "mean_entropy_bits": bw_h,
+                               "test_forward_ln_per_sequence": bw_fwd.mean_ln(),
+                               "test_one_step_ln_per_transition": bw_one.mean_ln()},
+                "navigation": comparison(&nav),
+            }),
+        );
+    }
+    let png = plot_aliasing(&bars)?;
+    Ok((Value::Object(out), png))
+}
+
+// ---------------------------------------------------------------------------------------------
+// navigation on every world, with ablations and the oracle
+
+fn navigation_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
+    let config = RobotConfig::default();
+    let mut out = serde_json::Map::new();
+    let mut bars = Vec::new();
+    for (avoid_label, avoid) in [("default", AvoidParams::default()), ("relaxed", cfg.relaxed.clone())] {
+        let mut per = serde_json::Map::new();
+        for &(name, goal) in &cfg.worlds {
+            let world = cfg.world(name)?;
+            let (split, bumps) = cfg.data(&world, 4, &avoid)?;
+            let learned = learn_default(&split.train)?;
+            let map = &learned.map;
+            let assignments = classify_all(map, &split.train)?;
+            let task = cfg.task(&world, &config, goal, &avoid, cfg.budget)?;
+            let hard = region_goal(&task, map, &split.train, &assignments, GOAL_THRESHOLD)?;
+            let soft = region_goal(&task, map, &split.train, &assignments, 0.0)?;
+            let with = |policy: PolicyKind, turn_cost: f64| NavSettings {
+                policy,
+                turn_cost_per_90_deg: turn_cost,
+                ..nav_settings()
+            };
+            let base = nav_settings().turn_cost_per_90_deg;
+            let mut controllers = vec![
+                ("qmdp".to_string(), map_controller(map, &split.train, &assignments, hard.clone(), with(PolicyKind::Qmdp, base))?),
+                ("nearest".to_string(), map_controller(map, &split.train, &assignments, hard.clone(), with(PolicyKind::Nearest, base))?),
+                ("qmdp_no_turn_cost".to_string(), map_controller(map, &split.train, &assignments, hard.clone(), with(PolicyKind::Qmdp, 0.0))?),
+                ("qmdp_soft_goal".to_string(), map_controller(map, &split.train, &assignments, soft, with(PolicyKind::Qmdp, base))?),
+                ("qmdp_executed_model".to_string(), Controller::Map(Box::new(Navigator::new(map, hard.clone(), with(PolicyKind::Qmdp, base))?))),
+                ("straight".to_string(), Controller::Fixed(0)),
+            ];
+            let plan_params = nav_settings()
+                .plan
+                .with_turn_cost(base, |x| map.layout.actions.get(x as usize).and_then(|d| d.turn_deg));
+            let oracle = OraclePlan::from_training(
+                &world,
+                PoseGrid::new(&world, 100.0, 12)?,
+                split.train.meta(),
+                split.train.actions.len(),
+                &task.region,
+                GOAL_THRESHOLD,
+                &plan_params,
+            )?;
+            controllers.push(("oracle_1m".to_string(), Controller::Oracle(Box::new(oracle))));
+            let nav = compare_navigation(&task, map, controllers)?;
+            if avoid_label == "default" {
+                bars.push((name.to_string(), nav.clone()));
+            } else {
+                bars.push((format!("{name} (relaxed)"), nav.clone()));
+            }
+            let avoided = split.train.meta().iter().filter(|m| m.avoid).count() as f64
+                / split.train.len().max(1) as f64;
+            per.insert(
+                name.to_string(),
+                json!({"goal": goal, "states": map.states.len(), "exploration_bumps": bumps,
+                       "exploration_avoided_fraction": avoided,
+                       "controllers": comparison(&nav)}),
+            );
+        }
+        out.insert(
+            avoid_label.to_string(),
+            json!({"avoid": {"margin_cm": avoid.margin_cm, "lookahead_cm": avoid.lookahead_cm,
+                             "normal_tolerance_deg": avoid.normal_tolerance_deg},
+                   "worlds": Value::Object(per)}),
+        );
+    }
+    let png = plot_navigation(&bars)?;
+    Ok((Value::Object(out), png))
+}
+
+// ---------------------------------------------------------------------------------------------
+// plots
+
+const W: u32 = 1200;
+
+fn finite_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if lo > hi {
+        (0.0, 1.0)
+    } else if lo == hi {
+        (lo - 1.0, hi + 1.0)
+    } else {
+        (lo, hi)
+    }
+}
+
+struct Line<'a> {
+    label: String,
+    points: &'a [(f64, f64)],
+    color: Rgba,
+    dashed: bool,
+}
+
+fn line_panel(c: &mut Canvas, area: PxRect, title: &str, x: Axis, y_label: &str, lines: &[Line<'_>], y_fixed: Option<(f64, f64)>) {
+    let inner = c.panel(area, title);
+    let (lo, hi) = y_fixed.unwrap_or_else(|| {
+        finite_range(lines.iter().flat_map(|l| l.points.iter().map(|p| p.1)))
+    });
+    let y = if y_fixed.is_some() {
+        Axis::new(lo, hi, y_label)
+    } else {
+        Axis::nice(lo, hi, y_label)
+    };
+    let ax = Axes::new(c, inner, x, y);
+    let mut legend = Vec::new();
+    for l in lines {
+        let pen = if l.dashed {
+            Pen::dashed(l.color, 2.0)
+        } else {
+            Pen::solid(l.color, 2.0)
+        };
+        ax.line(c, l.points, pen);
+        ax.scatter(c, l.points, Marker::circle(l.color, 7.0));
+        legend.push(LegendEntry::new(&l.label, LegendSymbol::LineMarker(pen, Marker::circle(l.color, 7.0))));
+    }
+    ax.legend(c, Corner::TopRight, &legend);
+}
+
+fn plot_steps(series: &[(&str, Vec<Value>)]) -> Result<Vec<u8>> {
+    let mut c = Canvas::new(W, 820)?;
+    let area = c.title(c.area().shrink(10.0), "Steps per sequence m (held-out episodes)");
+    let cells = sonarmap_core::render::plot::grid_cells(area, 4, 2, 12.0);
+    let get = |rows: &[Value], key: &str| -> Vec<(f64, f64)> {
+        rows.iter()
+            .filter_map(|r| Some((r["steps"].as_f64()?, r[key].as_f64()?)))
+            .collect()
+    };
+    let nav = |rows: &[Value], who: &str| -> Vec<(f64, f64)> {
+        rows.iter()
+            .filter_map(|r| Some((r["steps"].as_f64()?, r["navigation"][who]["success_rate"].as_f64()? * 100.0)))
+            .collect()
+    };
+    let x = || {
+        Axis::new(0.5, 8.5, "snapshots per sequence m")
+            .with_ticks(Ticks::Step(1.0))
+            .with_grid(false)
+    };
+    let colors = draw::SERIES;
+    // One entry per panel: (title, y label, lines (label, points, colour, dashed), fixed range).
+    type PanelLines = Vec<(String, Vec<(f64, f64)>, Rgba, bool)>;
+    let mut panels: Vec<(&str, &str, PanelLines, Option<(f64, f64)>)> = vec![
+        ("States (ISODATA defaults)", "states", Vec::new(), None),
+        ("Components at 80 %", "components", Vec::new(), None),
+        ("Held-out next-state log-likelihood", "nats per transition", Vec::new(), None),
+        ("Navigation success (same 60 m of travel)", "success (%)", Vec::new(), Some((0.0, 100.0))),
+    ];
+    for (i, (name, rows)) in series.iter().enumerate() {
+        let color = colors[i % colors.len()];
+        panels[0].2.push((name.to_string(), get(rows, "states"), color, false));
+        panels[1].2.push((name.to_string(), get(rows, "components"), color, false));
+        panels[2].2.push((name.to_string(), get(rows, "heldout_next_state_ln"), color, false));
+        panels[3].2.push((format!("{name} map"), nav(rows, "map"), color, false));
+        panels[3].2.push((format!("{name} random"), nav(rows, "random"), color, true));
+    }
+    for (cell, (title, ylabel, ls, fixed)) in cells.iter().zip(panels.iter()) {
+        let l: Vec<Line<'_>> = ls
+            .iter()
+            .map(|(label, p, color, dashed)| Line {
+                label: label.clone(),
+                points: p,
+                color: *color,
+                dashed: *dashed,
+            })
+            .collect();
+        line_panel(&mut c, *cell, title, x(), ylabel, &l, *fixed);
+    }
+    Ok(encode_png(&c.into_pixmap())?)
+}
+
+/// Grouped bars with optional 95 % whiskers.
+#[allow(clippy::too_many_arguments)]
+fn bar_panel(
+    c: &mut Canvas,
+    area: PxRect,
+    title: &str,
+    y_label: &str,
+    groups: &[String],
+    series: &[&str],
+    values: &[Vec<f64>],
+    whiskers: Option<&[Vec<(f64, f64)>]>,
+    y_fixed: Option<(f64, f64)>,
+) {
+    let inner = c.panel(area, title);
+    let (lo, hi) = y_fixed.unwrap_or_else(|| {
+        let (lo, hi) = finite_range(values.iter().flatten().copied());
+        (lo.min(0.0), hi.max(0.0))
+    });
+    let ticks = Ticks::Custom(
+        groups
+            .iter()
+            .enumerate()
+            .map(|(i, g)| (i as f64, g.clone()))
+            .collect(),
+    );
+    let x = Axis::new(-0.6, groups.len() as f64 - 0.4, "").with_ticks(ticks).with_grid(false);
+    let y = if y_fixed.is_some() {
+        Axis::new(lo, hi, y_label)
+    } else {
+        Axis::nice(lo, hi, y_label)
+    };
+    let ax = Axes::new(c, inner, x, y);
+    let centers: Vec<f64> = (0..groups.len()).map(|i| i as f64).collect();
+    let colors: Vec<Rgba> = draw::SERIES.to_vec();
+    let width = 0.8;
+    ax.bars(c, &centers, values, width, &colors);
+    if let Some(w) = whiskers {
+        for (g, group) in w.iter().enumerate() {
+            let n = group.len().max(1) as f64;
+            for (s, &(lo, hi)) in group.iter().enumerate() {
+                let xm = g as f64 - 0.5 * width + (s as f64 + 0.5) * width / n;
+                ax.line(c, &[(xm, lo), (xm, hi)], Pen::solid(draw::BLACK, 1.2));
+            }
+        }
+    }
+    let legend: Vec<LegendEntry> = series
+        .iter()
+        .enumerate()
+        .map(|(i, s)| LegendEntry::new(s, LegendSymbol::Swatch(colors[i % colors.len()])))
+        .collect();
+    ax.legend(c, Corner::TopRight, &legend);
+}
+
+type IsoBars<'a> = [(&'a str, Vec<(f64, f64, f64)>)];
+
+fn plot_isodata(candidates: &[(&str, Vec<(f64, f64)>, Option<f64>)], bars: &IsoBars<'_>) -> Result<Vec<u8>> {
+    let mut c = Canvas::new(W, 820)?;
+    let area = c.title(c.area().shrink(10.0), "ISODATA parameters chosen by held-out predictive likelihood");
+    let cells = sonarmap_core::render::plot::grid_cells(area, 4, 2, 12.0);
+    // Validation criterion against the number of states, one colour per world.
+    {
+        let inner = c.panel(cells[0], "Validation: one-step log-density of the next sequence");
+        let (x0, x1) = finite_range(candidates.iter().flat_map(|p| p.1.iter().map(|q| q.0)));
+        let (y0, y1) = finite_range(candidates.iter().flat_map(|p| p.1.iter().map(|q| q.1)));
+        let ax = Axes::new(&mut c, inner, Axis::nice(0.0, x1.max(x0), "states"), Axis::nice(y0, y1, "nats per transition"));
+        let mut legend = Vec::new();
+        for (i, (name, pts, winner)) in candidates.iter().enumerate() {
+            let color = draw::SERIES[i % 10];
+            ax.scatter(&mut c, pts, Marker::circle(color, 6.0));
+            if let Some(wx) = winner {
+                if let Some(p) = pts.iter().find(|p| p.0 == *wx) {
+                    ax.scatter(&mut c, &[*p], Marker { shape: draw::MarkerShape::Diamond, size_px: 13.0, fill: color, outline: draw::BLACK });
+                }
+            }
+            legend.push(LegendEntry::new(name, LegendSymbol::Marker(Marker::circle(color, 7.0))));
+        }
+        ax.legend(&mut c, Corner::BottomRight, &legend);
+    }
+    let groups: Vec<String> = bars.iter().map(|b| b.0.to_string()).collect();
+    let pick = |f: &dyn Fn(&(f64, f64, f64)) -> f64| -> Vec<Vec<f64>> {
+        bars.iter().map(|b| b.1.iter().map(f).collect()).collect()
+    };
+    bar_panel(&mut c, cells[1], "Test episodes: one-step log-density", "nats per transition", &groups, &["defaults", "auto"], &pick(&|m| m.0), None, None);
+    bar_panel(&mut c, cells[2], "Test episodes: HMM forward log-likelihood", "nats per sequence", &groups, &["defaults", "auto"], &pick(&|m| m.1), None, None);
+    bar_panel(&mut c, cells[3], "Navigation success", "success (%)", &groups, &["defaults", "auto"], &pick(&|m| m.2 * 100.0), None, Some((0.0, 100.0)));
+    Ok(encode_png(&c.into_pixmap())?)
+}
+
+type AliasBars<'a> = [(&'a str, [f64; 2], [f64; 2], [f64; 3])];
+
+fn plot_aliasing(bars: &AliasBars<'_>) -> Result<Vec<u8>> {
+    let mut c = Canvas::new(W, 440)?;
+    let area = c.title(c.area().shrink(10.0), "Perceptual aliasing: plain map vs Baum-Welch refined transitions");
+    let cells = sonarmap_core::render::plot::grid_cells(area, 3, 3, 12.0);
+    let groups: Vec<String> = bars.iter().map(|b| b.0.to_string()).collect();
+    let multi: Vec<Vec<f64>> = bars.iter().map(|b| b.1.iter().map(|v| v * 100.0).collect()).collect();
+    let fwd: Vec<Vec<f64>> = bars.iter().map(|b| b.2.to_vec()).collect();
+    let nav: Vec<Vec<f64>> = bars.iter().map(|b| b.3.iter().map(|v| v * 100.0).collect()).collect();
+    bar_panel(&mut c, cells[0], "Multi-peaked (s, a) rows", "rows (%)", &groups, &["plain", "Baum-Welch"], &multi, None, None);
+    bar_panel(&mut c, cells[1], "Test HMM log-likelihood", "nats per sequence", &groups, &["plain", "Baum-Welch"], &fwd, None, None);
+    bar_panel(&mut c, cells[2], "Navigation success", "success (%)", &groups, &["plain", "Baum-Welch", "random"], &nav, None, Some((0.0, 100.0)));
+    Ok(encode_png(&c.into_pixmap())?)
+}
+
+fn plot_navigation(bars: &[(String, NavComparison)]) -> Result<Vec<u8>> {
+    let names = ["qmdp", "nearest", "straight", "oracle_1m", "random"];
+    let mut c = Canvas::new(W, 520)?;
+    let area = c.title(c.area().shrink(10.0), "Navigation success with 95 % intervals (Wilson)");
+    let groups: Vec<String> = bars.iter().map(|b| b.0.clone()).collect();
+    let values: Vec<Vec<f64>> = bars.iter().map(|b| names.iter().map(|n| rate(&b.1, n) * 100.0).collect()).collect();
+    let whiskers: Vec<Vec<(f64, f64)>> = bars
+        .iter()
+        .map(|b| names.iter().map(|n| { let (lo, hi) = ci(&b.1, n); (lo * 100.0, hi * 100.0) }).collect())
+        .collect();
+    bar_panel(&mut c, area, "", "success (%)", &groups, &["map (QMDP)", "map (nearest state)", "straight ahead", "oracle (true 1 m cell)", "random turns"], &values, Some(&whiskers), Some((0.0, 125.0)));
+    Ok(encode_png(&c.into_pixmap())?)
+}
