@@ -9,7 +9,9 @@ mod common;
 mod explore_cmd;
 mod import_cmd;
 mod learn_cmd;
+mod navigate_cmd;
 mod render_cmd;
+mod sweep_cmd;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -39,6 +41,10 @@ enum Command {
     Report(learn_cmd::ReportArgs),
     /// Explore, learn and report in one go.
     Run(learn_cmd::RunArgs),
+    /// Navigation trials to a goal region on a learned map, against random turns.
+    Navigate(navigate_cmd::NavigateArgs),
+    /// The experiments of docs/experiments.md: results.json and PNG plots.
+    Sweep(sweep_cmd::SweepArgs),
     /// Time the headline workloads; prints each benchmark's median seconds as JSON.
     Bench(bench_cmd::BenchArgs),
 }
@@ -52,6 +58,8 @@ fn main() -> ExitCode {
         Command::Learn(a) => learn_cmd::learn_cmd(a),
         Command::Report(a) => learn_cmd::report_cmd(a),
         Command::Run(a) => learn_cmd::run_cmd(a),
+        Command::Navigate(a) => navigate_cmd::run(a),
+        Command::Sweep(a) => sweep_cmd::run(a),
         Command::Bench(a) => bench_cmd::run(a),
     };
     match result {
