@@ -21,12 +21,10 @@ use sonarmap_core::nav::navigator::requested_model;
 use sonarmap_core::nav::trial::{OraclePlan, PoseGrid};
 use sonarmap_core::nav::{
     BeliefParams, Controller, NavSettings, Navigator, ObservationModel, PolicyKind, RegionGoal,
-    TrialParams, TrialSummary, TransitionModel,
+    TransitionModel, TrialParams, TrialSummary,
 };
 use sonarmap_core::render::draw::{self, Marker, Pen};
-use sonarmap_core::render::plot::{
-    Axes, Axis, Canvas, Corner, LegendEntry, LegendSymbol, Ticks,
-};
+use sonarmap_core::render::plot::{Axes, Axis, Canvas, Corner, LegendEntry, LegendSymbol, Ticks};
 use sonarmap_core::render::{encode_png, PxRect, Rgba};
 use sonarmap_core::world::World;
 use std::path::PathBuf;
@@ -98,7 +96,11 @@ impl Config {
             episodes: a.episodes.unwrap_or(if q { 10 } else { 30 }),
             trials: a.trials.unwrap_or(if q { 10 } else { 50 }),
             budget: 100,
-            steps: if q { vec![1, 2, 4, 6] } else { (1..=8).collect() },
+            steps: if q {
+                vec![1, 2, 4, 6]
+            } else {
+                (1..=8).collect()
+            },
             step_worlds: if q {
                 vec!["loop"]
             } else {
@@ -408,7 +410,13 @@ fn aliasing_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
                 nav_settings(),
             )?)))
         };
-        let default = map_controller(map, &split.train, &assignments, goal_w.clone(), nav_settings())?;
+        let default = map_controller(
+            map,
+            &split.train,
+            &assignments,
+            goal_w.clone(),
+            nav_settings(),
+        )?;
         let nav = compare_navigation(
             &task,
             map,
@@ -425,7 +433,11 @@ fn aliasing_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
                 plain_fwd.mean_ln().unwrap_or(f64::NAN),
                 bw_fwd.mean_ln().unwrap_or(f64::NAN),
             ],
-            [rate(&nav, "plain"), rate(&nav, "baum_welch"), rate(&nav, "random")],
+            [
+                rate(&nav, "plain"),
+                rate(&nav, "baum_welch"),
+                rate(&nav, "random"),
+            ],
         ));
         out.insert(
             name.to_string(),
@@ -456,7 +468,10 @@ fn navigation_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
     let config = RobotConfig::default();
     let mut out = serde_json::Map::new();
     let mut bars = Vec::new();
-    for (avoid_label, avoid) in [("default", AvoidParams::default()), ("relaxed", cfg.relaxed.clone())] {
+    for (avoid_label, avoid) in [
+        ("default", AvoidParams::default()),
+        ("relaxed", cfg.relaxed.clone()),
+    ] {
         let mut per = serde_json::Map::new();
         for &(name, goal) in &cfg.worlds {
             let world = cfg.world(name)?;
@@ -474,16 +489,59 @@ fn navigation_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
             };
             let base = nav_settings().turn_cost_per_90_deg;
             let mut controllers = vec![
-                ("qmdp".to_string(), map_controller(map, &split.train, &assignments, hard.clone(), with(PolicyKind::Qmdp, base))?),
-                ("nearest".to_string(), map_controller(map, &split.train, &assignments, hard.clone(), with(PolicyKind::Nearest, base))?),
-                ("qmdp_no_turn_cost".to_string(), map_controller(map, &split.train, &assignments, hard.clone(), with(PolicyKind::Qmdp, 0.0))?),
-                ("qmdp_soft_goal".to_string(), map_controller(map, &split.train, &assignments, soft, with(PolicyKind::Qmdp, base))?),
-                ("qmdp_executed_model".to_string(), Controller::Map(Box::new(Navigator::new(map, hard.clone(), with(PolicyKind::Qmdp, base))?))),
+                (
+                    "qmdp".to_string(),
+                    map_controller(
+                        map,
+                        &split.train,
+                        &assignments,
+                        hard.clone(),
+                        with(PolicyKind::Qmdp, base),
+                    )?,
+                ),
+                (
+                    "nearest".to_string(),
+                    map_controller(
+                        map,
+                        &split.train,
+                        &assignments,
+                        hard.clone(),
+                        with(PolicyKind::Nearest, base),
+                    )?,
+                ),
+                (
+                    "qmdp_no_turn_cost".to_string(),
+                    map_controller(
+                        map,
+                        &split.train,
+                        &assignments,
+                        hard.clone(),
+                        with(PolicyKind::Qmdp, 0.0),
+                    )?,
+                ),
+                (
+                    "qmdp_soft_goal".to_string(),
+                    map_controller(
+                        map,
+                        &split.train,
+                        &assignments,
+                        soft,
+                        with(PolicyKind::Qmdp, base),
+                    )?,
+                ),
+                (
+                    "qmdp_executed_model".to_string(),
+                    Controller::Map(Box::new(Navigator::new(
+                        map,
+                        hard.clone(),
+                        with(PolicyKind::Qmdp, base),
+                    )?)),
+                ),
                 ("straight".to_string(), Controller::Fixed(0)),
             ];
-            let plan_params = nav_settings()
-                .plan
-                .with_turn_cost(base, |x| map.layout.actions.get(x as usize).and_then(|d| d.turn_deg));
+            let plan_params = nav_settings().plan.with_turn_cost(base, |x| {
+                map.layout.actions.get(x as usize).and_then(|d| d.turn_deg)
+            });
             let oracle = OraclePlan::from_training(
                 &world,
                 PoseGrid::new(&world, 100.0, 12)?,
@@ -493,7 +551,10 @@ fn navigation_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
                 GOAL_THRESHOLD,
                 &plan_params,
             )?;
-            controllers.push(("oracle_1m".to_string(), Controller::Oracle(Box::new(oracle))));
+            controllers.push((
+                "oracle_1m".to_string(),
+                Controller::Oracle(Box::new(oracle)),
+            ));
             let nav = compare_navigation(&task, map, controllers)?;
             if avoid_label == "default" {
                 bars.push((name.to_string(), nav.clone()));
@@ -547,11 +608,18 @@ struct Line<'a> {
     dashed: bool,
 }
 
-fn line_panel(c: &mut Canvas, area: PxRect, title: &str, x: Axis, y_label: &str, lines: &[Line<'_>], y_fixed: Option<(f64, f64)>) {
+fn line_panel(
+    c: &mut Canvas,
+    area: PxRect,
+    title: &str,
+    x: Axis,
+    y_label: &str,
+    lines: &[Line<'_>],
+    y_fixed: Option<(f64, f64)>,
+) {
     let inner = c.panel(area, title);
-    let (lo, hi) = y_fixed.unwrap_or_else(|| {
-        finite_range(lines.iter().flat_map(|l| l.points.iter().map(|p| p.1)))
-    });
+    let (lo, hi) = y_fixed
+        .unwrap_or_else(|| finite_range(lines.iter().flat_map(|l| l.points.iter().map(|p| p.1))));
     let y = if y_fixed.is_some() {
         Axis::new(lo, hi, y_label)
     } else {
@@ -567,14 +635,20 @@ fn line_panel(c: &mut Canvas, area: PxRect, title: &str, x: Axis, y_label: &str,
         };
         ax.line(c, l.points, pen);
         ax.scatter(c, l.points, Marker::circle(l.color, 7.0));
-        legend.push(LegendEntry::new(&l.label, LegendSymbol::LineMarker(pen, Marker::circle(l.color, 7.0))));
+        legend.push(LegendEntry::new(
+            &l.label,
+            LegendSymbol::LineMarker(pen, Marker::circle(l.color, 7.0)),
+        ));
     }
     ax.legend(c, Corner::TopRight, &legend);
 }
 
 fn plot_steps(series: &[(&str, Vec<Value>)]) -> Result<Vec<u8>> {
     let mut c = Canvas::new(W, 820)?;
-    let area = c.title(c.area().shrink(10.0), "Steps per sequence m (held-out episodes)");
+    let area = c.title(
+        c.area().shrink(10.0),
+        "Steps per sequence m (held-out episodes)",
+    );
     let cells = sonarmap_core::render::plot::grid_cells(area, 4, 2, 12.0);
     let get = |rows: &[Value], key: &str| -> Vec<(f64, f64)> {
         rows.iter()
@@ -583,7 +657,12 @@ fn plot_steps(series: &[(&str, Vec<Value>)]) -> Result<Vec<u8>> {
     };
     let nav = |rows: &[Value], who: &str| -> Vec<(f64, f64)> {
         rows.iter()
-            .filter_map(|r| Some((r["steps"].as_f64()?, r["navigation"][who]["success_rate"].as_f64()? * 100.0)))
+            .filter_map(|r| {
+                Some((
+                    r["steps"].as_f64()?,
+                    r["navigation"][who]["success_rate"].as_f64()? * 100.0,
+                ))
+            })
             .collect()
     };
     let x = || {
@@ -593,20 +672,42 @@ fn plot_steps(series: &[(&str, Vec<Value>)]) -> Result<Vec<u8>> {
     };
     let colors = draw::SERIES;
     // One entry per panel: (title, y label, lines (label, points, colour, dashed), fixed range).
-    type PanelLines = Vec<(String, Vec<(f64, f64)>, Rgba, bool)>;
-    let mut panels: Vec<(&str, &str, PanelLines, Option<(f64, f64)>)> = vec![
+    let mut panels: Vec<Panel<'_>> = vec![
         ("States (ISODATA defaults)", "states", Vec::new(), None),
         ("Components at 80 %", "components", Vec::new(), None),
-        ("Held-out next-state log-likelihood", "nats per transition", Vec::new(), None),
-        ("Navigation success (same 60 m of travel)", "success (%)", Vec::new(), Some((0.0, 100.0))),
+        (
+            "Held-out next-state log-likelihood",
+            "nats per transition",
+            Vec::new(),
+            None,
+        ),
+        (
+            "Navigation success (same 60 m of travel)",
+            "success (%)",
+            Vec::new(),
+            Some((0.0, 100.0)),
+        ),
     ];
     for (i, (name, rows)) in series.iter().enumerate() {
         let color = colors[i % colors.len()];
-        panels[0].2.push((name.to_string(), get(rows, "states"), color, false));
-        panels[1].2.push((name.to_string(), get(rows, "components"), color, false));
-        panels[2].2.push((name.to_string(), get(rows, "heldout_next_state_ln"), color, false));
-        panels[3].2.push((format!("{name} map"), nav(rows, "map"), color, false));
-        panels[3].2.push((format!("{name} random"), nav(rows, "random"), color, true));
+        panels[0]
+            .2
+            .push((name.to_string(), get(rows, "states"), color, false));
+        panels[1]
+            .2
+            .push((name.to_string(), get(rows, "components"), color, false));
+        panels[2].2.push((
+            name.to_string(),
+            get(rows, "heldout_next_state_ln"),
+            color,
+            false,
+        ));
+        panels[3]
+            .2
+            .push((format!("{name} map"), nav(rows, "map"), color, false));
+        panels[3]
+            .2
+            .push((format!("{name} random"), nav(rows, "random"), color, true));
     }
     for (cell, (title, ylabel, ls, fixed)) in cells.iter().zip(panels.iter()) {
         let l: Vec<Line<'_>> = ls
@@ -648,7 +749,9 @@ fn bar_panel(
             .map(|(i, g)| (i as f64, g.clone()))
             .collect(),
     );
-    let x = Axis::new(-0.6, groups.len() as f64 - 0.4, "").with_ticks(ticks).with_grid(false);
+    let x = Axis::new(-0.6, groups.len() as f64 - 0.4, "")
+        .with_ticks(ticks)
+        .with_grid(false);
     let y = if y_fixed.is_some() {
         Axis::new(lo, hi, y_label)
     } else {
@@ -678,26 +781,58 @@ fn bar_panel(
 
 type IsoBars<'a> = [(&'a str, Vec<(f64, f64, f64)>)];
 
-fn plot_isodata(candidates: &[(&str, Vec<(f64, f64)>, Option<f64>)], bars: &IsoBars<'_>) -> Result<Vec<u8>> {
+/// One isodata candidate's name, (x, y) points and its chosen value.
+/// One plot panel: title, y label, lines and the y range.
+type Panel<'a> = (&'a str, &'a str, PanelLines, Option<(f64, f64)>);
+
+/// The lines of one panel: label, points, colour, dashed.
+type PanelLines = Vec<(String, Vec<(f64, f64)>, Rgba, bool)>;
+
+type Candidate<'a> = (&'a str, Vec<(f64, f64)>, Option<f64>);
+
+fn plot_isodata(candidates: &[Candidate<'_>], bars: &IsoBars<'_>) -> Result<Vec<u8>> {
     let mut c = Canvas::new(W, 820)?;
-    let area = c.title(c.area().shrink(10.0), "ISODATA parameters chosen by held-out predictive likelihood");
+    let area = c.title(
+        c.area().shrink(10.0),
+        "ISODATA parameters chosen by held-out predictive likelihood",
+    );
     let cells = sonarmap_core::render::plot::grid_cells(area, 4, 2, 12.0);
     // Validation criterion against the number of states, one colour per world.
     {
-        let inner = c.panel(cells[0], "Validation: one-step log-density of the next sequence");
+        let inner = c.panel(
+            cells[0],
+            "Validation: one-step log-density of the next sequence",
+        );
         let (x0, x1) = finite_range(candidates.iter().flat_map(|p| p.1.iter().map(|q| q.0)));
         let (y0, y1) = finite_range(candidates.iter().flat_map(|p| p.1.iter().map(|q| q.1)));
-        let ax = Axes::new(&mut c, inner, Axis::nice(0.0, x1.max(x0), "states"), Axis::nice(y0, y1, "nats per transition"));
+        let ax = Axes::new(
+            &mut c,
+            inner,
+            Axis::nice(0.0, x1.max(x0), "states"),
+            Axis::nice(y0, y1, "nats per transition"),
+        );
         let mut legend = Vec::new();
         for (i, (name, pts, winner)) in candidates.iter().enumerate() {
             let color = draw::SERIES[i % 10];
             ax.scatter(&mut c, pts, Marker::circle(color, 6.0));
             if let Some(wx) = winner {
                 if let Some(p) = pts.iter().find(|p| p.0 == *wx) {
-                    ax.scatter(&mut c, &[*p], Marker { shape: draw::MarkerShape::Diamond, size_px: 13.0, fill: color, outline: draw::BLACK });
+                    ax.scatter(
+                        &mut c,
+                        &[*p],
+                        Marker {
+                            shape: draw::MarkerShape::Diamond,
+                            size_px: 13.0,
+                            fill: color,
+                            outline: draw::BLACK,
+                        },
+                    );
                 }
             }
-            legend.push(LegendEntry::new(name, LegendSymbol::Marker(Marker::circle(color, 7.0))));
+            legend.push(LegendEntry::new(
+                name,
+                LegendSymbol::Marker(Marker::circle(color, 7.0)),
+            ));
         }
         ax.legend(&mut c, Corner::BottomRight, &legend);
     }
@@ -705,9 +840,39 @@ fn plot_isodata(candidates: &[(&str, Vec<(f64, f64)>, Option<f64>)], bars: &IsoB
     let pick = |f: &dyn Fn(&(f64, f64, f64)) -> f64| -> Vec<Vec<f64>> {
         bars.iter().map(|b| b.1.iter().map(f).collect()).collect()
     };
-    bar_panel(&mut c, cells[1], "Test episodes: one-step log-density", "nats per transition", &groups, &["defaults", "auto"], &pick(&|m| m.0), None, None);
-    bar_panel(&mut c, cells[2], "Test episodes: HMM forward log-likelihood", "nats per sequence", &groups, &["defaults", "auto"], &pick(&|m| m.1), None, None);
-    bar_panel(&mut c, cells[3], "Navigation success", "success (%)", &groups, &["defaults", "auto"], &pick(&|m| m.2 * 100.0), None, Some((0.0, 100.0)));
+    bar_panel(
+        &mut c,
+        cells[1],
+        "Test episodes: one-step log-density",
+        "nats per transition",
+        &groups,
+        &["defaults", "auto"],
+        &pick(&|m| m.0),
+        None,
+        None,
+    );
+    bar_panel(
+        &mut c,
+        cells[2],
+        "Test episodes: HMM forward log-likelihood",
+        "nats per sequence",
+        &groups,
+        &["defaults", "auto"],
+        &pick(&|m| m.1),
+        None,
+        None,
+    );
+    bar_panel(
+        &mut c,
+        cells[3],
+        "Navigation success",
+        "success (%)",
+        &groups,
+        &["defaults", "auto"],
+        &pick(&|m| m.2 * 100.0),
+        None,
+        Some((0.0, 100.0)),
+    );
     Ok(encode_png(&c.into_pixmap())?)
 }
 
@@ -715,28 +880,97 @@ type AliasBars<'a> = [(&'a str, [f64; 2], [f64; 2], [f64; 3])];
 
 fn plot_aliasing(bars: &AliasBars<'_>) -> Result<Vec<u8>> {
     let mut c = Canvas::new(W, 440)?;
-    let area = c.title(c.area().shrink(10.0), "Perceptual aliasing: plain map vs Baum-Welch refined transitions");
+    let area = c.title(
+        c.area().shrink(10.0),
+        "Perceptual aliasing: plain map vs Baum-Welch refined transitions",
+    );
     let cells = sonarmap_core::render::plot::grid_cells(area, 3, 3, 12.0);
     let groups: Vec<String> = bars.iter().map(|b| b.0.to_string()).collect();
-    let multi: Vec<Vec<f64>> = bars.iter().map(|b| b.1.iter().map(|v| v * 100.0).collect()).collect();
+    let multi: Vec<Vec<f64>> = bars
+        .iter()
+        .map(|b| b.1.iter().map(|v| v * 100.0).collect())
+        .collect();
     let fwd: Vec<Vec<f64>> = bars.iter().map(|b| b.2.to_vec()).collect();
-    let nav: Vec<Vec<f64>> = bars.iter().map(|b| b.3.iter().map(|v| v * 100.0).collect()).collect();
-    bar_panel(&mut c, cells[0], "Multi-peaked (s, a) rows", "rows (%)", &groups, &["plain", "Baum-Welch"], &multi, None, None);
-    bar_panel(&mut c, cells[1], "Test HMM log-likelihood", "nats per sequence", &groups, &["plain", "Baum-Welch"], &fwd, None, None);
-    bar_panel(&mut c, cells[2], "Navigation success", "success (%)", &groups, &["plain", "Baum-Welch", "random"], &nav, None, Some((0.0, 100.0)));
+    let nav: Vec<Vec<f64>> = bars
+        .iter()
+        .map(|b| b.3.iter().map(|v| v * 100.0).collect())
+        .collect();
+    bar_panel(
+        &mut c,
+        cells[0],
+        "Multi-peaked (s, a) rows",
+        "rows (%)",
+        &groups,
+        &["plain", "Baum-Welch"],
+        &multi,
+        None,
+        None,
+    );
+    bar_panel(
+        &mut c,
+        cells[1],
+        "Test HMM log-likelihood",
+        "nats per sequence",
+        &groups,
+        &["plain", "Baum-Welch"],
+        &fwd,
+        None,
+        None,
+    );
+    bar_panel(
+        &mut c,
+        cells[2],
+        "Navigation success",
+        "success (%)",
+        &groups,
+        &["plain", "Baum-Welch", "random"],
+        &nav,
+        None,
+        Some((0.0, 100.0)),
+    );
     Ok(encode_png(&c.into_pixmap())?)
 }
 
 fn plot_navigation(bars: &[(String, NavComparison)]) -> Result<Vec<u8>> {
     let names = ["qmdp", "nearest", "straight", "oracle_1m", "random"];
     let mut c = Canvas::new(W, 520)?;
-    let area = c.title(c.area().shrink(10.0), "Navigation success with 95 % intervals (Wilson)");
+    let area = c.title(
+        c.area().shrink(10.0),
+        "Navigation success with 95 % intervals (Wilson)",
+    );
     let groups: Vec<String> = bars.iter().map(|b| b.0.clone()).collect();
-    let values: Vec<Vec<f64>> = bars.iter().map(|b| names.iter().map(|n| rate(&b.1, n) * 100.0).collect()).collect();
+    let values: Vec<Vec<f64>> = bars
+        .iter()
+        .map(|b| names.iter().map(|n| rate(&b.1, n) * 100.0).collect())
+        .collect();
     let whiskers: Vec<Vec<(f64, f64)>> = bars
         .iter()
-        .map(|b| names.iter().map(|n| { let (lo, hi) = ci(&b.1, n); (lo * 100.0, hi * 100.0) }).collect())
+        .map(|b| {
+            names
+                .iter()
+                .map(|n| {
+                    let (lo, hi) = ci(&b.1, n);
+                    (lo * 100.0, hi * 100.0)
+                })
+                .collect()
+        })
         .collect();
-    bar_panel(&mut c, area, "", "success (%)", &groups, &["map (QMDP)", "map (nearest state)", "straight ahead", "oracle (true 1 m cell)", "random turns"], &values, Some(&whiskers), Some((0.0, 125.0)));
+    bar_panel(
+        &mut c,
+        area,
+        "",
+        "success (%)",
+        &groups,
+        &[
+            "map (QMDP)",
+            "map (nearest state)",
+            "straight ahead",
+            "oracle (true 1 m cell)",
+            "random turns",
+        ],
+        &values,
+        Some(&whiskers),
+        Some((0.0, 125.0)),
+    );
     Ok(encode_png(&c.into_pixmap())?)
 }

@@ -24,6 +24,9 @@ use crate::world::World;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+/// Picks the wanted turn (degrees) after a sequence from that sequence's readings.
+pub type TurnChooser<'a> = dyn FnMut(&[f64]) -> i32 + 'a;
+
 /// The robot's body, sensors and drive.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RobotConfig {
@@ -277,10 +280,7 @@ impl<'w> Explorer<'w> {
         self.trail.push(pose.position());
     }
 
-    fn step_sequence_inner(
-        &mut self,
-        choose: Option<&mut dyn FnMut(&[f64]) -> i32>,
-    ) -> Option<usize> {
+    fn step_sequence_inner(&mut self, choose: Option<&mut TurnChooser<'_>>) -> Option<usize> {
         if self.is_done() {
             return None;
         }

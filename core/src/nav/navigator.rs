@@ -383,7 +383,9 @@ impl Navigator {
             PolicyKind::Qmdp => self.plan.qmdp_costs(self.belief.probabilities()),
             PolicyKind::MostLikely => self.plan.state_costs(self.belief.most_likely() as usize),
             PolicyKind::Nearest => {
-                let s = self.last_nearest.unwrap_or_else(|| self.belief.most_likely());
+                let s = self
+                    .last_nearest
+                    .unwrap_or_else(|| self.belief.most_likely());
                 self.plan.state_costs(s as usize)
             }
         }
@@ -397,10 +399,7 @@ impl Navigator {
         let tau = self.settings.action_temperature;
         let j = if tau > 0.0 {
             let best = costs.iter().copied().fold(f64::INFINITY, f64::min);
-            let weights: Vec<f64> = costs
-                .iter()
-                .map(|c| libm::exp(-(c - best) / tau))
-                .collect();
+            let weights: Vec<f64> = costs.iter().map(|c| libm::exp(-(c - best) / tau)).collect();
             let total: f64 = weights.iter().sum();
             let mut u = self.rng.uniform() * total;
             let mut pick = weights.len().saturating_sub(1);
