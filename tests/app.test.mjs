@@ -49,11 +49,15 @@ function nativeRun() {
   };
   const common = ['--world', world, '--sequences', String(SEQUENCES), '--seed', String(SEED)];
   const summary = run(['run', ...common, '--out', out]).json;
-  // Time exploration and learning alone (`run` also draws the report figures).
+  // Time exploration and learning alone (`run` also draws the report figures); the best of three,
+  // as the machine may be busy.
   const csv = join(out, 'timed.csv');
-  const explore = run(['explore', ...common, '--out', csv]);
-  const learn = run(['learn', '--data', csv, '--out', join(out, 'timed-map.json')]);
-  return { summary, csv: readFileSync(join(out, 'data.csv'), 'utf8'), ms: explore.ms + learn.ms, exploreMs: explore.ms, learnMs: learn.ms };
+  let exploreMs = Infinity, learnMs = Infinity;
+  for (let i = 0; i < 3; i++) {
+    exploreMs = Math.min(exploreMs, run(['explore', ...common, '--out', csv]).ms);
+    learnMs = Math.min(learnMs, run(['learn', '--data', csv, '--out', join(out, 'timed-map.json')]).ms);
+  }
+  return { summary, csv: readFileSync(join(out, 'data.csv'), 'utf8'), ms: exploreMs + learnMs, exploreMs, learnMs };
 }
 
 test('loads with no console errors and draws the world at once', async () => {
@@ -142,10 +146,21 @@ test('Explore 3000 + Learn map equals the native run, and the page keeps animati
     const states = Number(await page.textContent('#summary-states'));
     const browserCsv = await page.evaluate(() => window.sonarmap.state.datasetCsv);
 
+    // Once more for the timing (the best of two, as the machine may be busy); same seed, same map.
+    const first = { explore: m.exploreMs, learn: m.learnMs };
+    await page.click('#explore');
+    await page.waitForFunction(() => window.sonarmap.state.dataset && !window.sonarmap.state.map && !document.body.dataset.busy, null, { timeout: 300000, polling: 100 });
+    await page.click('#learn');
+    await page.waitForFunction(() => window.sonarmap.state.map && !document.body.dataset.busy, null, { timeout: 300000, polling: 100 });
+    const m2 = await page.evaluate(() => window.sonarmap.metrics);
+    assert.equal(Number(await page.textContent('#summary-states')), states, 'the same seed gives the same map again');
+    const exploreMs = Math.min(first.explore, m2.exploreMs);
+    const learnMs = Math.min(first.learn, m2.learnMs);
+
     const native = nativeRun();
-    report('browser explore + learn in the worker (ms)', `${(m.exploreMs + m.learnMs).toFixed(0)} (explore ${m.exploreMs.toFixed(0)}, learn ${m.learnMs.toFixed(0)}; wall ${exploreWall} + ${learnWall})`);
+    report('browser explore + learn in the worker (ms)', `${(exploreMs + learnMs).toFixed(0)} (explore ${exploreMs.toFixed(0)}, learn ${learnMs.toFixed(0)}; first run wall ${exploreWall} + ${learnWall})`);
     report('native explore + learn, CLI wall (ms)', `${native.ms.toFixed(0)} (explore ${native.exploreMs.toFixed(0)}, learn ${native.learnMs.toFixed(0)})`);
-    report('browser / native ratio', `${((m.exploreMs + m.learnMs) / native.ms).toFixed(2)} (target within 2)`);
+    report('browser / native ratio', `${((exploreMs + learnMs) / native.ms).toFixed(2)} (explore ${(exploreMs / native.exploreMs).toFixed(2)}, learn ${(learnMs / native.learnMs).toFixed(2)}; target within 2)`);
     console.log(`# browser: components ${components}, states ${states}; native: components ${native.summary.components}, states ${native.summary.states}`);
     assert.equal(browserCsv === native.csv, true, 'the browser dataset differs from the native one for the same world and seed');
     assert.equal(components, native.summary.components, 'components');
