@@ -424,9 +424,21 @@ impl SonarModel {
         let fan = RayFan::new(self);
         let cos_critical = libm::cos(self.critical_angle_deg.to_radians());
         let vertices = self.vertices_near(index, pose);
-        self.echo_of_beam(&beam, &fan, cos_critical, index)
+        self.nearest_echo(&beam, &fan, cos_critical, &vertices, index)
+    }
+
+    /// The nearer of the beam's surface echo and its edge echo.
+    fn nearest_echo(
+        &self,
+        beam: &Beam,
+        fan: &RayFan,
+        cos_critical: f64,
+        vertices: &[DVec2],
+        index: &SegmentIndex,
+    ) -> Option<Echo> {
+        self.echo_of_beam(beam, fan, cos_critical, index)
             .into_iter()
-            .chain(self.edge_echo(&beam, &vertices, index))
+            .chain(self.edge_echo(beam, vertices, index))
             .min_by(|a, b| a.range_cm.total_cmp(&b.range_cm))
     }
 
@@ -543,11 +555,7 @@ impl SonarModel {
         let vertices = self.vertices_near(index, pose);
         for (mount, out) in ring.mounts.iter().zip(out_cm.iter_mut()) {
             let beam = Self::beam_with(mount, pose, ch, sh);
-            let echo = self
-                .echo_of_beam(&beam, &fan, cos_critical, index)
-                .into_iter()
-                .chain(self.edge_echo(&beam, &vertices, index))
-                .min_by(|a, b| a.range_cm.total_cmp(&b.range_cm));
+            let echo = self.nearest_echo(&beam, &fan, cos_critical, &vertices, index);
             *out = match echo {
                 Some(e) => self.clamp_range(e.range_cm),
                 None => self.max_range_cm,
@@ -574,11 +582,7 @@ impl SonarModel {
         for (mount, out) in ring.mounts.iter().zip(out_cm.iter_mut()) {
             let dropped = rng.uniform() < self.dropout_probability;
             let beam = Self::beam_with(mount, pose, ch, sh);
-            let echo = self
-                .echo_of_beam(&beam, &fan, cos_critical, index)
-                .into_iter()
-                .chain(self.edge_echo(&beam, &vertices, index))
-                .min_by(|a, b| a.range_cm.total_cmp(&b.range_cm));
+            let echo = self.nearest_echo(&beam, &fan, cos_critical, &vertices, index);
             let reading = match echo {
                 Some(e) => {
                     let z = rng.normal();
