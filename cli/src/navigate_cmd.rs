@@ -9,8 +9,8 @@ use sonarmap_core::explore::RobotConfig;
 use sonarmap_core::learn::Map;
 use sonarmap_core::nav::trial::{check_layout, explore_params_for, start_poses};
 use sonarmap_core::nav::{
-    run_trials, BeliefParams, Controller, Goal, NavSettings, Navigator, PlanParams, Planner, PolicyKind,
-    RegionGoal, TrialParams, TrialSummary,
+    run_trials, BeliefParams, Controller, Goal, NavSettings, Navigator, PlanParams, Planner,
+    PolicyKind, RegionGoal, TrialParams, TrialSummary,
 };
 use std::path::PathBuf;
 
@@ -46,7 +46,7 @@ pub struct NavOpts {
     #[arg(long, default_value_t = 100.0)]
     pub horizon: f64,
     /// Extra planning cost of a requested turn, sequences per 90°.
-    #[arg(long, default_value_t = 3.0)]
+    #[arg(long, default_value_t = 6.0)]
     pub turn_cost: f64,
     /// Softmax temperature of the action choice, sequences (0 = always the cheapest).
     #[arg(long, default_value_t = 0.0)]
@@ -217,7 +217,11 @@ pub fn run(a: NavigateArgs) -> Result<String> {
     };
     let mut results = serde_json::Map::new();
     let mut main = None;
-    for policy in [PolicyKind::Qmdp, PolicyKind::Nearest, PolicyKind::MostLikely] {
+    for policy in [
+        PolicyKind::Qmdp,
+        PolicyKind::Nearest,
+        PolicyKind::MostLikely,
+    ] {
         let nav = make_nav(policy)?;
         let mut controller = Controller::Map(Box::new(nav));
         let s = run_trials(&world, &config, &explore, &region, &starts, &mut controller)?;
@@ -236,7 +240,20 @@ pub fn run(a: NavigateArgs) -> Result<String> {
     )?;
     if let Some(path) = &a.trace {
         let nav = make_nav(chosen)?;
-        let t = trace_json(&world, &map, &dataset, &assignments, &goal, &nav, &config, &explore, &region, &starts, a.trace_trials, path.parent())?;
+        let t = trace_json(
+            &world,
+            &map,
+            &dataset,
+            &assignments,
+            &goal,
+            &nav,
+            &config,
+            &explore,
+            &region,
+            &starts,
+            a.trace_trials,
+            path.parent(),
+        )?;
         write_atomic(path, serde_json::to_string_pretty(&t)?.as_bytes())?;
     }
     let straight = run_trials(
@@ -257,12 +274,17 @@ pub fn run(a: NavigateArgs) -> Result<String> {
             dataset.actions.len(),
             &region,
             a.nav.goal_threshold,
-            &a.nav.settings(chosen).plan.with_turn_cost(a.nav.turn_cost, |x| {
-                map.layout.actions.get(x as usize).and_then(|d| d.turn_deg)
-            }),
+            &a.nav
+                .settings(chosen)
+                .plan
+                .with_turn_cost(a.nav.turn_cost, |x| {
+                    map.layout.actions.get(x as usize).and_then(|d| d.turn_deg)
+                }),
         )?;
         let mut c = Controller::Oracle(Box::new(plan));
-        Some(run_trials(&world, &config, &explore, &region, &starts, &mut c)?)
+        Some(run_trials(
+            &world, &config, &explore, &region, &starts, &mut c,
+        )?)
     } else {
         None
     };
@@ -317,7 +339,9 @@ fn trace_json(
         let mut headings: BTreeMap<u32, u32> = BTreeMap::new();
         for (m, &a) in dataset.meta().iter().zip(assignments) {
             if a as usize == s {
-                *labels.entry(m.region.clone().unwrap_or_default()).or_default() += 1;
+                *labels
+                    .entry(m.region.clone().unwrap_or_default())
+                    .or_default() += 1;
                 if let Some(p) = m.start_pose {
                     *headings.entry(heading_bin(p.heading_rad) * 30).or_default() += 1;
                 }

@@ -21,12 +21,10 @@ use sonarmap_core::nav::navigator::requested_model;
 use sonarmap_core::nav::trial::{OraclePlan, PoseGrid};
 use sonarmap_core::nav::{
     BeliefParams, Controller, NavSettings, Navigator, ObservationModel, PolicyKind, RegionGoal,
-    TrialParams, TrialSummary, TransitionModel,
+    TransitionModel, TrialParams, TrialSummary,
 };
 use sonarmap_core::render::draw::{self, Marker, Pen};
-use sonarmap_core::render::plot::{
-    Axes, Axis, Canvas, Corner, LegendEntry, LegendSymbol, Ticks,
-};
+use sonarmap_core::render::plot::{Axes, Axis, Canvas, Corner, LegendEntry, LegendSymbol, Ticks};
 use sonarmap_core::render::{encode_png, PxRect, Rgba};
 use sonarmap_core::world::World;
 use std::path::PathBuf;
@@ -58,22 +56,25 @@ pub struct SweepArgs {
     /// Navigation trials per controller (default 50; quick 10).
     #[arg(long)]
     pub trials: Option<u32>,
-    /// Margin of the relaxed avoidance in the navigation experiment's diagnostic, cm.
-    #[arg(long, default_value_t = 4.0)]
-    pub relaxed_margin_cm: f64,
-    /// Lookahead of the relaxed avoidance, cm.
-    #[arg(long, default_value_t = 0.0)]
-    pub relaxed_lookahead_cm: f64,
+    /// Sequences explored per world for the navigation experiment (default 20000; quick 1500).
+    #[arg(long)]
+    pub nav_sequences: Option<u32>,
 }
 
-/// The navigation goal of each bundled world: a dead end where there is one, else a corner (lab
-/// and loop have no dead end or junction; `#i` picks one corner so starts can be 3 m away).
+/// The navigation goal of each bundled world: a dead end or junction where one can be reached
+/// (office's dead ends are behind its rooms: even the oracle reaches them in under a third of the
+/// trials), else a corner (lab and loop have no dead end or junction; `#i` picks one corner so
+/// starts can be 3 m away).
 const TASKS: [(&str, &str); 4] = [
     ("corridors", "dead-end"),
-    ("office", "dead-end"),
+    ("office", "T-junction"),
     ("loop", "corner#0"),
-    ("lab", "corner#1"),
+    ("lab", "corner#3"),
 ];
+
+/// Steps per sequence of the isodata, aliasing and navigation experiments (see the steps
+/// experiment: with m = 4 the avoidance reverses the robot before most junctions).
+const NAV_STEPS: u32 = 3;
 
 struct Config {
     sequences: u32,
@@ -87,7 +88,7 @@ struct Config {
     bw_iterations: u32,
     seed: u64,
     dir: PathBuf,
-    relaxed: AvoidParams,
+    nav_sequences: u32,
 }
 
 impl Config {
@@ -98,7 +99,11 @@ impl Config {
             episodes: a.episodes.unwrap_or(if q { 10 } else { 30 }),
             trials: a.trials.unwrap_or(if q { 10 } else { 50 }),
             budget: 100,
-            steps: if q { vec![1, 2, 4, 6] } else { (1..=8).collect() },
+            steps: if q {
+                vec![1, 2, 4, 6]
+            } else {
+                (1..=8).collect()
+            },
             step_worlds: if q {
                 vec!["loop"]
             } else {
@@ -117,11 +122,7 @@ impl Config {
             bw_iterations: if q { 3 } else { 10 },
             seed: a.seed,
             dir: a.worlds.clone(),
-            relaxed: AvoidParams {
-                margin_cm: a.relaxed_margin_cm,
-                lookahead_cm: a.relaxed_lookahead_cm,
-                ..AvoidParams::default()
-            },
+            nav_sequences: a.nav_sequences.unwrap_or(if q { 1500 } else { 20000 }),
         }
     }
 
@@ -131,10 +132,22 @@ impl Config {
 
     /// Explore `world` with `steps` per sequence and `avoid`, then split by episode.
     fn data(&self, world: &World, steps: u32, avoid: &AvoidParams) -> Result<(Split, u64)> {
+        self.data_n(world, steps, avoid, self.sequences, self.episodes)
+    }
+
+    /// [`data`](Self::data) with another size.
+    fn data_n(
+        &self,
+        world: &World,
+        steps: u32,
+        avoid: &AvoidParams,
+        sequences: u32,
+        episodes: u32,
+    ) -> Result<(Split, u64)> {
         let params = ExploreParams {
-            sequences: self.sequences,
+            sequences,
             steps,
-            episodes: self.episodes,
+            episodes,
             avoid: avoid.clone(),
             ..ExploreParams::default()
         };
@@ -319,7 +332,7 @@ fn isodata_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
     let mut candidates_plot = Vec::new();
     for &(name, goal) in &cfg.worlds {
         let world = cfg.world(name)?;
-        let (split, _) = cfg.data(&world, 4, &AvoidParams::default())?;
+        let (split, _) = cfg.data(&world, NAV_STEPS, &AvoidParams::default())?;
         let manual = learn_default(&split.train)?;
         let (auto, report) = learn_auto(&split.train, &LearnSettings::default(), &cfg.auto)
             .context("isodata auto")?;
@@ -378,7 +391,7 @@ fn aliasing_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
     let params = BeliefParams::default();
     for &(name, goal) in &cfg.worlds {
         let world = cfg.world(name)?;
-        let (split, _) = cfg.data(&world, 4, &AvoidParams::default())?;
+        let (split, _) = cfg.data(&world, NAV_STEPS, &AvoidParams::default())?;
         let learned = learn_default(&split.train)?;
         let map = &learned.map;
         let plain = TransitionModel::from_map(map)?;
@@ -408,7 +421,13 @@ fn aliasing_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
                 nav_settings(),
             )?)))
         };
-        let default = map_controller(map, &split.train, &assignments, goal_w.clone(), nav_settings())?;
+        let default = map_controller(
+            map,
+            &split.train,
+            &assignments,
+            goal_w.clone(),
+            nav_settings(),
+        )?;
         let nav = compare_navigation(
             &task,
             map,
@@ -425,7 +444,11 @@ fn aliasing_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
                 plain_fwd.mean_ln().unwrap_or(f64::NAN),
                 bw_fwd.mean_ln().unwrap_or(f64::NAN),
             ],
-            [rate(&nav, "plain"), rate(&nav, "baum_welch"), rate(&nav, "random")],
+            [
+                rate(&nav, "plain"),
+                rate(&nav, "baum_welch"),
+                rate(&nav, "random"),
+            ],
         ));
         out.insert(
             name.to_string(),
@@ -456,11 +479,14 @@ fn navigation_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
     let config = RobotConfig::default();
     let mut out = serde_json::Map::new();
     let mut bars = Vec::new();
-    for (avoid_label, avoid) in [("default", AvoidParams::default()), ("relaxed", cfg.relaxed.clone())] {
+    let avoid = AvoidParams::default();
+    let episodes = (cfg.nav_sequences / 333).max(cfg.episodes);
+    for steps in [NAV_STEPS, 4] {
+        let steps_label = format!("m{steps}");
         let mut per = serde_json::Map::new();
         for &(name, goal) in &cfg.worlds {
             let world = cfg.world(name)?;
-            let (split, bumps) = cfg.data(&world, 4, &avoid)?;
+            let (split, bumps) = cfg.data_n(&world, steps, &avoid, cfg.nav_sequences, episodes)?;
             let learned = learn_default(&split.train)?;
             let map = &learned.map;
             let assignments = classify_all(map, &split.train)?;
@@ -474,16 +500,59 @@ fn navigation_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
             };
             let base = nav_settings().turn_cost_per_90_deg;
             let mut controllers = vec![
-                ("qmdp".to_string(), map_controller(map, &split.train, &assignments, hard.clone(), with(PolicyKind::Qmdp, base))?),
-                ("nearest".to_string(), map_controller(map, &split.train, &assignments, hard.clone(), with(PolicyKind::Nearest, base))?),
-                ("qmdp_no_turn_cost".to_string(), map_controller(map, &split.train, &assignments, hard.clone(), with(PolicyKind::Qmdp, 0.0))?),
-                ("qmdp_soft_goal".to_string(), map_controller(map, &split.train, &assignments, soft, with(PolicyKind::Qmdp, base))?),
-                ("qmdp_executed_model".to_string(), Controller::Map(Box::new(Navigator::new(map, hard.clone(), with(PolicyKind::Qmdp, base))?))),
+                (
+                    "qmdp".to_string(),
+                    map_controller(
+                        map,
+                        &split.train,
+                        &assignments,
+                        hard.clone(),
+                        with(PolicyKind::Qmdp, base),
+                    )?,
+                ),
+                (
+                    "nearest".to_string(),
+                    map_controller(
+                        map,
+                        &split.train,
+                        &assignments,
+                        hard.clone(),
+                        with(PolicyKind::Nearest, base),
+                    )?,
+                ),
+                (
+                    "qmdp_no_turn_cost".to_string(),
+                    map_controller(
+                        map,
+                        &split.train,
+                        &assignments,
+                        hard.clone(),
+                        with(PolicyKind::Qmdp, 0.0),
+                    )?,
+                ),
+                (
+                    "qmdp_soft_goal".to_string(),
+                    map_controller(
+                        map,
+                        &split.train,
+                        &assignments,
+                        soft,
+                        with(PolicyKind::Qmdp, base),
+                    )?,
+                ),
+                (
+                    "qmdp_executed_model".to_string(),
+                    Controller::Map(Box::new(Navigator::new(
+                        map,
+                        hard.clone(),
+                        with(PolicyKind::Qmdp, base),
+                    )?)),
+                ),
                 ("straight".to_string(), Controller::Fixed(0)),
             ];
-            let plan_params = nav_settings()
-                .plan
-                .with_turn_cost(base, |x| map.layout.actions.get(x as usize).and_then(|d| d.turn_deg));
+            let plan_params = nav_settings().plan.with_turn_cost(base, |x| {
+                map.layout.actions.get(x as usize).and_then(|d| d.turn_deg)
+            });
             let oracle = OraclePlan::from_training(
                 &world,
                 PoseGrid::new(&world, 100.0, 12)?,
@@ -493,13 +562,12 @@ fn navigation_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
                 GOAL_THRESHOLD,
                 &plan_params,
             )?;
-            controllers.push(("oracle_1m".to_string(), Controller::Oracle(Box::new(oracle))));
+            controllers.push((
+                "oracle_1m".to_string(),
+                Controller::Oracle(Box::new(oracle)),
+            ));
             let nav = compare_navigation(&task, map, controllers)?;
-            if avoid_label == "default" {
-                bars.push((name.to_string(), nav.clone()));
-            } else {
-                bars.push((format!("{name} (relaxed)"), nav.clone()));
-            }
+            bars.push((format!("{name} m={steps}"), nav.clone()));
             let avoided = split.train.meta().iter().filter(|m| m.avoid).count() as f64
                 / split.train.len().max(1) as f64;
             per.insert(
@@ -510,9 +578,8 @@ fn navigation_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
             );
         }
         out.insert(
-            avoid_label.to_string(),
-            json!({"avoid": {"margin_cm": avoid.margin_cm, "lookahead_cm": avoid.lookahead_cm,
-                             "normal_tolerance_deg": avoid.normal_tolerance_deg},
+            steps_label,
+            json!({"steps": steps, "sequences": cfg.nav_sequences, "episodes": episodes,
                    "worlds": Value::Object(per)}),
         );
     }
@@ -547,11 +614,18 @@ struct Line<'a> {
     dashed: bool,
 }
 
-fn line_panel(c: &mut Canvas, area: PxRect, title: &str, x: Axis, y_label: &str, lines: &[Line<'_>], y_fixed: Option<(f64, f64)>) {
+fn line_panel(
+    c: &mut Canvas,
+    area: PxRect,
+    title: &str,
+    x: Axis,
+    y_label: &str,
+    lines: &[Line<'_>],
+    y_fixed: Option<(f64, f64)>,
+) {
     let inner = c.panel(area, title);
-    let (lo, hi) = y_fixed.unwrap_or_else(|| {
-        finite_range(lines.iter().flat_map(|l| l.points.iter().map(|p| p.1)))
-    });
+    let (lo, hi) = y_fixed
+        .unwrap_or_else(|| finite_range(lines.iter().flat_map(|l| l.points.iter().map(|p| p.1))));
     let y = if y_fixed.is_some() {
         Axis::new(lo, hi, y_label)
     } else {
@@ -567,14 +641,20 @@ fn line_panel(c: &mut Canvas, area: PxRect, title: &str, x: Axis, y_label: &str,
         };
         ax.line(c, l.points, pen);
         ax.scatter(c, l.points, Marker::circle(l.color, 7.0));
-        legend.push(LegendEntry::new(&l.label, LegendSymbol::LineMarker(pen, Marker::circle(l.color, 7.0))));
+        legend.push(LegendEntry::new(
+            &l.label,
+            LegendSymbol::LineMarker(pen, Marker::circle(l.color, 7.0)),
+        ));
     }
     ax.legend(c, Corner::TopRight, &legend);
 }
 
 fn plot_steps(series: &[(&str, Vec<Value>)]) -> Result<Vec<u8>> {
     let mut c = Canvas::new(W, 820)?;
-    let area = c.title(c.area().shrink(10.0), "Steps per sequence m (held-out episodes)");
+    let area = c.title(
+        c.area().shrink(10.0),
+        "Steps per sequence m (held-out episodes)",
+    );
     let cells = sonarmap_core::render::plot::grid_cells(area, 4, 2, 12.0);
     let get = |rows: &[Value], key: &str| -> Vec<(f64, f64)> {
         rows.iter()
@@ -583,7 +663,12 @@ fn plot_steps(series: &[(&str, Vec<Value>)]) -> Result<Vec<u8>> {
     };
     let nav = |rows: &[Value], who: &str| -> Vec<(f64, f64)> {
         rows.iter()
-            .filter_map(|r| Some((r["steps"].as_f64()?, r["navigation"][who]["success_rate"].as_f64()? * 100.0)))
+            .filter_map(|r| {
+                Some((
+                    r["steps"].as_f64()?,
+                    r["navigation"][who]["success_rate"].as_f64()? * 100.0,
+                ))
+            })
             .collect()
     };
     let x = || {
@@ -594,19 +679,43 @@ fn plot_steps(series: &[(&str, Vec<Value>)]) -> Result<Vec<u8>> {
     let colors = draw::SERIES;
     // One entry per panel: (title, y label, lines (label, points, colour, dashed), fixed range).
     type PanelLines = Vec<(String, Vec<(f64, f64)>, Rgba, bool)>;
-    let mut panels: Vec<(&str, &str, PanelLines, Option<(f64, f64)>)> = vec![
+    type Panel<'a> = (&'a str, &'a str, PanelLines, Option<(f64, f64)>);
+    let mut panels: Vec<Panel<'_>> = vec![
         ("States (ISODATA defaults)", "states", Vec::new(), None),
         ("Components at 80 %", "components", Vec::new(), None),
-        ("Held-out next-state log-likelihood", "nats per transition", Vec::new(), None),
-        ("Navigation success (same 60 m of travel)", "success (%)", Vec::new(), Some((0.0, 100.0))),
+        (
+            "Held-out next-state log-likelihood",
+            "nats per transition",
+            Vec::new(),
+            None,
+        ),
+        (
+            "Navigation success (same 60 m of travel)",
+            "success (%)",
+            Vec::new(),
+            Some((0.0, 100.0)),
+        ),
     ];
     for (i, (name, rows)) in series.iter().enumerate() {
         let color = colors[i % colors.len()];
-        panels[0].2.push((name.to_string(), get(rows, "states"), color, false));
-        panels[1].2.push((name.to_string(), get(rows, "components"), color, false));
-        panels[2].2.push((name.to_string(), get(rows, "heldout_next_state_ln"), color, false));
-        panels[3].2.push((format!("{name} map"), nav(rows, "map"), color, false));
-        panels[3].2.push((format!("{name} random"), nav(rows, "random"), color, true));
+        panels[0]
+            .2
+            .push((name.to_string(), get(rows, "states"), color, false));
+        panels[1]
+            .2
+            .push((name.to_string(), get(rows, "components"), color, false));
+        panels[2].2.push((
+            name.to_string(),
+            get(rows, "heldout_next_state_ln"),
+            color,
+            false,
+        ));
+        panels[3]
+            .2
+            .push((format!("{name} map"), nav(rows, "map"), color, false));
+        panels[3]
+            .2
+            .push((format!("{name} random"), nav(rows, "random"), color, true));
     }
     for (cell, (title, ylabel, ls, fixed)) in cells.iter().zip(panels.iter()) {
         let l: Vec<Line<'_>> = ls
@@ -648,7 +757,9 @@ fn bar_panel(
             .map(|(i, g)| (i as f64, g.clone()))
             .collect(),
     );
-    let x = Axis::new(-0.6, groups.len() as f64 - 0.4, "").with_ticks(ticks).with_grid(false);
+    let x = Axis::new(-0.6, groups.len() as f64 - 0.4, "")
+        .with_ticks(ticks)
+        .with_grid(false);
     let y = if y_fixed.is_some() {
         Axis::new(lo, hi, y_label)
     } else {
@@ -676,28 +787,54 @@ fn bar_panel(
     ax.legend(c, Corner::TopRight, &legend);
 }
 
+/// A world's validation points (states, criterion) and the winner's state count.
+type Candidates<'a> = (&'a str, Vec<(f64, f64)>, Option<f64>);
+
 type IsoBars<'a> = [(&'a str, Vec<(f64, f64, f64)>)];
 
-fn plot_isodata(candidates: &[(&str, Vec<(f64, f64)>, Option<f64>)], bars: &IsoBars<'_>) -> Result<Vec<u8>> {
+fn plot_isodata(candidates: &[Candidates<'_>], bars: &IsoBars<'_>) -> Result<Vec<u8>> {
     let mut c = Canvas::new(W, 820)?;
-    let area = c.title(c.area().shrink(10.0), "ISODATA parameters chosen by held-out predictive likelihood");
+    let area = c.title(
+        c.area().shrink(10.0),
+        "ISODATA parameters chosen by held-out predictive likelihood",
+    );
     let cells = sonarmap_core::render::plot::grid_cells(area, 4, 2, 12.0);
     // Validation criterion against the number of states, one colour per world.
     {
-        let inner = c.panel(cells[0], "Validation: one-step log-density of the next sequence");
+        let inner = c.panel(
+            cells[0],
+            "Validation: one-step log-density of the next sequence",
+        );
         let (x0, x1) = finite_range(candidates.iter().flat_map(|p| p.1.iter().map(|q| q.0)));
         let (y0, y1) = finite_range(candidates.iter().flat_map(|p| p.1.iter().map(|q| q.1)));
-        let ax = Axes::new(&mut c, inner, Axis::nice(0.0, x1.max(x0), "states"), Axis::nice(y0, y1, "nats per transition"));
+        let ax = Axes::new(
+            &mut c,
+            inner,
+            Axis::nice(0.0, x1.max(x0), "states"),
+            Axis::nice(y0, y1, "nats per transition"),
+        );
         let mut legend = Vec::new();
         for (i, (name, pts, winner)) in candidates.iter().enumerate() {
             let color = draw::SERIES[i % 10];
             ax.scatter(&mut c, pts, Marker::circle(color, 6.0));
             if let Some(wx) = winner {
                 if let Some(p) = pts.iter().find(|p| p.0 == *wx) {
-                    ax.scatter(&mut c, &[*p], Marker { shape: draw::MarkerShape::Diamond, size_px: 13.0, fill: color, outline: draw::BLACK });
+                    ax.scatter(
+                        &mut c,
+                        &[*p],
+                        Marker {
+                            shape: draw::MarkerShape::Diamond,
+                            size_px: 13.0,
+                            fill: color,
+                            outline: draw::BLACK,
+                        },
+                    );
                 }
             }
-            legend.push(LegendEntry::new(name, LegendSymbol::Marker(Marker::circle(color, 7.0))));
+            legend.push(LegendEntry::new(
+                name,
+                LegendSymbol::Marker(Marker::circle(color, 7.0)),
+            ));
         }
         ax.legend(&mut c, Corner::BottomRight, &legend);
     }
@@ -705,9 +842,39 @@ fn plot_isodata(candidates: &[(&str, Vec<(f64, f64)>, Option<f64>)], bars: &IsoB
     let pick = |f: &dyn Fn(&(f64, f64, f64)) -> f64| -> Vec<Vec<f64>> {
         bars.iter().map(|b| b.1.iter().map(f).collect()).collect()
     };
-    bar_panel(&mut c, cells[1], "Test episodes: one-step log-density", "nats per transition", &groups, &["defaults", "auto"], &pick(&|m| m.0), None, None);
-    bar_panel(&mut c, cells[2], "Test episodes: HMM forward log-likelihood", "nats per sequence", &groups, &["defaults", "auto"], &pick(&|m| m.1), None, None);
-    bar_panel(&mut c, cells[3], "Navigation success", "success (%)", &groups, &["defaults", "auto"], &pick(&|m| m.2 * 100.0), None, Some((0.0, 100.0)));
+    bar_panel(
+        &mut c,
+        cells[1],
+        "Test episodes: one-step log-density",
+        "nats per transition",
+        &groups,
+        &["defaults", "auto"],
+        &pick(&|m| m.0),
+        None,
+        None,
+    );
+    bar_panel(
+        &mut c,
+        cells[2],
+        "Test episodes: HMM forward log-likelihood",
+        "nats per sequence",
+        &groups,
+        &["defaults", "auto"],
+        &pick(&|m| m.1),
+        None,
+        None,
+    );
+    bar_panel(
+        &mut c,
+        cells[3],
+        "Navigation success",
+        "success (%)",
+        &groups,
+        &["defaults", "auto"],
+        &pick(&|m| m.2 * 100.0),
+        None,
+        Some((0.0, 100.0)),
+    );
     Ok(encode_png(&c.into_pixmap())?)
 }
 
@@ -715,28 +882,130 @@ type AliasBars<'a> = [(&'a str, [f64; 2], [f64; 2], [f64; 3])];
 
 fn plot_aliasing(bars: &AliasBars<'_>) -> Result<Vec<u8>> {
     let mut c = Canvas::new(W, 440)?;
-    let area = c.title(c.area().shrink(10.0), "Perceptual aliasing: plain map vs Baum-Welch refined transitions");
+    let area = c.title(
+        c.area().shrink(10.0),
+        "Perceptual aliasing: plain map vs Baum-Welch refined transitions",
+    );
     let cells = sonarmap_core::render::plot::grid_cells(area, 3, 3, 12.0);
     let groups: Vec<String> = bars.iter().map(|b| b.0.to_string()).collect();
-    let multi: Vec<Vec<f64>> = bars.iter().map(|b| b.1.iter().map(|v| v * 100.0).collect()).collect();
+    let multi: Vec<Vec<f64>> = bars
+        .iter()
+        .map(|b| b.1.iter().map(|v| v * 100.0).collect())
+        .collect();
     let fwd: Vec<Vec<f64>> = bars.iter().map(|b| b.2.to_vec()).collect();
-    let nav: Vec<Vec<f64>> = bars.iter().map(|b| b.3.iter().map(|v| v * 100.0).collect()).collect();
-    bar_panel(&mut c, cells[0], "Multi-peaked (s, a) rows", "rows (%)", &groups, &["plain", "Baum-Welch"], &multi, None, None);
-    bar_panel(&mut c, cells[1], "Test HMM log-likelihood", "nats per sequence", &groups, &["plain", "Baum-Welch"], &fwd, None, None);
-    bar_panel(&mut c, cells[2], "Navigation success", "success (%)", &groups, &["plain", "Baum-Welch", "random"], &nav, None, Some((0.0, 100.0)));
+    let nav: Vec<Vec<f64>> = bars
+        .iter()
+        .map(|b| b.3.iter().map(|v| v * 100.0).collect())
+        .collect();
+    bar_panel(
+        &mut c,
+        cells[0],
+        "Multi-peaked (s, a) rows",
+        "rows (%)",
+        &groups,
+        &["plain", "Baum-Welch"],
+        &multi,
+        None,
+        None,
+    );
+    bar_panel(
+        &mut c,
+        cells[1],
+        "Test HMM log-likelihood",
+        "nats per sequence",
+        &groups,
+        &["plain", "Baum-Welch"],
+        &fwd,
+        None,
+        None,
+    );
+    bar_panel(
+        &mut c,
+        cells[2],
+        "Navigation success",
+        "success (%)",
+        &groups,
+        &["plain", "Baum-Welch", "random"],
+        &nav,
+        None,
+        Some((0.0, 100.0)),
+    );
     Ok(encode_png(&c.into_pixmap())?)
 }
 
 fn plot_navigation(bars: &[(String, NavComparison)]) -> Result<Vec<u8>> {
     let names = ["qmdp", "nearest", "straight", "oracle_1m", "random"];
     let mut c = Canvas::new(W, 520)?;
-    let area = c.title(c.area().shrink(10.0), "Navigation success with 95 % intervals (Wilson)");
+    let area = c.title(
+        c.area().shrink(10.0),
+        "Navigation success with 95 % intervals (Wilson)",
+    );
     let groups: Vec<String> = bars.iter().map(|b| b.0.clone()).collect();
-    let values: Vec<Vec<f64>> = bars.iter().map(|b| names.iter().map(|n| rate(&b.1, n) * 100.0).collect()).collect();
+    let values: Vec<Vec<f64>> = bars
+        .iter()
+        .map(|b| names.iter().map(|n| rate(&b.1, n) * 100.0).collect())
+        .collect();
     let whiskers: Vec<Vec<(f64, f64)>> = bars
         .iter()
-        .map(|b| names.iter().map(|n| { let (lo, hi) = ci(&b.1, n); (lo * 100.0, hi * 100.0) }).collect())
+        .map(|b| {
+            names
+                .iter()
+                .map(|n| {
+                    let (lo, hi) = ci(&b.1, n);
+                    (lo * 100.0, hi * 100.0)
+                })
+                .collect()
+        })
         .collect();
-    bar_panel(&mut c, area, "", "success (%)", &groups, &["map (QMDP)", "map (nearest state)", "straight ahead", "oracle (true 1 m cell)", "random turns"], &values, Some(&whiskers), Some((0.0, 125.0)));
+    bar_panel(
+        &mut c,
+        area,
+        "",
+        "success (%)",
+        &groups,
+        &[
+            "map (QMDP)",
+            "map (nearest state)",
+            "straight ahead",
+            "oracle (true 1 m cell)",
+            "random turns",
+        ],
+        &values,
+        Some(&whiskers),
+        Some((0.0, 125.0)),
+    );
     Ok(encode_png(&c.into_pixmap())?)
+}
+
+#[cfg(test)]
+mod tests {
+    //! The reduced sweep runs end to end and writes its results and plots.
+    use super::*;
+
+    #[test]
+    fn quick_sweep_writes_results_and_plots() {
+        let out = std::env::temp_dir().join(format!("sonarmap-sweep-test-{}", std::process::id()));
+        let args = SweepArgs {
+            out: out.clone(),
+            experiments: "steps,isodata,aliasing,navigation".into(),
+            quick: true,
+            worlds: PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../worlds")),
+            seed: 7,
+            sequences: Some(600),
+            episodes: Some(5),
+            trials: Some(3),
+            nav_sequences: Some(600),
+        };
+        let summary: Value = serde_json::from_str(&run(args).expect("sweep")).expect("json");
+        assert_eq!(summary["files"].as_array().map(Vec::len), Some(5));
+        let results: Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).expect("read"))
+                .expect("results");
+        for key in ["steps", "isodata", "aliasing", "navigation"] {
+            assert!(results.get(key).is_some(), "{key}");
+            let png = std::fs::read(out.join(format!("{key}.png"))).expect("png");
+            assert_eq!(&png[1..4], b"PNG");
+        }
+        let _ = std::fs::remove_dir_all(&out);
+    }
 }

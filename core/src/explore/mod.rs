@@ -101,6 +101,10 @@ pub enum ExploreError {
     Drive(#[from] DriveError),
 }
 
+/// Chooses the wanted turn (degrees) after a sequence, given its readings (see
+/// [`Explorer::step_sequence_with`]).
+type TurnChooser<'a> = dyn FnMut(&[f64]) -> i32 + 'a;
+
 /// A running exploration: call [`Explorer::step_sequence`] repeatedly (the browser animates it
 /// this way) or [`Explorer::run`].
 #[derive(Debug, Clone)]
@@ -277,10 +281,7 @@ impl<'w> Explorer<'w> {
         self.trail.push(pose.position());
     }
 
-    fn step_sequence_inner(
-        &mut self,
-        choose: Option<&mut dyn FnMut(&[f64]) -> i32>,
-    ) -> Option<usize> {
+    fn step_sequence_inner(&mut self, choose: Option<&mut TurnChooser<'_>>) -> Option<usize> {
         if self.is_done() {
             return None;
         }

@@ -163,7 +163,11 @@ fn split_keys(dataset: &Dataset, every: u32, blocks: u32) -> (Vec<u32>, bool) {
 
 /// A copy of the sequences whose key satisfies `keep`, with the key as the episode (so no
 /// transition is counted across a removed block).
-fn subset(dataset: &Dataset, keys: &[u32], keep: impl Fn(u32) -> bool) -> Result<Dataset, MapError> {
+fn subset(
+    dataset: &Dataset,
+    keys: &[u32],
+    keep: impl Fn(u32) -> bool,
+) -> Result<Dataset, MapError> {
     let mut out = Dataset::new(
         dataset.bearings_deg.clone(),
         dataset.steps,
@@ -282,10 +286,7 @@ pub fn choose_isodata(
             transitions = score.terms;
             let mean = match auto.criterion {
                 Criterion::Density => score.mean_ln(),
-                Criterion::Gain => score
-                    .mean_ln()
-                    .zip(marginal.mean_ln())
-                    .map(|(c, m)| c - m),
+                Criterion::Gain => score.mean_ln().zip(marginal.mean_ln()).map(|(c, m)| c - m),
             };
             if let Some(m) = mean.filter(|m| m.is_finite()) {
                 if best.is_none_or(|(b, _)| m > b) {

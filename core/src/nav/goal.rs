@@ -30,10 +30,9 @@ impl Goal {
     pub fn states(n_states: u32, states: &[u32]) -> Result<Goal, NavError> {
         let mut weights = vec![0.0; n_states as usize];
         for &s in states {
-            let slot = weights.get_mut(s as usize).ok_or(NavError::StateOutOfRange {
-                state: s,
-                n_states,
-            })?;
+            let slot = weights
+                .get_mut(s as usize)
+                .ok_or(NavError::StateOutOfRange { state: s, n_states })?;
             *slot = 1.0;
         }
         Self::from_weights(weights)
@@ -41,7 +40,10 @@ impl Goal {
 
     /// Explicit weights, each in `[0, 1]`, at least one positive.
     pub fn from_weights(weights: Vec<f64>) -> Result<Goal, NavError> {
-        if let Some(w) = weights.iter().find(|w| !(w.is_finite() && (0.0..=1.0).contains(*w))) {
+        if let Some(w) = weights
+            .iter()
+            .find(|w| !(w.is_finite() && (0.0..=1.0).contains(*w)))
+        {
             return Err(NavError::Invalid {
                 field: "goal weights",
                 expected: "numbers in [0, 1]",
@@ -276,7 +278,13 @@ mod tests {
     #[test]
     fn region_weights_are_the_fraction_of_members_starting_inside() {
         let w = world();
-        let metas = [meta(350.0), meta(50.0), meta(200.0), meta(210.0), meta(360.0)];
+        let metas = [
+            meta(350.0),
+            meta(50.0),
+            meta(200.0),
+            meta(210.0),
+            meta(360.0),
+        ];
         let assignments = [0, 0, 1, 1, 2];
         let all = RegionGoal::parse("end").expect("spec");
         let g = Goal::region(&w, &all, &metas, &assignments, 4).expect("goal");
@@ -286,11 +294,23 @@ mod tests {
         assert_eq!(g.weights(), &[0.5, 0.0, 1.0, 0.0]);
         assert_eq!(g.states_at_least(0.5), vec![0, 2]);
         assert!(matches!(
-            Goal::region(&w, &RegionGoal::parse("end#2").expect("spec"), &metas, &assignments, 4),
+            Goal::region(
+                &w,
+                &RegionGoal::parse("end#2").expect("spec"),
+                &metas,
+                &assignments,
+                4
+            ),
             Err(NavError::RegionIndex { count: 2, .. })
         ));
         assert!(matches!(
-            Goal::region(&w, &RegionGoal::parse("room").expect("spec"), &metas, &assignments, 4),
+            Goal::region(
+                &w,
+                &RegionGoal::parse("room").expect("spec"),
+                &metas,
+                &assignments,
+                4
+            ),
             Err(NavError::UnknownRegion { .. })
         ));
         assert!(matches!(
@@ -311,11 +331,17 @@ mod tests {
         assert!(RegionGoal::parse("x#y").is_err());
         assert!(RegionGoal::parse("#1").is_err());
         let w = world();
-        let polys = RegionGoal::parse("end").expect("spec").polygons(&w).expect("p");
+        let polys = RegionGoal::parse("end")
+            .expect("spec")
+            .polygons(&w)
+            .expect("p");
         assert_eq!(distance_to_any(&polys, DVec2::new(200.0, 50.0)), 100.0);
         assert_eq!(distance_to_any(&polys, DVec2::new(350.0, 50.0)), 0.0);
         assert!(inside_any(&polys, DVec2::new(50.0, 50.0)));
         assert!(Goal::state(3, 3).is_err());
-        assert_eq!(Goal::states(3, &[0, 2]).expect("g").weights(), &[1.0, 0.0, 1.0]);
+        assert_eq!(
+            Goal::states(3, &[0, 2]).expect("g").weights(),
+            &[1.0, 0.0, 1.0]
+        );
     }
 }

@@ -119,7 +119,11 @@ fn scaled_emissions(obs: &ObservationModel, ep: &Episode) -> (Vec<f64>, Vec<f64>
     (e, shifts)
 }
 
-fn check_episode(model: &TransitionModel, obs: &ObservationModel, ep: &Episode) -> Result<(), NavError> {
+fn check_episode(
+    model: &TransitionModel,
+    obs: &ObservationModel,
+    ep: &Episode,
+) -> Result<(), NavError> {
     if model.n_states() != obs.n_states() {
         return Err(NavError::LengthMismatch {
             what: "observation model states",
@@ -134,7 +138,11 @@ fn check_episode(model: &TransitionModel, obs: &ObservationModel, ep: &Episode) 
             found: ep.scores.len() as u64,
         });
     }
-    if let Some(&a) = ep.actions.iter().find(|&&a| a as usize >= model.n_actions()) {
+    if let Some(&a) = ep
+        .actions
+        .iter()
+        .find(|&&a| a as usize >= model.n_actions())
+    {
         return Err(NavError::ActionOutOfRange {
             action: a,
             n_actions: model.n_actions() as u32,
@@ -267,7 +275,13 @@ pub fn marginal_log_density(
     let ln_prior: Vec<f64> = model
         .prior()
         .iter()
-        .map(|p| if *p > 0.0 { libm::log(*p) } else { f64::NEG_INFINITY })
+        .map(|p| {
+            if *p > 0.0 {
+                libm::log(*p)
+            } else {
+                f64::NEG_INFINITY
+            }
+        })
         .collect();
     let mut ll = vec![0.0; n];
     let mut score = LogScore {
@@ -312,8 +326,10 @@ pub fn baum_welch(
     }
     let n = model.n_states();
     let na = model.n_actions();
-    let emissions: Vec<(Vec<f64>, Vec<f64>)> =
-        episodes.iter().map(|ep| scaled_emissions(obs, ep)).collect();
+    let emissions: Vec<(Vec<f64>, Vec<f64>)> = episodes
+        .iter()
+        .map(|ep| scaled_emissions(obs, ep))
+        .collect();
     let mut current = model.clone();
     let mut report = BaumWelchReport {
         log_likelihood: Vec::new(),
@@ -401,8 +417,8 @@ mod tests {
             scores: vec![0.3, 9.0],
             actions: vec![0, 0],
         };
-        let ll = forward_log_likelihood(&model, &obs, &params, std::slice::from_ref(&ep))
-            .expect("ll");
+        let ll =
+            forward_log_likelihood(&model, &obs, &params, std::slice::from_ref(&ep)).expect("ll");
         let l1 = obs.log_likelihoods(&[0.3]);
         let l2 = obs.log_likelihoods(&[9.0]);
         let p = [[0.25, 0.75], [0.75, 0.25]];
@@ -412,7 +428,12 @@ mod tests {
                 brute += 0.5 * l1[s].exp() * p[s][t] * l2[t].exp();
             }
         }
-        assert!((ll.total_ln - brute.ln()).abs() < 1e-10, "{} {}", ll.total_ln, brute.ln());
+        assert!(
+            (ll.total_ln - brute.ln()).abs() < 1e-10,
+            "{} {}",
+            ll.total_ln,
+            brute.ln()
+        );
         assert_eq!(ll.terms, 2);
     }
 

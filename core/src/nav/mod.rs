@@ -67,7 +67,11 @@ pub enum NavError {
     UnknownRegion { label: String, known: String },
     /// `LABEL#i` with `i` past the regions of that label.
     #[error("goal region {label:?}#{index}: the world has only {count} regions with that label")]
-    RegionIndex { label: String, index: u32, count: u32 },
+    RegionIndex {
+        label: String,
+        index: u32,
+        count: u32,
+    },
     /// A goal region spec that does not parse.
     #[error("goal region {spec:?}: expected LABEL or LABEL#INDEX")]
     BadRegionSpec { spec: String },
@@ -96,7 +100,9 @@ pub enum NavError {
         found: String,
     },
     /// Rejection sampling of start poses failed.
-    #[error("no free start position at least {min_distance_cm} cm from the goal in {attempts} draws")]
+    #[error(
+        "no free start position at least {min_distance_cm} cm from the goal in {attempts} draws"
+    )]
     NoStartPose { min_distance_cm: f64, attempts: u32 },
     #[error(transparent)]
     Map(#[from] MapError),

@@ -352,13 +352,7 @@ impl ObservationModel {
         spreads: &[f64],
         sigma_floor: f64,
     ) -> Result<ObservationModel, NavError> {
-        super::check_range(
-            "sigma_floor",
-            sigma_floor,
-            0.0,
-            1.0,
-            "a number in [0, 1]",
-        )?;
+        super::check_range("sigma_floor", sigma_floor, 0.0, 1.0, "a number in [0, 1]")?;
         if k == 0 || spreads.is_empty() || centres.len() != k * spreads.len() {
             return Err(NavError::LengthMismatch {
                 what: "state centres",

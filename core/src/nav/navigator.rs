@@ -112,9 +112,10 @@ pub struct NavSettings {
     /// Default [`Planner::ValueIteration`].
     pub planner: Planner,
     /// Planning cost of a requested turn, sequences per 90° (see
-    /// [`PlanParams::action_costs`]; used when those are empty). Default 3: with aliased
+    /// [`PlanParams::action_costs`]; used when those are empty). Default 6: with aliased
     /// states the first-order model cannot see the value of keeping a heading along a corridor,
-    /// so a turn must promise to save that much to be taken (measured in `docs/experiments.md`).
+    /// so a turn must promise to save that much to be taken (chosen among 0, 3, 6, 10 on one set
+    /// of trial starts, see `docs/experiments.md`).
     pub turn_cost_per_90_deg: f64,
     /// Softmax temperature (sequences) of the action choice: an action is drawn with
     /// probability ∝ `exp(−(cost − min cost) / τ)`. 0 = always the cheapest (deterministic).
@@ -132,7 +133,7 @@ impl Default for NavSettings {
             belief: BeliefParams::default(),
             policy: PolicyKind::Qmdp,
             planner: Planner::ValueIteration,
-            turn_cost_per_90_deg: 3.0,
+            turn_cost_per_90_deg: 6.0,
             action_temperature: 0.0,
             seed: 0,
         }
@@ -383,7 +384,9 @@ impl Navigator {
             PolicyKind::Qmdp => self.plan.qmdp_costs(self.belief.probabilities()),
             PolicyKind::MostLikely => self.plan.state_costs(self.belief.most_likely() as usize),
             PolicyKind::Nearest => {
-                let s = self.last_nearest.unwrap_or_else(|| self.belief.most_likely());
+                let s = self
+                    .last_nearest
+                    .unwrap_or_else(|| self.belief.most_likely());
                 self.plan.state_costs(s as usize)
             }
         }
@@ -397,10 +400,7 @@ impl Navigator {
         let tau = self.settings.action_temperature;
         let j = if tau > 0.0 {
             let best = costs.iter().copied().fold(f64::INFINITY, f64::min);
-            let weights: Vec<f64> = costs
-                .iter()
-                .map(|c| libm::exp(-(c - best) / tau))
-                .collect();
+            let weights: Vec<f64> = costs.iter().map(|c| libm::exp(-(c - best) / tau)).collect();
             let total: f64 = weights.iter().sum();
             let mut u = self.rng.uniform() * total;
             let mut pick = weights.len().saturating_sub(1);

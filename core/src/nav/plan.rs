@@ -333,7 +333,11 @@ pub fn plan_from_returns(
             .collect();
         let total: f64 = blocked.iter().sum();
         for (j, b) in blocked.iter().enumerate() {
-            let w = if total > 0.0 { b / total } else { 1.0 / na as f64 };
+            let w = if total > 0.0 {
+                b / total
+            } else {
+                1.0 / na as f64
+            };
             sum[s * na + j] += w * q;
             weight[s * na + j] += w;
         }
@@ -342,9 +346,7 @@ pub fn plan_from_returns(
         .iter()
         .zip(&weight)
         .enumerate()
-        .map(|(i, (s, w))| {
-            extra(i % na) + if *w > 0.0 { s / w } else { horizon + 1.0 }
-        })
+        .map(|(i, (s, w))| extra(i % na) + if *w > 0.0 { s / w } else { horizon + 1.0 })
         .collect();
     let g = goal.weights();
     let mut value = vec![0.0; n_states];

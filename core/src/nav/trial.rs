@@ -327,7 +327,7 @@ pub fn run_trial(
     explorer.set_pose(start.pose);
     if let Controller::Map(nav) = controller {
         nav.reset();
-        nav.reseed(start.seed ^ 0x5eed_0f_a11_ac7);
+        nav.reseed(start.seed ^ 0x5eed_0fa1_1ac7);
     }
     let mut checked = 0;
     let mut success = inside_any(&polygons, start.pose.position());
