@@ -1,4 +1,10 @@
 //! `sonarmap navigate`: navigation trials on a learned map against a random-turn baseline.
+//!
+//! Prints `success_rate`, `success_ci95` (Wilson), `mean_sequences` (over the successful trials;
+//! `mean_sequences_all` counts a failure as the budget) for the chosen policy (`--policy`, default
+//! QMDP), the same for `baseline_random` (uniformly random turns with the same avoidance) and
+//! `baseline_straight` (always 0°), every map policy under `policies`, and with `--oracle-cell-cm`
+//! the ground-truth-grid oracle. All controllers get the same starts and simulator seeds.
 
 use crate::common::{load_dataset, load_world, read_text, write_atomic};
 use crate::explore_cmd::SonarArgs;

@@ -11,24 +11,34 @@
 //! ```
 //!
 //! ## The model the robot plans and localises with
-//! - **Transitions.** From the map's counts `n(s, a, s')` (the executed turn after a sequence in
-//!   `s` followed by a sequence in `s'`). Planning adds one virtual outcome, *unexplored*, with
-//!   `β` pseudo-counts per row (`P(unexplored | s, a) = β / (n(s, a) + β)`); an unexplored outcome
-//!   costs as much as giving up (`give_up_cost`, default the budget of 100 sequences). So a pair
-//!   never tried is not assumed safe, and a pair tried once is trusted less than one tried 50
-//!   times. Localisation predicts with rows smoothed towards the state frequencies
-//!   (`(n(s, a, s') + α π(s')) / (n(s, a) + α)`; an unknown row predicts `π`).
+//! - **Transitions.** Two sets of counts over the map's states. The *executed-turn* counts
+//!   `n(s, e, s')` of the map's graph (a sequence in `s`, the turn `e` actually executed, the next
+//!   sequence in `s'`) predict the belief, since the robot knows what it executed. The
+//!   *requested-turn* counts ([`TransitionModel::from_requests`], from the training data) are what
+//!   the planner plans with: the robot can only ask for a turn, and collision avoidance may
+//!   override it. Planning adds one virtual outcome, *unexplored*, with `β` pseudo-counts per row
+//!   (`P(unexplored | s, a) = β / (n(s, a) + β)`); an unexplored outcome costs as much as giving up
+//!   (`give_up_cost`, default the budget of 100 sequences). So a pair never tried is not assumed
+//!   safe, and a pair tried once is trusted less than one tried 50 times. Localisation predicts
+//!   with rows smoothed towards the state frequencies (`(n(s, a, s') + α π(s')) / (n(s, a) + α)`;
+//!   an unknown row predicts `π`), and weighs the belief by whether avoidance overrode the
+//!   request (`P(overridden | s, a)` from the same training data).
 //! - **Observations.** The likelihood of a sequence with scores `x` in state `s` is an isotropic
 //!   Gaussian around the state's centre with `σ_s = spread_s / √k` (the clustering's RMS distance
 //!   of the members to the centre, shared out over the `k` score dimensions), floored at a
 //!   fraction of the median `σ` so a tight little cluster does not swallow the belief.
 //! - **Goal.** A weight `g(s) ∈ [0, 1]` per state: the probability that being in state `s` means
 //!   being at the goal (1 for goal states; for a region, the fraction of the state's training
-//!   sequences that start inside it).
+//!   sequences that start inside it, usually [hardened](Goal::hardened) to the states with at
+//!   least half).
 //! - **Value.** Expected sequences to the goal, `V(s) = (1 − g(s)) · min(L, min_a Q(s, a))` with
-//!   `Q(s, a) = 1 + Σ_s' P(s' | s, a) V(s') + P(unexplored | s, a) · L` (value iteration).
+//!   `Q(s, a) = 1 + c(a) + Σ_s' P(s' | s, a) V(s') + P(unexplored | s, a) · L` (value iteration),
+//!   where `c(a)` is a cost per degree of requested turn ([`NavSettings::turn_cost_per_90_deg`],
+//!   default 6 sequences per 90°; see `docs/experiments.md` for why aliased states need it).
 //! - **Acting.** QMDP: the action minimising `Σ_s b(s) (1 − g(s)) Q(s, a)` for the belief `b`;
-//!   or, for comparison, the policy of the single nearest state.
+//!   or, for comparison, the policy of the most likely or the single nearest state.
+//!
+//! Measured in `docs/experiments.md` (`sonarmap navigate`, `sonarmap sweep`).
 
 pub mod belief;
 pub mod experiment;
