@@ -6,7 +6,8 @@
 //! 4. every native test (`cargo test --workspace`; dependencies are optimised in dev builds);
 //! 5. `cargo check -p sonarmap-core --target wasm32-unknown-unknown`;
 //! 6. the reference firmware: built with Debian's Arduino tool chain, run in simavr, its
-//!    handshake and a scripted session checked with the core codec (`firmware/check.sh`).
+//!    handshake and a scripted session checked with the core codec (`firmware/check.sh`);
+//! 7. the browser app (`web.rs`): build, browser tests, wasm-bindgen-test.
 
 use crate::util::{self, output, Result};
 
@@ -78,6 +79,7 @@ pub fn run(args: &[String]) -> Result<()> {
     )?;
     util::run("cargo", &["test", "--workspace"])?;
     firmware()?;
+    crate::web::test()?;
     eprintln!("\nxtask test: all checks passed");
     Ok(())
 }

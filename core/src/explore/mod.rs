@@ -24,6 +24,9 @@ use crate::world::World;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+/// Picks the wanted turn (degrees) after a sequence from that sequence's readings.
+pub type TurnChooser<'a> = dyn FnMut(&[f64]) -> i32 + 'a;
+
 /// The robot's body, sensors and drive.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RobotConfig {
@@ -100,10 +103,6 @@ pub enum ExploreError {
     #[error(transparent)]
     Drive(#[from] DriveError),
 }
-
-/// Chooses the wanted turn (degrees) after a sequence, given its readings (see
-/// [`Explorer::step_sequence_with`]).
-type TurnChooser<'a> = dyn FnMut(&[f64]) -> i32 + 'a;
 
 /// A running exploration: call [`Explorer::step_sequence`] repeatedly (the browser animates it
 /// this way) or [`Explorer::run`].
