@@ -56,22 +56,25 @@ pub struct SweepArgs {
     /// Navigation trials per controller (default 50; quick 10).
     #[arg(long)]
     pub trials: Option<u32>,
-    /// Margin of the relaxed avoidance in the navigation experiment's diagnostic, cm.
-    #[arg(long, default_value_t = 4.0)]
-    pub relaxed_margin_cm: f64,
-    /// Lookahead of the relaxed avoidance, cm.
-    #[arg(long, default_value_t = 0.0)]
-    pub relaxed_lookahead_cm: f64,
+    /// Sequences explored per world for the navigation experiment (default 20000; quick 1500).
+    #[arg(long)]
+    pub nav_sequences: Option<u32>,
 }
 
-/// The navigation goal of each bundled world: a dead end where there is one, else a corner (lab
-/// and loop have no dead end or junction; `#i` picks one corner so starts can be 3 m away).
+/// The navigation goal of each bundled world: a dead end or junction where one can be reached
+/// (office's dead ends are behind its rooms: even the oracle reaches them in under a third of the
+/// trials), else a corner (lab and loop have no dead end or junction; `#i` picks one corner so
+/// starts can be 3 m away).
 const TASKS: [(&str, &str); 4] = [
     ("corridors", "dead-end"),
-    ("office", "dead-end"),
+    ("office", "T-junction"),
     ("loop", "corner#0"),
-    ("lab", "corner#1"),
+    ("lab", "corner#3"),
 ];
+
+/// Steps per sequence of the isodata, aliasing and navigation experiments (see the steps
+/// experiment: with m = 4 the avoidance reverses the robot before most junctions).
+const NAV_STEPS: u32 = 3;
 
 struct Config {
     sequences: u32,
@@ -85,7 +88,7 @@ struct Config {
     bw_iterations: u32,
     seed: u64,
     dir: PathBuf,
-    relaxed: AvoidParams,
+    nav_sequences: u32,
 }
 
 impl Config {
@@ -119,11 +122,7 @@ impl Config {
             bw_iterations: if q { 3 } else { 10 },
             seed: a.seed,
             dir: a.worlds.clone(),
-            relaxed: AvoidParams {
-                margin_cm: a.relaxed_margin_cm,
-                lookahead_cm: a.relaxed_lookahead_cm,
-                ..AvoidParams::default()
-            },
+            nav_sequences: a.nav_sequences.unwrap_or(if q { 1500 } else { 20000 }),
         }
     }
 
@@ -133,10 +132,22 @@ impl Config {
 
     /// Explore `world` with `steps` per sequence and `avoid`, then split by episode.
     fn data(&self, world: &World, steps: u32, avoid: &AvoidParams) -> Result<(Split, u64)> {
+        self.data_n(world, steps, avoid, self.sequences, self.episodes)
+    }
+
+    /// [`data`](Self::data) with another size.
+    fn data_n(
+        &self,
+        world: &World,
+        steps: u32,
+        avoid: &AvoidParams,
+        sequences: u32,
+        episodes: u32,
+    ) -> Result<(Split, u64)> {
         let params = ExploreParams {
-            sequences: self.sequences,
+            sequences,
             steps,
-            episodes: self.episodes,
+            episodes,
             avoid: avoid.clone(),
             ..ExploreParams::default()
         };
@@ -321,7 +332,7 @@ fn isodata_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
     let mut candidates_plot = Vec::new();
     for &(name, goal) in &cfg.worlds {
         let world = cfg.world(name)?;
-        let (split, _) = cfg.data(&world, 4, &AvoidParams::default())?;
+        let (split, _) = cfg.data(&world, NAV_STEPS, &AvoidParams::default())?;
         let manual = learn_default(&split.train)?;
         let (auto, report) = learn_auto(&split.train, &LearnSettings::default(), &cfg.auto)
             .context("isodata auto")?;
@@ -380,7 +391,7 @@ fn aliasing_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
     let params = BeliefParams::default();
     for &(name, goal) in &cfg.worlds {
         let world = cfg.world(name)?;
-        let (split, _) = cfg.data(&world, 4, &AvoidParams::default())?;
+        let (split, _) = cfg.data(&world, NAV_STEPS, &AvoidParams::default())?;
         let learned = learn_default(&split.train)?;
         let map = &learned.map;
         let plain = TransitionModel::from_map(map)?;
@@ -468,14 +479,14 @@ fn navigation_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
     let config = RobotConfig::default();
     let mut out = serde_json::Map::new();
     let mut bars = Vec::new();
-    for (avoid_label, avoid) in [
-        ("default", AvoidParams::default()),
-        ("relaxed", cfg.relaxed.clone()),
-    ] {
+    let avoid = AvoidParams::default();
+    let episodes = (cfg.nav_sequences / 333).max(cfg.episodes);
+    for steps in [NAV_STEPS, 4] {
+        let steps_label = format!("m{steps}");
         let mut per = serde_json::Map::new();
         for &(name, goal) in &cfg.worlds {
             let world = cfg.world(name)?;
-            let (split, bumps) = cfg.data(&world, 4, &avoid)?;
+            let (split, bumps) = cfg.data_n(&world, steps, &avoid, cfg.nav_sequences, episodes)?;
             let learned = learn_default(&split.train)?;
             let map = &learned.map;
             let assignments = classify_all(map, &split.train)?;
@@ -556,11 +567,7 @@ fn navigation_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
                 Controller::Oracle(Box::new(oracle)),
             ));
             let nav = compare_navigation(&task, map, controllers)?;
-            if avoid_label == "default" {
-                bars.push((name.to_string(), nav.clone()));
-            } else {
-                bars.push((format!("{name} (relaxed)"), nav.clone()));
-            }
+            bars.push((format!("{name} m={steps}"), nav.clone()));
             let avoided = split.train.meta().iter().filter(|m| m.avoid).count() as f64
                 / split.train.len().max(1) as f64;
             per.insert(
@@ -571,9 +578,8 @@ fn navigation_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
             );
         }
         out.insert(
-            avoid_label.to_string(),
-            json!({"avoid": {"margin_cm": avoid.margin_cm, "lookahead_cm": avoid.lookahead_cm,
-                             "normal_tolerance_deg": avoid.normal_tolerance_deg},
+            steps_label,
+            json!({"steps": steps, "sequences": cfg.nav_sequences, "episodes": episodes,
                    "worlds": Value::Object(per)}),
         );
     }
@@ -672,6 +678,8 @@ fn plot_steps(series: &[(&str, Vec<Value>)]) -> Result<Vec<u8>> {
     };
     let colors = draw::SERIES;
     // One entry per panel: (title, y label, lines (label, points, colour, dashed), fixed range).
+    type PanelLines = Vec<(String, Vec<(f64, f64)>, Rgba, bool)>;
+    type Panel<'a> = (&'a str, &'a str, PanelLines, Option<(f64, f64)>);
     let mut panels: Vec<Panel<'_>> = vec![
         ("States (ISODATA defaults)", "states", Vec::new(), None),
         ("Components at 80 %", "components", Vec::new(), None),
@@ -779,18 +787,12 @@ fn bar_panel(
     ax.legend(c, Corner::TopRight, &legend);
 }
 
+/// A world's validation points (states, criterion) and the winner's state count.
+type Candidates<'a> = (&'a str, Vec<(f64, f64)>, Option<f64>);
+
 type IsoBars<'a> = [(&'a str, Vec<(f64, f64, f64)>)];
 
-/// One isodata candidate's name, (x, y) points and its chosen value.
-/// One plot panel: title, y label, lines and the y range.
-type Panel<'a> = (&'a str, &'a str, PanelLines, Option<(f64, f64)>);
-
-/// The lines of one panel: label, points, colour, dashed.
-type PanelLines = Vec<(String, Vec<(f64, f64)>, Rgba, bool)>;
-
-type Candidate<'a> = (&'a str, Vec<(f64, f64)>, Option<f64>);
-
-fn plot_isodata(candidates: &[Candidate<'_>], bars: &IsoBars<'_>) -> Result<Vec<u8>> {
+fn plot_isodata(candidates: &[Candidates<'_>], bars: &IsoBars<'_>) -> Result<Vec<u8>> {
     let mut c = Canvas::new(W, 820)?;
     let area = c.title(
         c.area().shrink(10.0),
@@ -973,4 +975,37 @@ fn plot_navigation(bars: &[(String, NavComparison)]) -> Result<Vec<u8>> {
         Some((0.0, 125.0)),
     );
     Ok(encode_png(&c.into_pixmap())?)
+}
+
+#[cfg(test)]
+mod tests {
+    //! The reduced sweep runs end to end and writes its results and plots.
+    use super::*;
+
+    #[test]
+    fn quick_sweep_writes_results_and_plots() {
+        let out = std::env::temp_dir().join(format!("sonarmap-sweep-test-{}", std::process::id()));
+        let args = SweepArgs {
+            out: out.clone(),
+            experiments: "steps,isodata,aliasing,navigation".into(),
+            quick: true,
+            worlds: PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../worlds")),
+            seed: 7,
+            sequences: Some(600),
+            episodes: Some(5),
+            trials: Some(3),
+            nav_sequences: Some(600),
+        };
+        let summary: Value = serde_json::from_str(&run(args).expect("sweep")).expect("json");
+        assert_eq!(summary["files"].as_array().map(Vec::len), Some(5));
+        let results: Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("results.json")).expect("read"))
+                .expect("results");
+        for key in ["steps", "isodata", "aliasing", "navigation"] {
+            assert!(results.get(key).is_some(), "{key}");
+            let png = std::fs::read(out.join(format!("{key}.png"))).expect("png");
+            assert_eq!(&png[1..4], b"PNG");
+        }
+        let _ = std::fs::remove_dir_all(&out);
+    }
 }
