@@ -156,6 +156,11 @@ impl Behaviour {
         }
     }
 
+    /// The sonar's maximum range, cm (readings at it say nothing).
+    pub fn max_range_cm(&self) -> f64 {
+        self.max_range_cm
+    }
+
     /// How far (cm) the body can go along `turn_deg` (robot frame) before it may reach a surface
     /// it has heard.
     pub fn free_run_cm(&self, heard: &Heard, turn_deg: i32) -> f64 {

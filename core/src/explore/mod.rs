@@ -11,10 +11,12 @@
 //! as its action.
 
 pub mod behaviour;
+pub mod controller;
 
 pub use behaviour::{AvoidParams, Behaviour, Heard, TurnDecision};
+pub use controller::{Action, ControllerError, RecordedSequence, SequenceController};
 
-use crate::dataset::{turn_action_id, turn_action_table, Dataset, SequenceMeta};
+use crate::dataset::{turn_action_table, Dataset, SequenceMeta};
 use crate::geom::DVec2;
 use crate::rng::SimRng;
 use crate::robot::drive::{DriveError, DriveModel};
@@ -111,7 +113,7 @@ pub struct Explorer<'w> {
     world: &'w World,
     config: RobotConfig,
     params: ExploreParams,
-    behaviour: Behaviour,
+    controller: SequenceController,
     rng: SimRng,
     pose: Pose,
     episode: u32,
@@ -137,28 +139,7 @@ impl<'w> Explorer<'w> {
         };
         config.sonar.validate()?;
         config.drive.validate()?;
-        if params.steps == 0 || params.steps > 64 {
-            return Err(invalid("steps", "1 to 64", params.steps.to_string()));
-        }
-        if !(params.step_cm.is_finite() && params.step_cm > 0.0) {
-            return Err(invalid(
-                "step_cm",
-                "a positive number",
-                params.step_cm.to_string(),
-            ));
-        }
-        if params.random_turns_deg.is_empty()
-            || params
-                .random_turns_deg
-                .iter()
-                .any(|d| d % 30 != 0 || d.abs() > 180)
-        {
-            return Err(invalid(
-                "random_turns_deg",
-                "a non-empty list of multiples of 30 in [-180, 180]",
-                format!("{:?}", params.random_turns_deg),
-            ));
-        }
+        let controller = SequenceController::new(&config, &params)?;
         if params.episodes == 0 || params.episodes > params.sequences.max(1) {
             return Err(invalid(
                 "episodes",
@@ -166,23 +147,6 @@ impl<'w> Explorer<'w> {
                 params.episodes.to_string(),
             ));
         }
-        if config.ring.mounts.is_empty() {
-            return Err(invalid("ring", "at least one sonar", "0".into()));
-        }
-        if !(config.body_radius_cm.is_finite() && config.body_radius_cm > 0.0) {
-            return Err(invalid(
-                "body_radius_cm",
-                "a positive number",
-                config.body_radius_cm.to_string(),
-            ));
-        }
-        let behaviour = Behaviour::new(
-            &config,
-            params.steps,
-            params.step_cm,
-            &params.random_turns_deg,
-            params.avoid.clone(),
-        );
         let dataset = Dataset::new(
             config.ring.bearings_deg(),
             params.steps,
@@ -194,7 +158,7 @@ impl<'w> Explorer<'w> {
         let n = config.ring.mounts.len();
         Ok(Explorer {
             world,
-            behaviour,
+            controller,
             rng: SimRng::seed_from_u64(seed),
             pose: world.start,
             episode: 0,
@@ -222,7 +186,8 @@ impl<'w> Explorer<'w> {
         );
     }
 
-    fn drive(&mut self, command: (f64, f64)) {
+    /// Execute a wheel command with noise; whether it bumped.
+    fn drive(&mut self, command: (f64, f64)) -> bool {
         let noisy = self.config.drive.noisy(command, &mut self.rng);
         let out = self.config.drive.execute(
             &self.pose,
@@ -234,6 +199,7 @@ impl<'w> Explorer<'w> {
         if out.bumped {
             self.stats.bumps += 1;
         }
+        out.bumped
     }
 
     fn start_new_episode_if_due(&mut self) {
@@ -280,83 +246,47 @@ impl<'w> Explorer<'w> {
         self.trail.push(pose.position());
     }
 
-    fn step_sequence_inner(&mut self, choose: Option<&mut TurnChooser<'_>>) -> Option<usize> {
+    fn step_sequence_inner(&mut self, mut choose: Option<&mut TurnChooser<'_>>) -> Option<usize> {
         if self.is_done() {
             return None;
         }
         self.start_new_episode_if_due();
-        let m = self.params.steps as usize;
-        let r = self.scan.len();
         let start_pose = self.pose;
-        let mut readings = Vec::with_capacity(m * r);
-        for step in 0..m {
-            if step > 0 {
-                let cmd = self.config.drive.move_command(self.params.step_cm);
-                self.drive(cmd);
-                self.stats.moves += 1;
-                self.trail.push(self.pose.position());
-            }
-            self.take_snapshot();
-            self.stats.snapshots += 1;
-            readings.extend_from_slice(&self.scan);
-        }
-        // The turn after the sequence: random, or collision avoidance on the latest scan.
-        let wanted = match choose {
-            Some(choose) => {
-                let w = choose(&readings);
-                // Nearest multiple of 30 (ties away from zero), wrapped into (-180, 180].
-                let w = ((w as i64 + if w >= 0 { 15 } else { -15 }) / 30 * 30).rem_euclid(360);
-                (if w > 180 { w - 360 } else { w }) as i32
-            }
-            None => {
-                let random_index =
-                    self.rng.below(self.params.random_turns_deg.len() as u64) as usize;
-                self.params.random_turns_deg[random_index]
+        self.controller.begin();
+        let sequence = loop {
+            match self.controller.action() {
+                Action::Scan { in_sequence } => {
+                    self.take_snapshot();
+                    if in_sequence {
+                        self.stats.snapshots += 1;
+                    }
+                    // The sonar model's readings are finite and within range.
+                    self.controller.scanned(&self.scan).ok()?;
+                }
+                Action::Forward { cm } => {
+                    let cmd = self.config.drive.move_command(cm);
+                    let bumped = self.drive(cmd);
+                    self.stats.moves += 1;
+                    self.trail.push(self.pose.position());
+                    // Dead reckoning of the commanded step, as the behaviour assumes.
+                    self.controller.moved(cm, bumped).ok()?;
+                }
+                Action::ChooseTurn => {
+                    let wanted = match choose.as_mut() {
+                        Some(choose) => choose(self.controller.partial_readings()),
+                        None => self.controller.random_turn(&mut self.rng),
+                    };
+                    self.controller.choose(wanted).ok()?;
+                }
+                Action::Turn { deg } => {
+                    let cmd = self.config.drive.turn_command((deg as f64).to_radians());
+                    let bumped = self.drive(cmd);
+                    self.controller.moved(0.0, bumped).ok()?;
+                }
+                Action::Finished => break self.controller.take_sequence()?,
             }
         };
-        let mut total_turn = 0i32;
-        let mut avoid = false;
-        let mut chains = 0;
-        // What the behaviour decides on: what it heard during the sequence, then after each
-        // chained turn that memory turned with the robot plus the fresh scan.
-        let snapshots: Vec<&[f64]> = readings.chunks(r).collect();
-        let mut heard = Heard::from_sequence(&self.behaviour, &snapshots, self.params.step_cm);
-        loop {
-            match self.behaviour.decide(&heard, wanted, chains > 0) {
-                TurnDecision::Go { turn_deg, avoided } => {
-                    avoid |= avoided;
-                    total_turn += turn_deg;
-                    let cmd = self
-                        .config
-                        .drive
-                        .turn_command((turn_deg as f64).to_radians());
-                    self.drive(cmd);
-                    break;
-                }
-                TurnDecision::Chain { turn_deg } => {
-                    avoid = true;
-                    chains += 1;
-                    total_turn += turn_deg;
-                    let cmd = self
-                        .config
-                        .drive
-                        .turn_command((turn_deg as f64).to_radians());
-                    self.drive(cmd);
-                    self.take_snapshot();
-                    heard.turned((turn_deg as f64).to_radians());
-                    heard.add_scan(&self.behaviour, &self.scan);
-                    if chains >= 4 {
-                        // Boxed in on every side: go the most open way and let bumps count.
-                        let best = self.behaviour.most_open_turn(&heard);
-                        total_turn += best;
-                        let cmd = self.config.drive.turn_command((best as f64).to_radians());
-                        self.drive(cmd);
-                        break;
-                    }
-                }
-            }
-        }
-        if avoid {
+        if sequence.avoided {
             self.stats.avoidances += 1;
         }
         self.trail.push(self.pose.position());
@@ -366,13 +296,13 @@ impl<'w> Explorer<'w> {
             .map(str::to_string);
         let meta = SequenceMeta {
             episode: self.episode,
-            action: turn_action_id(total_turn),
-            avoid,
+            action: sequence.action,
+            avoid: sequence.avoided,
             start_pose: Some(start_pose),
             region,
         };
         // Readings come from the sonar model, which clamps to [0, max range].
-        if self.dataset.push(&readings, meta).is_err() {
+        if self.dataset.push(&sequence.readings, meta).is_err() {
             return None;
         }
         self.stats.sequences += 1;
