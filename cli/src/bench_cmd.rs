@@ -1,4 +1,6 @@
-//! `sonarmap bench`: median wall-clock seconds of the headline workloads, as one JSON object.
+//! `sonarmap bench`: median wall-clock seconds of the headline workloads, as one JSON object,
+//! with the median thread-CPU seconds of the same runs under `cpu_seconds` (Linux; on a busy
+//! machine wall time includes waiting for a core, CPU time does not).
 //!
 //! Workloads (seeded synthetic data, so every run measures the same thing):
 //! - `pca_fit_1000000x48`: one-pass standardization + correlation matrix + eigendecomposition of
@@ -82,24 +84,65 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn time<T>(repeat: u32, mut f: impl FnMut() -> Result<T>) -> Result<f64> {
-    let mut secs = Vec::new();
-    for _ in 0..repeat.max(1) {
-        let t = Instant::now();
-        std::hint::black_box(f()?);
-        secs.push(t.elapsed().as_secs_f64());
-    }
-    Ok(median(secs))
-}
-
 fn raw_f64(v: &[f64]) -> Vec<u8> {
     v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+/// CPU time of the calling thread (ns), from `/proc/thread-self/schedstat` (Linux only). On a
+/// shared machine this is what the work cost, whatever else runs; wall time is what the issue's
+/// figures are in, so both are reported.
+fn thread_cpu_ns() -> Option<u64> {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}
+
+/// Median wall seconds and, where the OS tells, median thread-CPU seconds of `repeat` runs.
+struct Timing {
+    wall: f64,
+    cpu: Option<f64>,
+}
+
+fn time<T>(repeat: u32, mut f: impl FnMut() -> Result<T>) -> Result<Timing> {
+    let mut wall = Vec::new();
+    let mut cpu = Vec::new();
+    for _ in 0..repeat.max(1) {
+        let c = thread_cpu_ns();
+        let t = Instant::now();
+        std::hint::black_box(f()?);
+        wall.push(t.elapsed().as_secs_f64());
+        if let (Some(c0), Some(c1)) = (c, thread_cpu_ns()) {
+            cpu.push(c1.saturating_sub(c0) as f64 * 1e-9);
+        }
+    }
+    let cpu = (cpu.len() == wall.len()).then(|| median(cpu));
+    Ok(Timing {
+        wall: median(wall),
+        cpu,
+    })
+}
+
+/// Records a timing under `key`: wall seconds in the main object, CPU seconds in `cpu`.
+fn record(
+    out: &mut JsonMap<String, Value>,
+    cpu: &mut JsonMap<String, Value>,
+    key: &str,
+    t: Timing,
+) {
+    out.insert(key.to_string(), json!(t.wall));
+    if let Some(c) = t.cpu {
+        cpu.insert(key.to_string(), json!(c));
+    }
 }
 
 pub fn run(a: BenchArgs) -> Result<String> {
     let n = if a.quick { 100_000 } else { 1_000_000 };
     let suffix = if a.quick { "_quick" } else { "" };
     let mut out = JsonMap::new();
+    let mut cpu = JsonMap::new();
 
     eprintln!("bench: generating {n} x 48 sequences");
     let seqs = synthetic_sequences(n, 48, 1);
@@ -111,13 +154,16 @@ pub fn run(a: BenchArgs) -> Result<String> {
             ComponentSelection::Variance(0.8),
         )?)
     })?;
-    out.insert(format!("pca_fit_{n}x48{suffix}"), json!(pca));
+    record(&mut out, &mut cpu, &format!("pca_fit_{n}x48{suffix}"), pca);
 
     eprintln!("bench: generating {n} x 10 scores, 117 centres");
     let (scores, centres) = synthetic_scores(n, 10, 117, 2);
     let mut assignments = vec![0u32; n];
     let mut new_centres = vec![0.0; centres.len()];
-    let pass = time(a.repeat, || {
+    // Cold: no previous assignment to use as a hint (what one scikit-learn Lloyd iteration
+    // does). Clearing the hint (n u32 stores) is inside the timed closure.
+    let cold = time(a.repeat, || {
+        assignments.fill(u32::MAX);
         Ok(assign_and_update(
             &scores,
             10,
@@ -126,7 +172,29 @@ pub fn run(a: BenchArgs) -> Result<String> {
             &mut new_centres,
         )?)
     })?;
-    out.insert(format!("isodata_pass_{n}x10x117{suffix}"), json!(pass));
+    record(
+        &mut out,
+        &mut cpu,
+        &format!("isodata_pass_{n}x10x117{suffix}"),
+        cold,
+    );
+    // Warm: the previous pass's assignment as the hint, as in ISODATA's later iterations (the
+    // centres here do not move between repeats, so this is the best case).
+    let warm = time(a.repeat, || {
+        Ok(assign_and_update(
+            &scores,
+            10,
+            &centres,
+            &mut assignments,
+            &mut new_centres,
+        )?)
+    })?;
+    record(
+        &mut out,
+        &mut cpu,
+        &format!("isodata_pass_warm_{n}x10x117{suffix}"),
+        warm,
+    );
 
     if let Some(dir) = &a.write_data {
         write_atomic(&dir.join(format!("sequences_{n}x48.f64")), &raw_f64(&seqs))?;
@@ -151,8 +219,11 @@ pub fn run(a: BenchArgs) -> Result<String> {
         let (d, _) = explore(&world, RobotConfig::default(), params.clone(), 7)?;
         Ok(learn(&d, &settings)?)
     })?;
-    out.insert("explore_3000".into(), json!(explore_s));
-    out.insert("learn_3000".into(), json!(learn_s));
-    out.insert("paper_run_3000".into(), json!(paper));
+    record(&mut out, &mut cpu, "explore_3000", explore_s);
+    record(&mut out, &mut cpu, "learn_3000", learn_s);
+    record(&mut out, &mut cpu, "paper_run_3000", paper);
+    if !cpu.is_empty() {
+        out.insert("cpu_seconds".into(), Value::Object(cpu));
+    }
     Ok(Value::Object(out).to_string())
 }

@@ -13,7 +13,9 @@
 //! it computes the distance `r` to that centre and compares only the centres lying within `2r` of
 //! it (the triangle inequality rules out the others, with a safety margin over rounding); when
 //! more than a handful are left, or without a hint, it compares the point with every centre in
-//! vector lanes. Both give the full argmin bit for bit, so hints change the speed only.
+//! vector lanes: first in f32 (twice the lanes), which with a proven error bound leaves the few
+//! centres that can be the nearest (almost always one), then those in f64. All paths give the
+//! full f64 argmin bit for bit, so hints and the screen change the speed only.
 //!
 //! Each dispatched loop is a small struct implementing `WithSimd` with an `#[inline(always)]`
 //! body, and everything it calls is `#[inline(always)]` too: a closure would be compiled as a
@@ -265,12 +267,31 @@ pub(crate) struct CentreTable {
     coords: Vec<f64>,
     /// Row-major copy, `count × dims`.
     rows: Vec<f64>,
-    /// For centre `a`, entries `a·(count-1) ..`: the other centres by increasing distance
-    /// (ties by index) ...
+    /// `count` rounded up to a multiple of [`SCREEN_TAIL`].
+    padded32: usize,
+    /// The centres rounded to f32, dimension-major like `coords` but `padded32` wide, for the
+    /// screening pass.
+    coords32: Vec<f32>,
+    /// Largest Euclidean norm of a centre; `None` when a centre is too large (or too small) for
+    /// the f32 screen to be safe, and every point then takes the exact path.
+    screen_norm: Option<f64>,
+    /// Neighbours kept per centre: `min(count - 1, HINT_MAX_CANDIDATES + 1)`.
+    kept: usize,
+    /// For centre `a`, entries `a·kept ..`: its `kept` nearest other centres by increasing
+    /// distance (ties by index) ...
     neighbours: Vec<u32>,
     /// ... and those distances.
     neighbour_dist: Vec<f64>,
 }
+
+/// Points and centres of norm at least this take the exact path. Below it the f32 squares stay
+/// below `(2·1e18)² = 4e36`, so sums of up to 80 of them stay below `f32::MAX ≈ 3.4e38`; a larger
+/// `dims` could overflow to infinity, which the screen detects and then falls back too.
+const SCREEN_MAX_NORM: f64 = 1e18;
+/// Unit roundoff of f32 (round to nearest).
+const F32_UNIT: f64 = 1.0 / 16_777_216.0;
+/// Absolute slack of the screen: covers f32 underflow (subnormal inputs, squares that flush).
+const SCREEN_ABS_SLACK: f64 = 1e-30;
 
 /// Relative safety margin of the triangle-inequality test (rounding errors are ~1e-16).
 const TRIANGLE_MARGIN: f64 = 1e-9;
@@ -285,27 +306,57 @@ impl CentreTable {
         let padded = count.div_ceil(CENTRE_LANES).max(1) * CENTRE_LANES;
         let mut coords = vec![0.0; dims * padded];
         let rows = centres[..count * dims].to_vec();
+        let padded32 = count.div_ceil(SCREEN_TAIL).max(1) * SCREEN_TAIL;
+        let mut coords32 = vec![0.0f32; dims * padded32];
+        let mut max_norm = 0.0f64;
         for (c, centre) in rows.chunks_exact(dims.max(1)).enumerate() {
             for (d, &v) in centre.iter().enumerate() {
                 coords[d * padded + c] = v;
+                coords32[d * padded32 + c] = v as f32;
             }
+            max_norm = max_norm.max(squared_norm(centre).sqrt());
         }
+        let screen_norm = (max_norm < SCREEN_MAX_NORM).then_some(max_norm);
+        // The hinted path gives up beyond HINT_MAX_CANDIDATES candidates, so it only ever needs
+        // to know the nearest HINT_MAX_CANDIDATES + 1 neighbours of each centre: select them
+        // (linear) and sort only those, instead of sorting all count - 1 (this table is rebuilt
+        // at every assignment of ISODATA, and the full sort cost more than the pass itself at
+        // 3000 points and 117 centres). (distance, index) is a total order, so the unstable
+        // selection and sort give exactly the stable sort's first entries.
         let others = count.saturating_sub(1);
-        let mut neighbours = Vec::with_capacity(count * others);
-        let mut neighbour_dist = Vec::with_capacity(count * others);
+        let kept = others.min(HINT_MAX_CANDIDATES + 1);
+        let mut neighbours = Vec::with_capacity(count * kept);
+        let mut neighbour_dist = Vec::with_capacity(count * kept);
         let mut row: Vec<(f64, u32)> = Vec::with_capacity(others);
+        let order = |x: &(f64, u32), y: &(f64, u32)| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1));
+        // Each pair's distance once (the arithmetic is symmetric: (a - b)² = (b - a)²).
+        let mut pair = vec![0.0; count * count];
         for a in 0..count {
-            row.clear();
-            for b in (0..count).filter(|&b| b != a) {
+            for b in a + 1..count {
                 let d = squared_distance(
                     &rows[a * dims..(a + 1) * dims],
                     &rows[b * dims..(b + 1) * dims],
-                );
-                row.push((d.sqrt(), b as u32));
+                )
+                .sqrt();
+                pair[a * count + b] = d;
+                pair[b * count + a] = d;
             }
-            row.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-            neighbours.extend(row.iter().map(|r| r.1));
-            neighbour_dist.extend(row.iter().map(|r| r.0));
+        }
+        for a in 0..count {
+            row.clear();
+            let distances = &pair[a * count..(a + 1) * count];
+            row.extend(
+                (0..count)
+                    .filter(|&b| b != a)
+                    .map(|b| (distances[b], b as u32)),
+            );
+            if kept < others {
+                row.select_nth_unstable_by(kept, order);
+            }
+            let nearest = &mut row[..kept];
+            nearest.sort_unstable_by(order);
+            neighbours.extend(nearest.iter().map(|r| r.1));
+            neighbour_dist.extend(nearest.iter().map(|r| r.0));
         }
         Self {
             dims,
@@ -313,6 +364,10 @@ impl CentreTable {
             padded,
             coords,
             rows,
+            padded32,
+            coords32,
+            screen_norm,
+            kept,
             neighbours,
             neighbour_dist,
         }
@@ -336,14 +391,16 @@ impl CentreTable {
         let centre = self.rows.get(hint * dims..(hint + 1) * dims)?;
         let r2 = squared_distance(x, centre);
         let limit = 2.0 * r2.sqrt() * (1.0 + TRIANGLE_MARGIN);
-        let others = self.count - 1;
-        let dist = &self.neighbour_dist[hint * others..(hint + 1) * others];
+        let kept = self.kept;
+        let dist = &self.neighbour_dist[hint * kept..(hint + 1) * kept];
+        // `kept` is all other centres or HINT_MAX_CANDIDATES + 1 of them: in the second case a
+        // full count means at least that many candidates, and the vector path takes over.
         let candidates = dist.partition_point(|&d| d <= limit);
         if candidates > HINT_MAX_CANDIDATES {
             return None;
         }
         let mut best = (hint as u32, r2);
-        for &c in &self.neighbours[hint * others..hint * others + candidates] {
+        for &c in &self.neighbours[hint * kept..hint * kept + candidates] {
             let ci = c as usize;
             let d2 = squared_distance(x, &self.rows[ci * dims..(ci + 1) * dims]);
             if d2 < best.1 || (d2 == best.1 && c < best.0) {
@@ -414,6 +471,8 @@ fn assign_impl(data: &[f64], table: &CentreTable, out: AssignOutput<'_>) -> Assi
     sums.fill(0.0);
     counts.fill(0);
     let mut dist = vec![0.0f64; padded];
+    let mut dist32 = vec![0.0f32; table.padded32];
+    let mut x32 = vec![0.0f32; dims];
     let mut sse = 0.0;
     let mut changed = 0u64;
     let whole_blocks = padded / CENTRE_BLOCK * CENTRE_BLOCK;
@@ -426,7 +485,7 @@ fn assign_impl(data: &[f64], table: &CentreTable, out: AssignOutput<'_>) -> Assi
         };
         let (best, best_sq) = match hinted {
             Some(found) => found,
-            None => {
+            None => screened_nearest(x, table, &mut x32, &mut dist32).unwrap_or_else(|| {
                 let mut start = 0;
                 while start < whole_blocks {
                     block_distances::<CENTRE_BLOCK>(x, &table.coords, padded, start, &mut dist);
@@ -440,7 +499,7 @@ fn assign_impl(data: &[f64], table: &CentreTable, out: AssignOutput<'_>) -> Assi
                     *d = f64::INFINITY;
                 }
                 lane_argmin(&dist)
-            }
+            }),
         };
         if let Some(a) = assignments.get_mut(i) {
             if *a != best {
@@ -463,6 +522,135 @@ fn assign_impl(data: &[f64], table: &CentreTable, out: AssignOutput<'_>) -> Assi
         }
     }
     AssignTotals { sse, changed }
+}
+
+/// The nearest centre to `x` found by screening in f32 and deciding in f64, or `None` when the
+/// screen is not safe for this point (then the caller runs the exact f64 vector path).
+///
+/// The screen computes `d̃_c = Σ (x̃ − c̃)²` in f32 for every centre (twice the lanes of f64).
+/// With `u = 2⁻²⁴`, rounding `x` and `c` to f32 moves `‖x − c‖` by at most
+/// `e = u (‖x‖ + max ‖c‖)`, and the f32 subtractions, squares and `dims − 1` additions give
+/// `d̃_c = ‖x̃ − c̃‖² (1 + η)` with `|η| ≤ γ = k u / (1 − k u)`, `k = dims + 2`. So the true minimum
+/// distance is at most `U = √(d̃_b / (1 − γ)) + e` (`b` the screen's minimum), and a centre can be
+/// the true nearest only if `√(d̃_c / (1 + γ)) − e ≤ U`, i.e. `d̃_c ≤ (1 + γ)(U + e)²`. Every
+/// centre passing that test (almost always only `b`) gets its exact f64 distance, dimensions in
+/// order exactly as the vector path, and the lowest exact distance wins (lowest index on ties).
+/// The result is therefore the exact argmin bit for bit; the bound is doubled for margin.
+#[inline(always)]
+fn screened_nearest(
+    x: &[f64],
+    table: &CentreTable,
+    x32: &mut [f32],
+    dist32: &mut [f32],
+) -> Option<(u32, f64)> {
+    let centre_norm = table.screen_norm?;
+    let dims = table.dims;
+    let padded = table.padded32;
+    let count = table.count;
+    let x_norm = squared_norm(x).sqrt();
+    if x_norm.is_nan() || x_norm >= SCREEN_MAX_NORM || count == 0 {
+        return None;
+    }
+    for (s, &v) in x32.iter_mut().zip(x) {
+        *s = v as f32;
+    }
+    let mut start = 0;
+    let whole_blocks = padded / SCREEN_BLOCK * SCREEN_BLOCK;
+    while start < whole_blocks {
+        block_distances_f32::<SCREEN_BLOCK>(x32, &table.coords32, padded, start, dist32);
+        start += SCREEN_BLOCK;
+    }
+    while start < padded {
+        block_distances_f32::<SCREEN_TAIL>(x32, &table.coords32, padded, start, dist32);
+        start += SCREEN_TAIL;
+    }
+    // The padding lanes must not win the minimum nor pass the threshold.
+    for d in &mut dist32[count..padded] {
+        *d = f32::INFINITY;
+    }
+    let dist32 = &dist32[..padded];
+    // Lane-wise minimum over whole 8-lane chunks (`padded` is a multiple of 8), vectorisable;
+    // no NaN can occur (see below).
+    let mut lanes = [f32::INFINITY; CENTRE_LANES];
+    for chunk in dist32.chunks_exact(CENTRE_LANES) {
+        for (m, &d) in lanes.iter_mut().zip(chunk) {
+            *m = if d < *m { d } else { *m };
+        }
+    }
+    let mut screen_min = f32::INFINITY;
+    for &d in &lanes {
+        screen_min = if d < screen_min { d } else { screen_min };
+    }
+    let k = (dims + 2) as f64 * F32_UNIT;
+    let gamma = 2.0 * k / (1.0 - k);
+    let e = 2.0 * F32_UNIT * (x_norm + centre_norm) + SCREEN_ABS_SLACK;
+    let upper = ((f64::from(screen_min) + SCREEN_ABS_SLACK) / (1.0 - gamma)).sqrt() + e;
+    let threshold = (1.0 + gamma) * (upper + e) * (upper + e) + SCREEN_ABS_SLACK;
+    // Compare in f32 against the threshold rounded up, so no candidate is lost to rounding.
+    let mut t32 = threshold as f32;
+    if !t32.is_finite() || !screen_min.is_finite() {
+        // Cannot happen within the norm limits (all f32 values stay finite); be safe anyway.
+        return None;
+    }
+    if f64::from(t32) < threshold {
+        t32 = f32::from_bits(t32.to_bits() + 1);
+    }
+    let mut best = (u32::MAX, f64::INFINITY);
+    for (k, chunk) in dist32.chunks_exact(CENTRE_LANES).enumerate() {
+        // One vector compare per chunk; most chunks hold no candidate.
+        let mut hit = false;
+        for &d in chunk {
+            hit |= d <= t32;
+        }
+        if !hit {
+            continue;
+        }
+        for (lane, &d) in chunk.iter().enumerate() {
+            let c = k * CENTRE_LANES + lane;
+            if d <= t32 && c < count {
+                let exact = squared_distance(x, &table.rows[c * dims..(c + 1) * dims]);
+                if exact < best.1 || best.0 == u32::MAX {
+                    best = (c as u32, exact);
+                }
+            }
+        }
+    }
+    (best.0 != u32::MAX && best.1.is_finite()).then_some(best)
+}
+
+/// Centres per f32 screening block (8 accumulators of 8 lanes with AVX2) ...
+const SCREEN_BLOCK: usize = 64;
+/// ... and per tail block; the f32 table is padded to a multiple of this.
+const SCREEN_TAIL: usize = 32;
+
+/// `Σ x_d²`, dimensions in order.
+#[inline(always)]
+fn squared_norm(x: &[f64]) -> f64 {
+    let mut acc = 0.0;
+    for &v in x {
+        acc += v * v;
+    }
+    acc
+}
+
+/// [`block_distances`] in f32 (the screen).
+#[inline(always)]
+fn block_distances_f32<const B: usize>(
+    x: &[f32],
+    coords: &[f32],
+    padded: usize,
+    start: usize,
+    out: &mut [f32],
+) {
+    let mut acc = [0.0f32; B];
+    for (d, &xd) in x.iter().enumerate() {
+        let row = &coords[d * padded + start..d * padded + start + B];
+        for (a, &c) in acc.iter_mut().zip(row) {
+            let t = xd - c;
+            *a += t * t;
+        }
+    }
+    out[start..start + B].copy_from_slice(&acc);
 }
 
 /// Squared distances from `x` to centres `start..start + B`, written to `out[start..start + B]`;
@@ -691,6 +879,64 @@ mod tests {
                 .collect();
             let best = (0..60).fold(0, |b, c| if d[c] < d[b] { c } else { b });
             assert_eq!(a as usize, best);
+        }
+    }
+
+    /// Brute force: lowest exact squared distance, lowest index on ties.
+    fn brute_nearest(x: &[f64], centres: &[f64], dims: usize) -> (u32, f64) {
+        let mut best = (0u32, f64::INFINITY);
+        for (c, centre) in centres.chunks_exact(dims).enumerate() {
+            let d = squared_distance(x, centre);
+            if d < best.1 {
+                best = (c as u32, d);
+            }
+        }
+        best
+    }
+
+    /// The f32 screen must never change the answer: centres closer together than f32 can tell
+    /// apart (relative 1e-9 at a 1e6 offset), exact duplicates, subnormal-scale values, and norms
+    /// beyond the screen's limit (which take the exact path), all cold (no hints), against brute
+    /// force bit for bit.
+    #[test]
+    fn the_f32_screen_gives_the_exact_argmin() {
+        let dims = 10;
+        let mut rng = crate::rng::SimRng::seed_from_u64(77);
+        let cases: [(f64, f64, f64); 7] = [
+            // (offset, centre spread, point spread); f32's spacing is 6e-5 at 1e3, 1e-6 at 10
+            (0.0, 3.0, 1.0),
+            (1e6, 1e-3, 1e-3),
+            (1e3, 3e-4, 3e-4),
+            (10.0, 2e-6, 2e-6),
+            (1e3, 1e-7, 1e-7),
+            (0.0, 1e-39, 1e-39),
+            (1e19, 1e6, 1e6),
+        ];
+        for (case, &(offset, spread, noise)) in cases.iter().enumerate() {
+            let mut centres: Vec<f64> = (0..100 * dims)
+                .map(|_| offset + spread * rng.normal())
+                .collect();
+            // Duplicates and near-duplicates (one ulp-scale nudge) of the first centres.
+            centres.extend_from_within(..10 * dims);
+            for i in 0..10 * dims {
+                let v = centres[i];
+                centres.push(v + v.abs() * 1e-15);
+            }
+            let count = centres.len() / dims;
+            let mut data = Vec::new();
+            for i in 0..2000 {
+                let c = i % count;
+                for d in 0..dims {
+                    data.push(centres[c * dims + d] + noise * rng.normal());
+                }
+            }
+            let table = CentreTable::new(&centres, dims);
+            let (assignments, min_sq, ..) = pass(&data, &table, &vec![u32::MAX; 2000]);
+            for (i, x) in data.chunks_exact(dims).enumerate() {
+                let (c, d) = brute_nearest(x, &centres, dims);
+                assert_eq!(assignments[i], c, "case {case}, point {i}");
+                assert_eq!(min_sq[i].to_bits(), d.to_bits(), "case {case}, point {i}");
+            }
         }
     }
 
