@@ -8,6 +8,7 @@ import init, * as wasm from './pkg/sonarmap_wasm.js';
 import * as store from './store.js';
 import * as graph from './graph.js';
 import { Editor, emptyRoom } from './editor.js';
+import { Navigation } from './navigate.js';
 
 const $ = (id) => document.getElementById(id);
 const t0 = performance.now();
@@ -31,6 +32,8 @@ const state = {
 };
 let view = null;
 let worker = null;
+// Navigate (navigate.js); created in main() once the helpers below exist.
+let nav = null;
 
 // ---------------------------------------------------------------- messages and status
 
@@ -229,6 +232,7 @@ function drawWorld() {
     return;
   }
   ctx.putImageData(image, 0, 0);
+  if (nav && !state.editor) nav.drawOverlay(ctx);
   if (state.metrics.firstRenderMs === null) {
     state.metrics.firstRenderMs = performance.now();
     document.body.dataset.firstRender = String(Math.round(state.metrics.firstRenderMs));
@@ -237,6 +241,7 @@ function drawWorld() {
 
 function frame() {
   state.metrics.frames++;
+  if (nav) nav.frame(performance.now());
   if (state.explorer && !state.paused) {
     const n = state.explorer.step(Math.max(1, num('per-frame')));
     view.showExplorer(state.explorer);
@@ -281,6 +286,7 @@ function showRobotAtStart() {
 // ---------------------------------------------------------------- world selection
 
 async function setWorld(world, key, { persist = true, fit = true } = {}) {
+  if (nav) nav.reset();
   if (state.world && state.world !== world) state.world.free();
   state.world = world;
   state.worldKey = key;
@@ -339,6 +345,7 @@ function updateDatasetSummary() {
 }
 
 function setMap(map, { persist = true } = {}) {
+  if (nav) nav.reset();
   if (state.map && state.map !== map) state.map.free();
   state.map = map;
   state.selected = [];
@@ -366,6 +373,7 @@ function setMap(map, { persist = true } = {}) {
   buildStateList();
   refreshTrail();
   renderActiveTab();
+  if (nav) nav.refreshButtons();
 }
 
 const firstK = (map) => Array.from({ length: Math.min(map.components, 12) }, (_, i) => i + 1).join(',');
@@ -390,6 +398,7 @@ function setBusy(what) {
   $('explore').disabled = !!what;
   $('learn').disabled = !!what;
   $('edit-world').disabled = !!what;
+  if (nav) nav.refreshButtons();
 }
 
 function stopAnimatedExplore() {
@@ -632,6 +641,7 @@ function selectState(id, add) {
     state.selected = state.selected.length === 1 && state.selected[0] === id ? [] : [id];
   }
   for (const c of document.querySelectorAll('.state-chip')) c.classList.toggle('selected', state.selected.includes(Number(c.dataset.state)));
+  if (nav) nav.refreshButtons();
   highlightStates();
   renderActiveTab();
 }
@@ -833,8 +843,10 @@ function setupPointer() {
     view.zoom(Math.exp(-e.deltaY * 0.0015), x, y);
     state.dirty = true;
   }, { passive: false });
+  let downAt = null;
   canvas.addEventListener('pointerdown', (e) => {
     const [x, y] = pos(e);
+    downAt = [x, y];
     canvas.setPointerCapture(e.pointerId);
     if (state.editor && state.editor.pointerDown(view, x, y)) {
       checkEditor();
@@ -856,12 +868,25 @@ function setupPointer() {
     panning = null;
     if (state.editor && state.editor.pointerUp()) checkEditor();
   };
-  canvas.addEventListener('pointerup', up);
+  canvas.addEventListener('pointerup', (e) => {
+    const [x, y] = pos(e);
+    // A click (no drag) picks a navigation goal while Navigate waits for one.
+    if (downAt && Math.hypot(x - downAt[0], y - downAt[1]) < 5 && !state.editor) {
+      const [wx, wy] = view.pxToWorld(x, y);
+      if (nav && nav.worldClick(wx, wy)) {
+        panning = null;
+        return;
+      }
+    }
+    downAt = null;
+    up();
+  });
   canvas.addEventListener('pointercancel', up);
   canvas.addEventListener('dblclick', () => {
     if (state.editor && state.editor.finish()) checkEditor();
   });
   window.addEventListener('keydown', (e) => {
+    if (e.key === 'Escape' && nav && (nav.picking || nav.run)) nav.stop('Navigation cancelled.');
     if (!state.editor) return;
     if (e.key === 'Enter' && state.editor.finish()) checkEditor();
     if (e.key === 'Escape') {
@@ -878,6 +903,12 @@ function wire() {
   $('message-close').onclick = hideMessage;
   $('explore').onclick = explore;
   $('learn').onclick = learnMap;
+  $('navigate').onclick = () => nav.toggle();
+  $('nav-go-state').onclick = () => nav.goToSelectedState();
+  $('nav-pause').onclick = () => {
+    nav.paused = !nav.paused;
+    $('nav-pause').textContent = nav.paused ? 'Resume' : 'Pause';
+  };
   $('pause').onclick = () => {
     state.paused = !state.paused;
     $('pause').textContent = state.paused ? 'Resume' : 'Pause';
@@ -987,6 +1018,10 @@ async function main() {
   state.defaults = { explore: wasm.defaultExploreSettings(), learn: wasm.defaultLearnSettings() };
   fillForms(state.defaults.explore, state.defaults.learn);
   view = new wasm.WorldView(100, 100);
+  nav = new Navigation({
+    $, wasm, state, view: () => view, showMessage, hideMessage, status, errorText, exploreSettings, setBusy,
+    markDirty: () => { state.dirty = true; },
+  });
   wire();
 
   const [saved, savedWorld, savedKey, savedCsv, savedMap, worldList] = await Promise.all([
@@ -1054,7 +1089,7 @@ async function main() {
 }
 
 // For tests and curious users: the state and the timings.
-window.sonarmap = { state, wasm, get view() { return view; }, metrics: state.metrics };
+window.sonarmap = { state, wasm, get view() { return view; }, get nav() { return nav; }, metrics: state.metrics };
 
 main().catch((e) => {
   showMessage(`sonarmap could not start: ${errorText(e)}`);

@@ -36,7 +36,7 @@ impl Default for ExploreSettings {
 }
 
 impl ExploreSettings {
-    fn split(&self) -> (RobotConfig, ExploreParams) {
+    pub(crate) fn split(&self) -> (RobotConfig, ExploreParams) {
         let config = RobotConfig {
             sonar: self.sonar.clone(),
             ..RobotConfig::default()

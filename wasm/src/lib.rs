@@ -9,6 +9,7 @@
 //! | [`ExplorerHandle`] (`Explorer`) | [`sonarmap_core::explore::Explorer`] | animated or instant exploration |
 //! | [`DatasetHandle`] (`Dataset`) | [`sonarmap_core::dataset::Dataset`] | CSV in/out, ring-log import |
 //! | [`MapHandle`] (`StateMap`) / [`learn_map`] | [`sonarmap_core::learn`] | learning, the map file, figures data |
+//! | [`NavRunHandle`] (`NavRun`) | [`sonarmap_core::nav::Navigator`] | Navigate: the robot goes to a goal on the map, with its belief |
 //! | [`WorldView`] | [`sonarmap_core::render::world_view`] | the world picture on a canvas |
 //! | [`Figure`] | [`sonarmap_core::render::figures`] | the paper's figures 5-8 as canvas pixels or PNG |
 //!
@@ -21,6 +22,7 @@ pub mod error;
 pub mod explore;
 pub mod figures;
 pub mod learn;
+pub mod navigate;
 pub mod panic;
 pub mod view;
 pub mod world;
@@ -29,6 +31,7 @@ pub use error::JsResult;
 pub use explore::{DatasetHandle, ExplorerHandle};
 pub use figures::Figure;
 pub use learn::{learn_map, MapHandle};
+pub use navigate::NavRunHandle;
 pub use view::WorldView;
 pub use world::WorldHandle;
 

@@ -4,6 +4,7 @@
 use crate::error::{invalid, JsContext, JsResult};
 use crate::explore::{DatasetHandle, ExplorerHandle};
 use crate::learn::MapHandle;
+use crate::navigate::NavRunHandle;
 use crate::world::{from_plain, parse_raw, WorldHandle};
 use sonarmap_core::explore::RobotConfig;
 use sonarmap_core::geom::DVec2;
@@ -155,6 +156,20 @@ impl WorldView {
     #[wasm_bindgen(js_name = showExplorer)]
     pub fn show_explorer(&mut self, explorer: &ExplorerHandle) {
         let e = explorer.inner();
+        self.trail.clear();
+        self.trail.extend_from_slice(e.trail());
+        self.trail_colors = None;
+        self.robot = Some(RobotState::of_config(
+            e.pose(),
+            e.last_scan().to_vec(),
+            e.config(),
+        ));
+    }
+
+    /// Show a navigation run like an exploration: its path, the robot and its latest scan.
+    #[wasm_bindgen(js_name = showNavRun)]
+    pub fn show_nav_run(&mut self, run: &NavRunHandle) {
+        let e = run.inner();
         self.trail.clear();
         self.trail.extend_from_slice(e.trail());
         self.trail_colors = None;
