@@ -2,10 +2,20 @@
 //! sweeps and line-of-sight checks.
 //!
 //! ## Layout
-//! The grid covers the segments' bounding box (padded slightly). Each cell lists the segments
-//! that come within a small margin of it, in a flat CSR array (`cell_start[c]..cell_start[c + 1]`
-//! indexes `cell_items`, `u32` segment indices in ascending order). Segments are stored once more
-//! as `(a, b - a)` pairs for the hot loops.
+//! The grid covers the segments' bounding box (padded slightly), plus one ring of empty cells
+//! all round, so a walk needs no per-axis step counters: it stops where the ray would enter the
+//! ring, and rounding can take it at most one step into it. Each cell lists the segments that
+//! come within a small margin of it, in a flat CSR array (`cell_start[c]..cell_start[c + 1]`
+//! indexes `cell_items`, in ascending segment index); an entry holds the segment's ray-test data
+//! and its index inline (40 bytes, no indirection in the walk).
+//!
+//! ## Fans
+//! The sonar casts several rays from one sensor inside one cone. [`SegmentIndex::gather_fan`]
+//! collects once the segments such rays can hit (the cells under the cone's bounding box, each
+//! segment once, less those wholly outside the cone, ordered by a lower bound of their
+//! distance) and [`SegmentIndex::cast_among`] casts a ray of the cone against those alone,
+//! stopping at the first candidate that lies beyond its best hit. Where the cone covers more than
+//! a few grid entries (fine grids in cluttered worlds) the gather declines and the rays walk.
 //!
 //! ## Cell size
 //! Chosen at build time from a cost model evaluated on the real rasterisation for cell sizes
@@ -22,7 +32,8 @@
 //! current cell, so no nearer segment can be left untested. Ties in distance go to the lower
 //! segment index, in both the grid and the reference. The one theoretical exception is a ray
 //! grazing a segment at an angle so small (below about 1e-9 rad) that the intersection distance
-//! itself is ill-conditioned.
+//! itself is ill-conditioned. [`SegmentIndex::cast_among`] applies the walk's rule (nearest,
+//! then lower index) to a superset of the segments the ray can hit, so it equals the walk too.
 //!
 //! Segments with non-finite coordinates are kept in [`SegmentIndex::segments`] (indices stay
 //! stable) but ignored by every query.
@@ -45,11 +56,35 @@ struct SegData {
 
 /// One entry of a cell: the segment's ray-test data inline (no indirection in the hot loop; see
 /// [`ray_data`]) and its index.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, Default)]
 struct CellItem {
     a: DVec2,
     d: DVec2,
+    id: u32,
 }
+
+/// The segments a fan of rays can hit, from [`SegmentIndex::gather_fan`] (reused between fans
+/// to keep its buffers).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct FanCandidates {
+    /// The candidates (`items[..len]`) with a lower bound of their distance from the origin,
+    /// nearest first.
+    items: Vec<(f64, CellItem)>,
+    len: usize,
+    /// Whether `items` is complete for the fan below (else casts take the walk).
+    valid: bool,
+    origin: DVec2,
+    right: DVec2,
+    left: DVec2,
+    range_cm: f64,
+    /// One bit per segment while gathering (cleared again through `marked`).
+    seen: Vec<u64>,
+    marked: Vec<u32>,
+}
+
+/// Most grid entries a fan gather takes on (see [`SegmentIndex::gather_fan`]); beyond, casts
+/// walk the grid.
+const FAN_MAX_ENTRIES: usize = 24;
 
 /// `a < b ? a : b` (one `minsd`; no NaN handling needed where it is used).
 #[inline(always)]
@@ -62,6 +97,8 @@ fn fmin(a: f64, b: f64) -> f64 {
 }
 
 /// Hard cap on the number of grid cells (16 MiB of cell offsets).
+pub static CELLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+pub static TESTS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 const MAX_CELLS: usize = 1 << 22;
 
 /// A uniform grid over a fixed set of segments, built once.
@@ -242,7 +279,14 @@ impl SegmentIndex {
         }
 
         // Fill the CSR arrays (two passes: count, then place).
-        let shape = best;
+        // One ring of empty cells around the grid: a walk stops at the exit of the inner cells
+        // (see `walk`), and rounding may take it one step further, never out of the array.
+        let shape = GridShape {
+            lo: best.lo - DVec2::splat(best.cell),
+            nx: best.nx + 2,
+            ny: best.ny + 2,
+            ..best
+        };
         let mut cell_start = vec![0u32; shape.cells() + 1];
         for &i in &finite {
             shape.for_each_cell(data[i].a, data[i].d, |c| cell_start[c + 1] += 1);
@@ -254,6 +298,7 @@ impl SegmentIndex {
         let blank = CellItem {
             a: DVec2::ZERO,
             d: DVec2::ZERO,
+            id: 0,
         };
         let ray: Vec<SegData> = data
             .iter()
@@ -267,7 +312,11 @@ impl SegmentIndex {
         for &i in &finite {
             let r = ray[i];
             shape.for_each_cell(data[i].a, data[i].d, |c| {
-                cell_items[fill[c] as usize] = CellItem { a: r.a, d: r.d };
+                cell_items[fill[c] as usize] = CellItem {
+                    a: r.a,
+                    d: r.d,
+                    id: i as u32,
+                };
                 cell_ids[fill[c] as usize] = i as u32;
                 fill[c] += 1;
             });
@@ -405,21 +454,32 @@ impl SegmentIndex {
         let cy = (g.y as u32 as usize).min(ny - 1);
         let h = self.cell_cm;
         let (fx, fy) = (g.x - cx as f64, g.y - cy as f64);
-        let (dtx, dty) = (h / dir.x.abs(), h / dir.y.abs());
-        let (mut tx, sx, mut lx) = if dir.x > 0.0 {
+        // A zero component never steps: its first boundary is at infinity. The steps are kept
+        // finite (`f64::MAX` at most) so the exit distance below is never `inf - inf`.
+        let (dtx, dty) = (
+            fmin(h / dir.x.abs(), f64::MAX),
+            fmin(h / dir.y.abs(), f64::MAX),
+        );
+        let (mut tx, sx, lx) = if dir.x > 0.0 {
             (t0 + (1.0 - fx) * dtx, 1usize, nx - 1 - cx)
         } else if dir.x < 0.0 {
             (t0 + fx * dtx, 1usize.wrapping_neg(), cx)
         } else {
             (f64::INFINITY, 0, 0)
         };
-        let (mut ty, sy, mut ly) = if dir.y > 0.0 {
+        let (mut ty, sy, ly) = if dir.y > 0.0 {
             (t0 + (1.0 - fy) * dty, nx, ny - 1 - cy)
         } else if dir.y < 0.0 {
             (t0 + fy * dty, nx.wrapping_neg(), cy)
         } else {
             (f64::INFINITY, 0, 0)
         };
+        // Where the ray would step into the ring of empty cells around the grid (`l - 1` more
+        // boundaries on each axis; negative when it starts in the ring heading out). Nothing can
+        // be hit beyond, so the walk needs no per-axis step counters: rounding may take it one
+        // step into the ring, which is empty and still inside the array.
+        let exit = fmin(tx + (lx as f64 - 1.0) * dtx, ty + (ly as f64 - 1.0) * dty);
+        let end = fmin(t1, exit);
 
         let mut cell = cy * nx + cx;
         // Hits beyond `max_dist_cm` are refused by starting from it (an id of u32::MAX means
@@ -427,37 +487,30 @@ impl SegmentIndex {
         // +inf, never below `f64::MAX`).
         let mut best_t = fmin(max_dist_cm, f64::MAX);
         let mut best_id = u32::MAX;
-        // Stop once the next boundary is beyond the best hit or the end of the ray.
-        let mut stop = t1;
         let starts = &self.cell_start[..];
         let items = &self.cell_items[..];
-        let ids = &self.cell_ids[..];
         loop {
             let (s, e) = (starts[cell] as usize, starts[cell + 1] as usize);
-            for (j, it) in items[s..e].iter().enumerate() {
+            for it in &items[s..e] {
                 let t = ray_t(origin, dir, it.a, it.d);
-                if t <= best_t {
-                    let id = ids[s + j];
-                    if t < best_t || id < best_id {
-                        best_t = t;
-                        best_id = id;
-                        stop = fmin(t, stop);
-                    }
+                if t <= best_t && (t < best_t || it.id < best_id) {
+                    best_t = t;
+                    best_id = it.id;
                 }
             }
+            // Stop once the next boundary is beyond the best hit or the end of the ray.
+            let stop = fmin(best_t, end);
             if tx < ty {
-                if (tx >= stop) | (lx == 0) {
+                if tx >= stop {
                     break;
                 }
                 tx += dtx;
-                lx -= 1;
                 cell = cell.wrapping_add(sx);
             } else {
-                if (ty >= stop) | (ly == 0) {
+                if ty >= stop {
                     break;
                 }
                 ty += dty;
-                ly -= 1;
                 cell = cell.wrapping_add(sy);
             }
         }
@@ -665,6 +718,162 @@ impl SegmentIndex {
             }
         }
         best
+    }
+
+    /// Collects into `out` every segment that a ray from `origin` could hit within `range_cm`
+    /// when its direction lies in the fan from the unit vector `right` counter-clockwise to the
+    /// unit vector `left` (less than 180° apart): the cells under the fan's bounding box, each
+    /// segment once, less those wholly outside the fan's wedge (with a margin far above
+    /// rounding). [`SegmentIndex::cast_among`] then casts the fan's rays against these alone.
+    pub(crate) fn gather_fan(
+        &self,
+        origin: DVec2,
+        right: DVec2,
+        left: DVec2,
+        range_cm: f64,
+        out: &mut FanCandidates,
+    ) {
+        out.len = 0;
+        out.valid = false;
+        let finite = origin.is_finite() && right.is_finite() && left.is_finite();
+        // Fans of (nearly) 180° or more, and silly ranges, take the plain walk.
+        if !finite || !(0.0..=1e7).contains(&range_cm) || right.perp_dot(left) < -1e-9 {
+            return;
+        }
+        if right.dot(left) < -0.9 {
+            return;
+        }
+        let reach = range_cm * (1.0 + 1e-9) + 1e-6;
+        let (mut lo, mut hi) = (origin, origin);
+        for p in [origin + right * reach, origin + left * reach] {
+            lo = lo.min(p);
+            hi = hi.max(p);
+        }
+        for e in [DVec2::X, DVec2::Y, DVec2::NEG_X, DVec2::NEG_Y] {
+            if right.perp_dot(e) >= -1e-9 && e.perp_dot(left) >= -1e-9 {
+                let p = origin + e * reach;
+                lo = lo.min(p);
+                hi = hi.max(p);
+            }
+        }
+        let grow = DVec2::splat(self.cell_cm * 1e-6 + 1e-6);
+        let (lo, hi) = (lo - grow, hi + grow);
+        out.origin = origin;
+        out.right = right;
+        out.left = left;
+        out.range_cm = range_cm;
+        if hi.x < self.lo.x || hi.y < self.lo.y || lo.x > self.hi.x || lo.y > self.hi.y {
+            // Nothing under the fan: every ray misses.
+            out.valid = true;
+            return;
+        }
+        let (x0, y0) = self.cell_of(lo);
+        let (x1, y1) = self.cell_of(hi);
+        // Where the fan covers many entries (a fine grid in a cluttered world), the walks,
+        // which stop at the first hit, are cheaper than testing them all.
+        let mut total = 0;
+        for cy in y0..=y1 {
+            let row = cy * self.nx;
+            total += (self.cell_start[row + x1 + 1] - self.cell_start[row + x0]) as usize;
+        }
+        if total > FAN_MAX_ENTRIES {
+            return;
+        }
+        let words = self.segments.len() / 64 + 1;
+        if out.seen.len() < words {
+            out.seen.resize(words, 0);
+        }
+        let mid = right + left;
+        // Far above the rounding of any hit point (about 1e-12 cm here) and of the collinear
+        // tolerance of the ray test (1e-9 cm).
+        let m = 1e-6;
+        let mut n = 0;
+        for cy in y0..=y1 {
+            let row = cy * self.nx;
+            let (s, e) = (
+                self.cell_start[row + x0] as usize,
+                self.cell_start[row + x1 + 1] as usize,
+            );
+            for it in &self.cell_items[s..e] {
+                let (w, bit) = ((it.id / 64) as usize, 1u64 << (it.id % 64));
+                if out.seen[w] & bit != 0 {
+                    continue;
+                }
+                out.seen[w] |= bit;
+                out.marked.push(it.id);
+                let (p0, p1) = (it.a - origin, it.a + it.d - origin);
+                let outside = (right.perp_dot(p0) < -m && right.perp_dot(p1) < -m)
+                    || (left.perp_dot(p0) > m && left.perp_dot(p1) > m)
+                    || (mid.dot(p0) < -m && mid.dot(p1) < -m);
+                if outside {
+                    continue;
+                }
+                // A lower bound of its distance: the larger axis gap to its bounding box.
+                let (blo, bhi) = (p0.min(p1), p0.max(p1));
+                let gap = blo.max(-bhi).max(DVec2::ZERO);
+                let near = gap.x.max(gap.y);
+                if near <= reach {
+                    if n == out.items.len() {
+                        out.items.push((near, *it));
+                    } else {
+                        out.items[n] = (near, *it);
+                    }
+                    n += 1;
+                }
+            }
+        }
+        out.len = n;
+        for &id in &out.marked {
+            out.seen[(id / 64) as usize] = 0;
+        }
+        out.marked.clear();
+        out.items[..n].sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        out.valid = true;
+    }
+
+    /// [`SegmentIndex::cast`] for a ray of the fan last given to [`SegmentIndex::gather_fan`]:
+    /// the same result, found by testing only the gathered segments. A ray that is not from
+    /// the fan's origin, not inside the fan or longer than its range (or any invalid input)
+    /// takes [`SegmentIndex::cast`] itself.
+    pub(crate) fn cast_among(
+        &self,
+        fan: &FanCandidates,
+        origin: DVec2,
+        dir_unit: DVec2,
+        max_dist_cm: f64,
+    ) -> Option<RayHit> {
+        let covered = fan.valid
+            && origin == fan.origin
+            && max_dist_cm >= 0.0
+            && fan.right.perp_dot(dir_unit) >= -1e-12
+            && dir_unit.perp_dot(fan.left) >= -1e-12
+            && dir_unit.dot(fan.right + fan.left) > 0.0
+            && (dir_unit.length_squared() - 1.0).abs() < 1e-9;
+        if !covered {
+            return self.cast(origin, dir_unit, max_dist_cm);
+        }
+        // The walk's rule over the candidates, up to the gathered range: nearest first, then
+        // the lower index. Every segment hit within that range is a candidate, so a hit found
+        // there is the ray's hit; without one, a longer ray continues by the walk.
+        let limit = fmin(max_dist_cm, fan.range_cm);
+        let mut best_t = limit;
+        let mut best_id = u32::MAX;
+        for (near, it) in &fan.items[..fan.len] {
+            // A hit is never nearer than the segment itself (up to far less than 1e-6 cm of
+            // rounding and collinear tolerance), and the rest are further still.
+            if *near - 1e-6 > best_t {
+                break;
+            }
+            let t = ray_t(origin, dir_unit, it.a, it.d);
+            if t <= best_t && (t < best_t || it.id < best_id) {
+                best_t = t;
+                best_id = it.id;
+            }
+        }
+        if best_id == u32::MAX && max_dist_cm > fan.range_cm {
+            return self.cast(origin, dir_unit, max_dist_cm);
+        }
+        (best_id != u32::MAX).then(|| self.hit(origin, dir_unit, best_t, best_id))
     }
 
     /// Whether the straight path from `a` to `b` crosses or touches any segment. A zero-length
@@ -897,6 +1106,41 @@ mod tests {
                 let g = idx.cast(o, d, m);
                 let b = idx.cast_brute(o, d, m);
                 prop_assert_eq!(g, b, "origin {:?} dir {:?} max {} in {:?}", o, d, m, idx);
+            }
+        }
+
+        #[test]
+        fn fan_casts_equal_grid_casts(
+            segs in prop::collection::vec(segment(), 1..200),
+            fans in prop::collection::vec(
+                (point(), 0.0..std::f64::consts::TAU, 0.0..1.4f64, 0.0..400.0f64),
+                8,
+            ),
+            offsets in prop::collection::vec((0.0..=1.0f64, 0.0..=1.1f64), 12),
+        ) {
+            let idx = SegmentIndex::new(segs);
+            let mut cands = FanCandidates::default();
+            for (o, heading, half, range) in fans {
+                let axis = v(libm::cos(heading), libm::sin(heading));
+                let rot = |a: f64| {
+                    let (c, s) = (libm::cos(a), libm::sin(a));
+                    v(c * axis.x - s * axis.y, s * axis.x + c * axis.y)
+                };
+                idx.gather_fan(o, rot(-half), rot(half), range, &mut cands);
+                // Rays across the cone (both edges included) and a few just outside it, with
+                // limits up to and beyond the gathered range.
+                let mut rays = vec![(rot(-half), range), (rot(half), range), (axis, f64::INFINITY)];
+                for &(f, l) in &offsets {
+                    rays.push((rot(-half + 2.0 * half * f), range * l));
+                    rays.push((rot(half + 1e-3 * f), range * l));
+                }
+                for (d, m) in rays {
+                    prop_assert_eq!(
+                        idx.cast_among(&cands, o, d, m),
+                        idx.cast(o, d, m),
+                        "origin {:?} dir {:?} max {} fan {} +-{} range {}", o, d, m, heading, half, range
+                    );
+                }
             }
         }
 

@@ -9,5 +9,6 @@ mod index;
 mod segment;
 
 pub use glam::DVec2;
+pub(crate) use index::FanCandidates;
 pub use index::SegmentIndex;
 pub use segment::{ray_segment, RayHit, Segment};

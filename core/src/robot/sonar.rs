@@ -50,7 +50,7 @@
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-use crate::geom::{DVec2, SegmentIndex};
+use crate::geom::{DVec2, FanCandidates, SegmentIndex};
 use crate::rng::SimRng;
 use crate::robot::Pose;
 
@@ -275,6 +275,30 @@ fn rotate(v: DVec2, c: f64, s: f64) -> DVec2 {
     DVec2::new(c * v.x - s * v.y, s * v.x + c * v.y)
 }
 
+/// What a scan computes once for all its beams: the fan's trigonometry, the cone's half-angle
+/// and the buffers of the per-beam candidate gather.
+struct ScanSetup {
+    fan: RayFan,
+    cos_critical: f64,
+    /// Cosine and sine of half the beam width.
+    cos_half: f64,
+    sin_half: f64,
+    candidates: FanCandidates,
+}
+
+impl ScanSetup {
+    fn new(model: &SonarModel) -> Self {
+        let half = 0.5 * model.beam_width_deg.to_radians();
+        Self {
+            fan: RayFan::new(model),
+            cos_critical: libm::cos(model.critical_angle_deg.to_radians()),
+            cos_half: libm::cos(half),
+            sin_half: libm::sin(half),
+            candidates: FanCandidates::default(),
+        }
+    }
+}
+
 /// The cosines and sines of a model's ray offsets, computed once per scan.
 struct RayFan {
     small: [(f64, f64); 16],
@@ -421,24 +445,37 @@ impl SonarModel {
     pub fn echo(&self, mount: &SonarMount, index: &SegmentIndex, pose: &Pose) -> Option<Echo> {
         let (ch, sh) = (libm::cos(pose.heading_rad), libm::sin(pose.heading_rad));
         let beam = Self::beam_with(mount, pose, ch, sh);
-        let fan = RayFan::new(self);
-        let cos_critical = libm::cos(self.critical_angle_deg.to_radians());
+        let mut setup = ScanSetup::new(self);
         let vertices = self.vertices_near(index, pose);
-        self.nearest_echo(&beam, &fan, cos_critical, &vertices, index)
+        self.nearest_echo(&beam, &mut setup, &vertices, index)
     }
 
     /// The nearer of the beam's surface echo and its edge echo.
+    ///
+    /// Every ray of the beam (the cone's rays and the lines of sight to vertices) starts at the
+    /// sensor and stays inside the cone and the max range, so the segments they can hit are
+    /// gathered once per beam and each ray is tested against those alone
+    /// ([`SegmentIndex::cast_among`], the same result as [`SegmentIndex::cast`]).
     fn nearest_echo(
         &self,
         beam: &Beam,
-        fan: &RayFan,
-        cos_critical: f64,
+        setup: &mut ScanSetup,
         vertices: &[DVec2],
         index: &SegmentIndex,
     ) -> Option<Echo> {
-        self.echo_of_beam(beam, fan, cos_critical, index)
+        let axis = beam.axis_in_world;
+        let (c, s) = (setup.cos_half, setup.sin_half);
+        index.gather_fan(
+            beam.origin_in_world,
+            rotate(axis, c, -s),
+            rotate(axis, c, s),
+            self.max_range_cm,
+            &mut setup.candidates,
+        );
+        let setup = &*setup;
+        self.echo_of_beam(beam, setup, index)
             .into_iter()
-            .chain(self.edge_echo(beam, vertices, index))
+            .chain(self.edge_echo(beam, setup, vertices, index))
             .min_by(|a, b| a.range_cm.total_cmp(&b.range_cm))
     }
 
@@ -454,8 +491,14 @@ impl SonarModel {
     }
 
     /// The nearest vertex inside the cone, in range and in line of sight.
-    fn edge_echo(&self, beam: &Beam, vertices: &[DVec2], index: &SegmentIndex) -> Option<Echo> {
-        let cos_half = libm::cos(0.5 * self.beam_width_deg.to_radians());
+    fn edge_echo(
+        &self,
+        beam: &Beam,
+        setup: &ScanSetup,
+        vertices: &[DVec2],
+        index: &SegmentIndex,
+    ) -> Option<Echo> {
+        let cos_half = setup.cos_half;
         let limit = self.edge_echo_range_cm.min(self.max_range_cm);
         let mut best: Option<Echo> = None;
         for &v in vertices {
@@ -470,7 +513,7 @@ impl SonarModel {
             }
             // In line of sight when nothing is hit clearly before the vertex itself.
             let occluded = index
-                .cast(beam.origin_in_world, dir, dist - 1e-3)
+                .cast_among(&setup.candidates, beam.origin_in_world, dir, dist - 1e-3)
                 .is_some_and(|h| h.point.distance(v) > 1e-3);
             if !occluded {
                 best = Some(Echo {
@@ -484,20 +527,16 @@ impl SonarModel {
         best
     }
 
-    fn echo_of_beam(
-        &self,
-        beam: &Beam,
-        fan: &RayFan,
-        cos_critical: f64,
-        index: &SegmentIndex,
-    ) -> Option<Echo> {
+    fn echo_of_beam(&self, beam: &Beam, setup: &ScanSetup, index: &SegmentIndex) -> Option<Echo> {
+        let (fan, cos_critical) = (&setup.fan, setup.cos_critical);
         let max = self.max_range_cm;
         let mut best: Option<Echo> = None;
         for i in 0..fan.len {
             let (c, s) = fan.cos_sin(i);
             let dir = rotate(beam.axis_in_world, c, s);
             let limit = best.map_or(max, |b| b.range_cm.min(max));
-            let Some(hit) = index.cast(beam.origin_in_world, dir, limit) else {
+            let Some(hit) = index.cast_among(&setup.candidates, beam.origin_in_world, dir, limit)
+            else {
                 continue;
             };
             let candidate = if hit.cos_incidence(beam.axis_in_world) >= cos_critical {
@@ -550,12 +589,11 @@ impl SonarModel {
     ) {
         debug_assert_eq!(out_cm.len(), ring.len(), "one output per sensor");
         let (ch, sh) = (libm::cos(pose.heading_rad), libm::sin(pose.heading_rad));
-        let fan = RayFan::new(self);
-        let cos_critical = libm::cos(self.critical_angle_deg.to_radians());
+        let mut setup = ScanSetup::new(self);
         let vertices = self.vertices_near(index, pose);
         for (mount, out) in ring.mounts.iter().zip(out_cm.iter_mut()) {
             let beam = Self::beam_with(mount, pose, ch, sh);
-            let echo = self.nearest_echo(&beam, &fan, cos_critical, &vertices, index);
+            let echo = self.nearest_echo(&beam, &mut setup, &vertices, index);
             *out = match echo {
                 Some(e) => self.clamp_range(e.range_cm),
                 None => self.max_range_cm,
@@ -576,13 +614,12 @@ impl SonarModel {
     ) {
         debug_assert_eq!(out_cm.len(), ring.len(), "one output per sensor");
         let (ch, sh) = (libm::cos(pose.heading_rad), libm::sin(pose.heading_rad));
-        let fan = RayFan::new(self);
-        let cos_critical = libm::cos(self.critical_angle_deg.to_radians());
+        let mut setup = ScanSetup::new(self);
         let vertices = self.vertices_near(index, pose);
         for (mount, out) in ring.mounts.iter().zip(out_cm.iter_mut()) {
             let dropped = rng.uniform() < self.dropout_probability;
             let beam = Self::beam_with(mount, pose, ch, sh);
-            let echo = self.nearest_echo(&beam, &fan, cos_critical, &vertices, index);
+            let echo = self.nearest_echo(&beam, &mut setup, &vertices, index);
             let reading = match echo {
                 Some(e) => {
                     let z = rng.normal();
