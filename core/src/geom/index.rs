@@ -97,8 +97,6 @@ fn fmin(a: f64, b: f64) -> f64 {
 }
 
 /// Hard cap on the number of grid cells (16 MiB of cell offsets).
-pub static CELLS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-pub static TESTS: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 const MAX_CELLS: usize = 1 << 22;
 
 /// A uniform grid over a fixed set of segments, built once.
