@@ -75,7 +75,7 @@ test('loads with no console errors and draws the world at once', async () => {
     report('wasm size (bytes)', `${wasm} (${(wasm / 1e6).toFixed(2)} MB, target < 1.5 MB)`);
     assert.equal(await page.locator('#world-select option').count() >= 4, true, 'bundled worlds listed');
     assert.equal(await page.isDisabled('#navigate'), true);
-    assert.match(await page.getAttribute('#connect', 'title'), /own issue/);
+    assert.equal(await page.isDisabled('#connect'), false, 'Connect robot opens the robot panel');
     const s = await shot(page.locator('#world-canvas'), '01-world-start');
     assert.ok(s.colors > 20 && s.nonBackground > 0.02, `world view looks blank: ${JSON.stringify(s)}`);
     await shot(page.locator('body'), '00-page-start');

@@ -8,6 +8,7 @@ import init, * as wasm from './pkg/sonarmap_wasm.js';
 import * as store from './store.js';
 import * as graph from './graph.js';
 import { Editor, emptyRoom } from './editor.js';
+import { initRobotPanel } from './robot.js';
 
 const $ = (id) => document.getElementById(id);
 const t0 = performance.now();
@@ -1049,8 +1050,28 @@ async function main() {
       showMessage(`The saved map could not be read (${errorText(e)}); it was not loaded.`);
     }
   }
+  startRobotPanel();
   status(`ready in ${Math.round(performance.now() - t0)} ms`);
   document.body.dataset.ready = '1';
+}
+
+// ---------------------------------------------------------------- robot panel (robot.js)
+
+function startRobotPanel() {
+  state.robot = initRobotPanel({
+    wasm,
+    getWorld: () => state.world,
+    getDataset: () => state.dataset,
+    setDataset: (dataset) => setDataset(dataset),
+    showMessage,
+    status,
+    exploreSettings,
+    showRobot: (x, y, headingDeg, readings) => {
+      if (state.explorer || state.editor) return;
+      view.setRobot(x, y, headingDeg, readings, exploreSettings().sonar);
+      state.dirty = true;
+    },
+  });
 }
 
 // For tests and curious users: the state and the timings.

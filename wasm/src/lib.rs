@@ -11,6 +11,8 @@
 //! | [`MapHandle`] (`StateMap`) / [`learn_map`] | [`sonarmap_core::learn`] | learning, the map file, figures data |
 //! | [`WorldView`] | [`sonarmap_core::render::world_view`] | the world picture on a canvas |
 //! | [`Figure`] | [`sonarmap_core::render::figures`] | the paper's figures 5-8 as canvas pixels or PNG |
+//! | [`RobotLinkHandle`] (`RobotLink`) | [`robot::HostSession`] over [`serial`] (Web Serial) or a virtual robot | the robot panel: connect, teleoperate, explore on the robot |
+//! | [`VirtualRobotHandle`] (`VirtualRobot`) | `sonarmap_core::protocol::VirtualRobot<SimBody>` | the "Virtual robot (demo)" port, and the tests' fake serial port |
 //!
 //! Conventions: JS names are camelCase (`#[wasm_bindgen(js_name)]`); every fallible call returns
 //! a JS `Error` whose message is the core error's text, converted in one place ([`error`]); a panic
@@ -22,14 +24,24 @@ pub mod explore;
 pub mod figures;
 pub mod learn;
 pub mod panic;
+pub mod ring;
+pub mod robot;
+// Web Serial in web-sys needs `--cfg=web_sys_unstable_apis`, which `.cargo/config.toml` sets for
+// wasm32 only; natively (unit tests, clippy) the transport is left out.
+#[cfg(target_arch = "wasm32")]
+pub mod serial;
 pub mod view;
+pub mod virtual_port;
 pub mod world;
 
 pub use error::JsResult;
 pub use explore::{DatasetHandle, ExplorerHandle};
 pub use figures::Figure;
 pub use learn::{learn_map, MapHandle};
+#[cfg(target_arch = "wasm32")]
+pub use serial::RobotLinkHandle;
 pub use view::WorldView;
+pub use virtual_port::VirtualRobotHandle;
 pub use world::WorldHandle;
 
 use wasm_bindgen::prelude::*;

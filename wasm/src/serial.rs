@@ -1,0 +1,1047 @@
+//! The page's robot link (`RobotLink` in JS): one [`HostSession`] over the Web Serial transport
+//! (web-sys `Serial`, `SerialPort` and its streams) or over the in-page virtual robot, a timer,
+//! and events for the robot panel.
+//!
+//! - Web Serial: [`request_serial_port`] on a click (`navigator.serial.requestPort`),
+//!   [`granted_serial_ports`] on reload (`getPorts`), [`RobotLinkHandle::connect_serial`] opens at
+//!   a baud rate (default [`DEFAULT_BAUD`]) and runs a read loop into the session's decoder and a
+//!   write queue (one write in flight, the rest coalesced). A read error or a `disconnect` event
+//!   (cable pulled) ends the connection: the session ends its explore run and keeps what was
+//!   recorded. Recoverable line errors (framing, parity, break, buffer overrun) only re-open the
+//!   reader. [`serial_supported`] tells a browser without Web Serial.
+//! - Virtual: [`RobotLinkHandle::connect_virtual`] puts core's `VirtualRobot<SimBody>` on the
+//!   current world behind the same session, exchanged every timer tick, so moves take simulated
+//!   time.
+//! - Every [`TICK_MS`] the session polls (keepalive, deadlines, the explore run's next command).
+//!   `STOP` goes out on disconnect and from [`RobotLinkHandle::stop_now`] (the page calls it on
+//!   `pagehide`).
+//!
+//! Events reach JS through the callback given to the constructor, as plain objects
+//! `{type, ...}` (see [`LinkEvent`]); they are sent only after every borrow of the link is
+//! released, so a handler may call back into the link.
+
+use crate::error::{invalid, JsContext, JsResult};
+use crate::explore::DatasetHandle;
+use crate::robot::{append_sequences, HostSession, RobotExploreSettings, SessionEvent};
+use crate::view::image_data;
+use crate::virtual_port::{clock_ms, VirtualOptions};
+use crate::world::{from_plain, to_plain, WorldHandle};
+use js_sys::futures::{future_to_promise, spawn_local, JsFuture};
+use js_sys::{Function, Promise, Reflect, Uint8Array};
+use serde::{Deserialize, Serialize};
+use sonarmap_core::protocol::{SimBody, VirtualRobot, DEFAULT_BAUD};
+use sonarmap_core::render::Pixmap;
+use sonarmap_core::world::World;
+use std::cell::RefCell;
+use std::rc::Rc;
+use wasm_bindgen::prelude::*;
+use wasm_bindgen::JsCast;
+use web_sys::{
+    EventTarget, ImageData, ReadableStreamDefaultReader, SerialOptions, SerialPort,
+    WritableStreamDefaultWriter,
+};
+
+/// The link's timer period.
+pub const TICK_MS: i32 = 20;
+
+/// How long a last `STOP` may take to write before the port is closed anyway.
+const LAST_WRITE_MS: i32 = 500;
+
+/// Read errors after which the port stays usable (Web Serial spec): the read loop takes a new
+/// reader and goes on.
+const RECOVERABLE_READ_ERRORS: [&str; 4] = [
+    "BufferOverrunError",
+    "FramingError",
+    "ParityError",
+    "BreakError",
+];
+
+fn now_ms() -> f64 {
+    js_sys::Date::now()
+}
+
+/// `navigator.serial`, when this browser has Web Serial.
+fn navigator_serial() -> Option<web_sys::Serial> {
+    let window = web_sys::window()?;
+    let navigator = window.navigator();
+    let serial = Reflect::get(&navigator, &"serial".into()).ok()?;
+    if serial.is_undefined() || serial.is_null() {
+        return None;
+    }
+    Some(serial.unchecked_into())
+}
+
+/// Whether this browser has Web Serial (Chromium-based desktop browsers on a secure page; not
+/// Firefox before 151, Safari or mobile browsers).
+#[wasm_bindgen(js_name = serialSupported)]
+pub fn serial_supported() -> bool {
+    navigator_serial().is_some()
+}
+
+/// The protocol's default baud rate (115200).
+#[wasm_bindgen(js_name = defaultBaud)]
+pub fn default_baud() -> u32 {
+    DEFAULT_BAUD
+}
+
+fn no_serial() -> JsError {
+    invalid(
+        "this browser has no Web Serial (use Chrome, Edge or Opera on a desktop, from https or \
+         localhost); the virtual robot works everywhere",
+    )
+}
+
+/// Ask the user for a serial port (`navigator.serial.requestPort()`); call it from a click
+/// handler. Resolves to the port, rejects when the user cancels.
+#[wasm_bindgen(js_name = requestSerialPort)]
+pub fn request_serial_port() -> JsResult<Promise> {
+    let serial = navigator_serial().ok_or_else(no_serial)?;
+    Ok(serial.request_port().unchecked_into())
+}
+
+/// The ports this page was granted before (`navigator.serial.getPorts()`): an array, empty
+/// without Web Serial.
+#[wasm_bindgen(js_name = grantedSerialPorts)]
+pub fn granted_serial_ports() -> Promise {
+    match navigator_serial() {
+        Some(serial) => serial.get_ports().unchecked_into::<Promise>(),
+        None => Promise::new(&mut |resolve, _| {
+            let _ = resolve.call1(&JsValue::NULL, &js_sys::Array::new());
+        }),
+    }
+}
+
+/// A short label for a port: `"USB 2341:0042"` from its USB ids, or `"serial port"`.
+#[wasm_bindgen(js_name = serialPortLabel)]
+pub fn serial_port_label(port: &JsValue) -> String {
+    let info = Reflect::get(port, &"getInfo".into())
+        .ok()
+        .and_then(|f| f.dyn_into::<Function>().ok())
+        .and_then(|f| f.call0(port).ok());
+    let id = |key: &str| {
+        info.as_ref()
+            .and_then(|i| Reflect::get(i, &key.into()).ok())
+            .and_then(|v| v.as_f64())
+    };
+    match (id("usbVendorId"), id("usbProductId")) {
+        (Some(v), Some(p)) => format!("USB {:04x}:{:04x}", v as u32, p as u32),
+        _ => "serial port".to_string(),
+    }
+}
+
+/// The text of a JS error (its `name: message`), or its string form.
+fn js_error_text(e: &JsValue) -> String {
+    if let Some(err) = e.dyn_ref::<js_sys::Error>() {
+        let name = String::from(err.name());
+        let message = String::from(err.message());
+        if name.is_empty() || name == "Error" {
+            return message;
+        }
+        return format!("{name}: {message}");
+    }
+    e.as_string().unwrap_or_else(|| format!("{e:?}"))
+}
+
+fn js_error_name(e: &JsValue) -> String {
+    Reflect::get(e, &"name".into())
+        .ok()
+        .and_then(|n| n.as_string())
+        .unwrap_or_default()
+}
+
+/// What the panel hears from the link (`{type: "hello" | ..., ...}` in JS).
+#[derive(Debug, Clone, Serialize)]
+#[serde(tag = "type", rename_all = "kebab-case")]
+pub enum LinkEvent {
+    /// The port is open; waiting for `HELLO`.
+    Opened,
+    Hello,
+    Scan,
+    Done {
+        seq: u16,
+        distance_cm: f64,
+        angle_deg: f64,
+        end: String,
+    },
+    /// New recorded sequences: take them with `takeSequencesInto`.
+    Sequence,
+    ExploreEnded {
+        text: String,
+        error: bool,
+    },
+    Message {
+        text: String,
+        error: bool,
+    },
+    /// The port went away (cable pulled, read error): the link is closed.
+    Lost {
+        text: String,
+    },
+    /// The link closed on request.
+    Closed,
+}
+
+#[derive(Debug)]
+struct SerialIo {
+    port: SerialPort,
+    reader: ReadableStreamDefaultReader,
+    writer: WritableStreamDefaultWriter,
+    queue: Vec<u8>,
+    writing: bool,
+}
+
+#[derive(Debug)]
+enum Transport {
+    Idle,
+    Virtual(Box<VirtualRobot<SimBody>>),
+    Serial(SerialIo),
+}
+
+type Listener = Closure<dyn FnMut(web_sys::Event)>;
+
+struct Link {
+    session: HostSession,
+    transport: Transport,
+    /// Bumped whenever a transport starts or ends, so callbacks of an old one do nothing.
+    generation: u32,
+    on_event: Function,
+    events: Vec<LinkEvent>,
+    timer: Option<(i32, Closure<dyn FnMut()>)>,
+    listeners: Vec<(EventTarget, Listener)>,
+    /// Closures that may still be running when they are retired; dropped on the next connect.
+    retired: Vec<Box<dyn std::any::Any>>,
+    /// The virtual robot's world (region labels of its sequences).
+    world: Option<World>,
+    world_name: String,
+    virtual_seed: u64,
+    /// The dataset episode of the current explore run, fixed at its first sequence.
+    episode: Option<u32>,
+    ring: Option<Pixmap>,
+}
+
+impl Link {
+    fn connected(&self) -> bool {
+        !matches!(self.transport, Transport::Idle)
+    }
+
+    /// Moves session events into link events.
+    fn collect(&mut self) {
+        for e in self.session.take_events() {
+            self.events.push(match e {
+                SessionEvent::Hello => LinkEvent::Hello,
+                SessionEvent::Scan => LinkEvent::Scan,
+                SessionEvent::Done(d) => LinkEvent::Done {
+                    seq: d.seq,
+                    distance_cm: d.distance_cm,
+                    angle_deg: d.angle_deg,
+                    end: d.end.code().to_string(),
+                },
+                SessionEvent::WrongVersion { version } => LinkEvent::Message {
+                    text: format!(
+                        "the robot speaks protocol version {version}; this page speaks version \
+                         {}: disconnect and update the firmware or the page",
+                        sonarmap_core::protocol::PROTOCOL_VERSION
+                    ),
+                    error: true,
+                },
+                SessionEvent::Sequence => LinkEvent::Sequence,
+                SessionEvent::ExploreEnded { text, error } => {
+                    LinkEvent::ExploreEnded { text, error }
+                }
+                SessionEvent::Message { text, error } => LinkEvent::Message { text, error },
+            });
+        }
+    }
+
+    /// One exchange at `now`: the virtual robot runs and answers (a few rounds, so a reply and
+    /// the next command need not wait a tick each), the session polls, output is queued.
+    fn step(&mut self, now: f64) {
+        match &mut self.transport {
+            Transport::Idle => {}
+            Transport::Virtual(robot) => {
+                for _ in 0..4 {
+                    robot.tick(clock_ms(now));
+                    let bytes = robot.take_output();
+                    if !bytes.is_empty() {
+                        self.session.receive(now, &bytes);
+                    }
+                    self.session.poll(now);
+                    let out = self.session.take_output();
+                    if out.is_empty() && bytes.is_empty() {
+                        break;
+                    }
+                    if !out.is_empty() {
+                        robot.receive(clock_ms(now), &out);
+                    }
+                }
+            }
+            Transport::Serial(io) => {
+                self.session.poll(now);
+                io.queue.extend(self.session.take_output());
+            }
+        }
+        self.collect();
+    }
+
+    fn stop_timer(&mut self) {
+        if let Some((id, closure)) = self.timer.take() {
+            if let Some(w) = web_sys::window() {
+                w.clear_interval_with_handle(id);
+            }
+            self.retired.push(Box::new(closure));
+        }
+        for (target, listener) in self.listeners.drain(..) {
+            let _ = target.remove_event_listener_with_callback(
+                "disconnect",
+                listener.as_ref().unchecked_ref(),
+            );
+            self.retired.push(Box::new(listener));
+        }
+    }
+}
+
+/// Sends the queued events to JS, with no borrow held.
+fn dispatch(rc: &Rc<RefCell<Link>>) {
+    loop {
+        let (events, f) = {
+            let mut l = rc.borrow_mut();
+            l.collect();
+            if l.events.is_empty() {
+                return;
+            }
+            (std::mem::take(&mut l.events), l.on_event.clone())
+        };
+        for e in events {
+            match to_plain(&e) {
+                Ok(v) => {
+                    if let Err(err) = f.call1(&JsValue::NULL, &v) {
+                        web_sys::console::error_2(&"robot panel event handler failed".into(), &err);
+                    }
+                }
+                Err(_) => web_sys::console::error_1(&"robot event: cannot convert".into()),
+            }
+        }
+    }
+}
+
+/// Starts a write of the queued bytes when none is in flight.
+fn flush(rc: &Rc<RefCell<Link>>) {
+    let (writer, chunk, generation) = {
+        let mut l = rc.borrow_mut();
+        let generation = l.generation;
+        let Transport::Serial(io) = &mut l.transport else {
+            return;
+        };
+        if io.writing || io.queue.is_empty() {
+            return;
+        }
+        io.writing = true;
+        (io.writer.clone(), std::mem::take(&mut io.queue), generation)
+    };
+    let promise = writer.write_with_chunk(&Uint8Array::from(&chunk[..]));
+    let rc = rc.clone();
+    spawn_local(async move {
+        let result = JsFuture::from(promise).await;
+        if rc.borrow().generation != generation {
+            return;
+        }
+        match result {
+            Ok(_) => {
+                if let Transport::Serial(io) = &mut rc.borrow_mut().transport {
+                    io.writing = false;
+                }
+                flush(&rc);
+            }
+            Err(e) => lost(
+                &rc,
+                &format!("writing to the port failed ({})", js_error_text(&e)),
+            ),
+        }
+        dispatch(&rc);
+    });
+}
+
+/// The port went away: end the connection, keep what was recorded, tell the panel.
+fn lost(rc: &Rc<RefCell<Link>>, text: &str) {
+    let io = {
+        let mut l = rc.borrow_mut();
+        if !matches!(l.transport, Transport::Serial(_)) {
+            return;
+        }
+        l.generation = l.generation.wrapping_add(1);
+        l.stop_timer();
+        l.session.closed(text);
+        l.collect(); // the explore run's end first, then the loss
+        l.events.push(LinkEvent::Lost {
+            text: text.to_string(),
+        });
+        match std::mem::replace(&mut l.transport, Transport::Idle) {
+            Transport::Serial(io) => io,
+            _ => return,
+        }
+    };
+    spawn_local(async move {
+        let _ = JsFuture::from(io.reader.cancel()).await;
+        io.reader.release_lock();
+        io.writer.release_lock();
+        let _ = JsFuture::from(io.port.close()).await;
+    });
+    dispatch(rc);
+}
+
+fn tick(rc: &Rc<RefCell<Link>>) {
+    rc.borrow_mut().step(now_ms());
+    flush(rc);
+    dispatch(rc);
+}
+
+fn start_timer(rc: &Rc<RefCell<Link>>) -> JsResult<()> {
+    let weak = Rc::downgrade(rc);
+    let closure = Closure::<dyn FnMut()>::new(move || {
+        if let Some(rc) = weak.upgrade() {
+            tick(&rc);
+        }
+    });
+    let window = web_sys::window().ok_or_else(|| invalid("no window"))?;
+    let id = window
+        .set_interval_with_callback_and_timeout_and_arguments_0(
+            closure.as_ref().unchecked_ref(),
+            TICK_MS,
+        )
+        .map_err(|e| invalid(format!("timer: {}", js_error_text(&e))))?;
+    let mut l = rc.borrow_mut();
+    l.retired.clear();
+    l.timer = Some((id, closure));
+    Ok(())
+}
+
+async fn read_loop(
+    rc: Rc<RefCell<Link>>,
+    mut reader: ReadableStreamDefaultReader,
+    generation: u32,
+) {
+    loop {
+        let result = JsFuture::from(reader.read()).await;
+        if rc.borrow().generation != generation {
+            return;
+        }
+        match result {
+            Ok(chunk) => {
+                let done = Reflect::get(&chunk, &"done".into())
+                    .ok()
+                    .and_then(|d| d.as_bool())
+                    .unwrap_or(false);
+                if done {
+                    lost(&rc, "the port was closed");
+                    return;
+                }
+                let value = Reflect::get(&chunk, &"value".into()).unwrap_or(JsValue::UNDEFINED);
+                if let Some(bytes) = value.dyn_ref::<Uint8Array>() {
+                    let bytes = bytes.to_vec();
+                    {
+                        let mut l = rc.borrow_mut();
+                        let now = now_ms();
+                        l.session.receive(now, &bytes);
+                        l.step(now);
+                    }
+                    flush(&rc);
+                    dispatch(&rc);
+                }
+            }
+            Err(e) => {
+                let name = js_error_name(&e);
+                if RECOVERABLE_READ_ERRORS.contains(&name.as_str()) {
+                    // The port stays open; its `readable` is a fresh stream.
+                    let next = {
+                        let mut l = rc.borrow_mut();
+                        let Transport::Serial(io) = &mut l.transport else {
+                            return;
+                        };
+                        io.reader.release_lock();
+                        let readable = io.port.readable();
+                        if readable.is_null() || readable.is_undefined() {
+                            None
+                        } else {
+                            let r: ReadableStreamDefaultReader =
+                                readable.get_reader().unchecked_into();
+                            io.reader = r.clone();
+                            Some(r)
+                        }
+                    };
+                    if let Some(r) = next {
+                        rc.borrow_mut().events.push(LinkEvent::Message {
+                            text: format!("serial line error ({name}); reading goes on"),
+                            error: false,
+                        });
+                        dispatch(&rc);
+                        reader = r;
+                        continue;
+                    }
+                }
+                lost(
+                    &rc,
+                    &format!("the robot's port was lost ({})", js_error_text(&e)),
+                );
+                return;
+            }
+        }
+    }
+}
+
+/// A promise that resolves after `ms`.
+fn sleep(ms: i32) -> Promise {
+    Promise::new(&mut |resolve, _| {
+        if let Some(w) = web_sys::window() {
+            let _ = w.set_timeout_with_callback_and_timeout_and_arguments_0(&resolve, ms);
+        }
+    })
+}
+
+/// The explore form of the panel (every key optional).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct ExploreForm {
+    sequences: u32,
+    steps: u32,
+    step_cm: f64,
+    seed: u64,
+}
+
+impl Default for ExploreForm {
+    fn default() -> Self {
+        let d = RobotExploreSettings::default();
+        Self {
+            sequences: d.sequences,
+            steps: d.steps,
+            step_cm: d.step_cm,
+            seed: d.seed,
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct HelloInfo<'a> {
+    version: u16,
+    sonars: usize,
+    bearings_deg: &'a [f64],
+    max_range_cm: f64,
+    wheel_base_cm: f64,
+    name: &'a str,
+    firmware: &'a str,
+}
+
+#[derive(Serialize)]
+struct DoneInfo {
+    seq: u16,
+    distance_cm: f64,
+    angle_deg: f64,
+    end: String,
+}
+
+#[derive(Serialize)]
+struct Status<'a> {
+    connected: bool,
+    transport: &'static str,
+    hello: Option<HelloInfo<'a>>,
+    counters: crate::robot::Counters,
+    busy: Option<&'static str>,
+    exploring: bool,
+    explore_recorded: u32,
+    explore_target: u32,
+    sequences_waiting: usize,
+    scans: u64,
+    last_done: Option<DoneInfo>,
+    /// `[x_cm, y_cm, heading_deg]` from the latest `ODOM`.
+    odometry: Option<[f64; 3]>,
+    /// Whether `odometry` is the world frame (the virtual robot).
+    odometry_is_world: bool,
+    recent: Vec<&'a str>,
+}
+
+/// The page's link to a robot (`RobotLink` in JS); see the module docs.
+#[wasm_bindgen(js_name = RobotLink)]
+pub struct RobotLinkHandle {
+    link: Rc<RefCell<Link>>,
+}
+
+#[wasm_bindgen(js_class = RobotLink)]
+impl RobotLinkHandle {
+    /// A closed link; `on_event(event)` hears every [`LinkEvent`].
+    #[wasm_bindgen(constructor)]
+    pub fn new(on_event: Function) -> RobotLinkHandle {
+        RobotLinkHandle {
+            link: Rc::new(RefCell::new(Link {
+                session: HostSession::new(),
+                transport: Transport::Idle,
+                generation: 0,
+                on_event,
+                events: Vec::new(),
+                timer: None,
+                listeners: Vec::new(),
+                retired: Vec::new(),
+                world: None,
+                world_name: String::new(),
+                virtual_seed: 0,
+                episode: None,
+                ring: None,
+            })),
+        }
+    }
+
+    #[wasm_bindgen(getter)]
+    pub fn connected(&self) -> bool {
+        self.link.borrow().connected()
+    }
+
+    /// Connect to a virtual robot at the start of `world` (`options`: `{seed, speed, sonar}`).
+    #[wasm_bindgen(js_name = connectVirtual)]
+    pub fn connect_virtual(&self, world: &WorldHandle, options: JsValue) -> JsResult<()> {
+        let options = VirtualOptions::from_js(&options)?;
+        let mut robot = options.build(world)?;
+        {
+            let mut l = self.link.borrow_mut();
+            if l.connected() {
+                return Err(invalid("already connected: disconnect first"));
+            }
+            let now = now_ms();
+            robot.open(clock_ms(now));
+            l.generation = l.generation.wrapping_add(1);
+            l.transport = Transport::Virtual(Box::new(robot));
+            l.session.opened(now);
+            l.session.odometry_is_world = true;
+            l.world = Some(world.world.clone());
+            l.world_name = world.world.name.clone();
+            l.virtual_seed = options.seed;
+            l.events.push(LinkEvent::Opened);
+        }
+        start_timer(&self.link)?;
+        tick(&self.link);
+        Ok(())
+    }
+
+    /// Open a Web Serial `port` at `baud` (8N1) and start talking; resolves once open, rejects
+    /// with the browser's reason (port in use, no permission).
+    #[wasm_bindgen(js_name = connectSerial)]
+    pub fn connect_serial(&self, port: JsValue, baud: u32) -> Promise {
+        let rc = self.link.clone();
+        future_to_promise(async move {
+            if rc.borrow().connected() {
+                return Err(JsValue::from(invalid(
+                    "already connected: disconnect first",
+                )));
+            }
+            if navigator_serial().is_none() {
+                return Err(no_serial().into());
+            }
+            let baud = if baud == 0 { DEFAULT_BAUD } else { baud };
+            let port: SerialPort = port.unchecked_into();
+            let options = SerialOptions::new(baud);
+            options.set_data_bits(8);
+            options.set_stop_bits(1);
+            JsFuture::from(port.open(&options)).await.map_err(|e| {
+                JsValue::from(invalid(format!(
+                    "could not open the port at {baud} baud ({}); is another program using it?",
+                    js_error_text(&e)
+                )))
+            })?;
+            let readable = port.readable();
+            let writer = port.writable().get_writer();
+            let (reader, writer) = match (readable.is_null(), writer) {
+                (false, Ok(w)) => (
+                    readable
+                        .get_reader()
+                        .unchecked_into::<ReadableStreamDefaultReader>(),
+                    w,
+                ),
+                (_, Err(e)) => {
+                    let _ = JsFuture::from(port.close()).await;
+                    return Err(invalid(format!(
+                        "the port cannot be written ({})",
+                        js_error_text(&e)
+                    ))
+                    .into());
+                }
+                (true, _) => {
+                    let _ = JsFuture::from(port.close()).await;
+                    return Err(invalid("the port cannot be read").into());
+                }
+            };
+            let generation = {
+                let mut l = rc.borrow_mut();
+                l.generation = l.generation.wrapping_add(1);
+                l.transport = Transport::Serial(SerialIo {
+                    port: port.clone(),
+                    reader: reader.clone(),
+                    writer,
+                    queue: Vec::new(),
+                    writing: false,
+                });
+                l.session.opened(now_ms());
+                l.session.odometry_is_world = false;
+                l.world = None;
+                l.events.push(LinkEvent::Opened);
+                l.generation
+            };
+            // `disconnect` fires at the port and bubbles to navigator.serial.
+            let mut targets: Vec<EventTarget> = vec![port.clone().unchecked_into()];
+            if let Some(serial) = navigator_serial() {
+                targets.push(serial.unchecked_into());
+            }
+            for target in targets {
+                let weak = Rc::downgrade(&rc);
+                let port_js: JsValue = port.clone().into();
+                let listener =
+                    Closure::<dyn FnMut(web_sys::Event)>::new(move |e: web_sys::Event| {
+                        let Some(rc) = weak.upgrade() else { return };
+                        let ours = e.target().is_none_or(|t| {
+                            let t: JsValue = t.into();
+                            t == port_js
+                                || Reflect::get(&t, &"getPorts".into())
+                                    .is_ok_and(|f| f.is_function())
+                        });
+                        if ours && rc.borrow().generation == generation {
+                            lost(&rc, "the robot's port was disconnected");
+                        }
+                    });
+                if target
+                    .add_event_listener_with_callback(
+                        "disconnect",
+                        listener.as_ref().unchecked_ref(),
+                    )
+                    .is_ok()
+                {
+                    rc.borrow_mut().listeners.push((target, listener));
+                }
+            }
+            start_timer(&rc).map_err(JsValue::from)?;
+            spawn_local(read_loop(rc.clone(), reader, generation));
+            tick(&rc);
+            Ok(JsValue::UNDEFINED)
+        })
+    }
+
+    /// Send `STOP`, close the port and stop the timer; resolves when closed.
+    pub fn disconnect(&self) -> Promise {
+        let rc = self.link.clone();
+        future_to_promise(async move {
+            let transport = {
+                let mut l = rc.borrow_mut();
+                l.generation = l.generation.wrapping_add(1);
+                l.stop_timer();
+                let stop = l.session.stop_line();
+                l.session.stop(now_ms());
+                l.session.closed("disconnected");
+                let _ = l.session.take_output();
+                let transport = std::mem::replace(&mut l.transport, Transport::Idle);
+                match transport {
+                    Transport::Idle => None,
+                    Transport::Virtual(mut robot) => {
+                        robot.receive(clock_ms(now_ms()), &stop);
+                        robot.close();
+                        l.events.push(LinkEvent::Closed);
+                        None
+                    }
+                    Transport::Serial(io) => Some((io, stop)),
+                }
+            };
+            if let Some((io, stop)) = transport {
+                let write = io.writer.write_with_chunk(&Uint8Array::from(&stop[..]));
+                let _ = JsFuture::from(Promise::race(&js_sys::Array::of2(
+                    &write,
+                    &sleep(LAST_WRITE_MS),
+                )))
+                .await;
+                let _ = JsFuture::from(io.reader.cancel()).await;
+                io.reader.release_lock();
+                io.writer.release_lock();
+                let closed = JsFuture::from(io.port.close()).await;
+                let mut l = rc.borrow_mut();
+                if let Err(e) = closed {
+                    l.events.push(LinkEvent::Message {
+                        text: format!("the port did not close cleanly ({})", js_error_text(&e)),
+                        error: false,
+                    });
+                }
+                l.events.push(LinkEvent::Closed);
+            }
+            dispatch(&rc);
+            Ok(JsValue::UNDEFINED)
+        })
+    }
+
+    /// `STOP` at once, best effort, without waiting (the page calls it on `pagehide`); a running
+    /// explore run ends.
+    #[wasm_bindgen(js_name = stopNow)]
+    pub fn stop_now(&self) {
+        {
+            let mut l = self.link.borrow_mut();
+            let stop = l.session.stop_line();
+            l.session.stop(now_ms());
+            let _ = l.session.take_output();
+            match &mut l.transport {
+                Transport::Idle => {}
+                Transport::Virtual(robot) => robot.receive(clock_ms(now_ms()), &stop),
+                Transport::Serial(io) => {
+                    let _ = io.writer.write_with_chunk(&Uint8Array::from(&stop[..]));
+                }
+            }
+        }
+        dispatch(&self.link);
+    }
+
+    fn command(&self, f: impl FnOnce(&mut HostSession, f64) -> Result<(), String>) -> JsResult<()> {
+        let result = {
+            let mut l = self.link.borrow_mut();
+            let now = now_ms();
+            let r = f(&mut l.session, now);
+            l.step(now);
+            r
+        };
+        flush(&self.link);
+        dispatch(&self.link);
+        result.map_err(invalid)
+    }
+
+    /// Drive `distance_cm` straight (negative: backwards); throws when the robot is busy.
+    pub fn step(&self, distance_cm: f64) -> JsResult<()> {
+        self.command(|s, now| s.step(now, distance_cm))
+    }
+
+    /// Turn `angle_deg` on the spot (counter-clockwise positive).
+    pub fn turn(&self, angle_deg: f64) -> JsResult<()> {
+        self.command(|s, now| s.turn(now, angle_deg))
+    }
+
+    /// One scan.
+    pub fn scan(&self) -> JsResult<()> {
+        self.command(|s, now| s.scan(now))
+    }
+
+    /// `STOP` now (ends an explore run).
+    pub fn stop(&self) -> JsResult<()> {
+        self.command(|s, now| {
+            s.stop(now);
+            Ok(())
+        })
+    }
+
+    /// Explore on the robot with the simulator's behaviour: `{sequences, steps, step_cm, seed}`.
+    pub fn explore(&self, form: JsValue) -> JsResult<()> {
+        let form: ExploreForm = if form.is_undefined() || form.is_null() {
+            ExploreForm::default()
+        } else {
+            from_plain(&form, "robot explore settings")?
+        };
+        self.link.borrow_mut().episode = None;
+        self.command(|s, now| {
+            s.start_explore(
+                now,
+                RobotExploreSettings {
+                    sequences: form.sequences,
+                    steps: form.steps,
+                    step_cm: form.step_cm,
+                    seed: form.seed,
+                },
+            )
+        })
+    }
+
+    /// End the explore run after the sequence being recorded.
+    #[wasm_bindgen(js_name = finishExplore)]
+    pub fn finish_explore(&self) {
+        self.link
+            .borrow_mut()
+            .session
+            .finish_explore_after_sequence();
+    }
+
+    /// Whether this robot's sequences (with the latest explore settings) can be appended to
+    /// `dataset`.
+    #[wasm_bindgen(js_name = fitsDataset)]
+    pub fn fits_dataset(&self, dataset: &DatasetHandle) -> bool {
+        self.link.borrow().session.fits(&dataset.dataset)
+    }
+
+    /// An empty dataset with this robot's layout; its source names the robot (and, for the
+    /// virtual robot, the world and seed, so the page draws its trail on that world).
+    #[wasm_bindgen(js_name = newDataset)]
+    pub fn new_dataset(&self) -> JsResult<DatasetHandle> {
+        let l = self.link.borrow();
+        let hello = l
+            .session
+            .hello()
+            .ok_or_else(|| invalid("no robot has announced itself yet"))?;
+        let source = if l.session.odometry_is_world {
+            format!(
+                "virtual robot world={} seed={}",
+                l.world_name, l.virtual_seed
+            )
+        } else {
+            format!("robot {} firmware {}", hello.name, hello.firmware)
+        };
+        let dataset = l
+            .session
+            .new_dataset(&source)
+            .ok_or_else(|| invalid("no robot has announced itself yet"))?;
+        Ok(DatasetHandle { dataset })
+    }
+
+    /// Sequences recorded on the robot and not taken yet.
+    #[wasm_bindgen(getter, js_name = sequencesWaiting)]
+    pub fn sequences_waiting(&self) -> u32 {
+        self.link.borrow().session.sequences_waiting() as u32
+    }
+
+    /// Append the recorded sequences not taken yet to `dataset` (one episode per explore run);
+    /// returns how many went in. Throws, taking nothing, when the layouts differ.
+    #[wasm_bindgen(js_name = takeSequencesInto)]
+    pub fn take_sequences_into(&self, dataset: &mut DatasetHandle) -> JsResult<u32> {
+        let mut l = self.link.borrow_mut();
+        if l.session.sequences_waiting() == 0 {
+            return Ok(0);
+        }
+        if !l.session.fits(&dataset.dataset) {
+            return Err(invalid(
+                "the robot's sequences do not fit this dataset (sensor bearings, steps, maximum \
+                 range or actions differ)",
+            ));
+        }
+        let episode = match l.episode {
+            Some(e) => e,
+            None => {
+                let e = dataset
+                    .dataset
+                    .meta()
+                    .iter()
+                    .map(|m| m.episode + 1)
+                    .max()
+                    .unwrap_or(0);
+                l.episode = Some(e);
+                e
+            }
+        };
+        let sequences = l.session.take_sequences();
+        let world = l.world.clone();
+        let (n, error) = append_sequences(&mut dataset.dataset, &sequences, episode, |p| {
+            world
+                .as_ref()
+                .and_then(|w| w.region_at(p.position()))
+                .map(str::to_string)
+        });
+        if let Some(e) = error {
+            l.events.push(LinkEvent::Message {
+                text: format!("a recorded sequence was skipped: {e}"),
+                error: true,
+            });
+        }
+        Ok(n)
+    }
+
+    /// Everything the panel shows, as a plain object (see [`Status`]).
+    pub fn status(&self) -> JsResult<JsValue> {
+        let l = self.link.borrow();
+        let s = &l.session;
+        let (explore_recorded, explore_target) = s.explore_progress().unwrap_or((0, 0));
+        let status = Status {
+            connected: l.connected(),
+            transport: match l.transport {
+                Transport::Idle => "none",
+                Transport::Virtual(_) => "virtual",
+                Transport::Serial(_) => "serial",
+            },
+            hello: s.hello().map(|h| HelloInfo {
+                version: h.version,
+                sonars: h.bearings_deg.len(),
+                bearings_deg: &h.bearings_deg,
+                max_range_cm: h.max_range_cm,
+                wheel_base_cm: h.wheel_base_cm,
+                name: &h.name,
+                firmware: &h.firmware,
+            }),
+            counters: s.counters(),
+            busy: s.busy_with(),
+            exploring: s.exploring(),
+            explore_recorded,
+            explore_target,
+            sequences_waiting: s.sequences_waiting(),
+            scans: s.scans(),
+            last_done: s.last_done().map(|d| DoneInfo {
+                seq: d.seq,
+                distance_cm: d.distance_cm,
+                angle_deg: d.angle_deg,
+                end: d.end.code().to_string(),
+            }),
+            odometry: s.last_odometry().map(|o| [o.x_cm, o.y_cm, o.heading_deg]),
+            odometry_is_world: s.odometry_is_world,
+            recent: s.recent_lines().collect(),
+        };
+        to_plain(&status)
+    }
+
+    /// The latest scan (cm, one per sonar in `HELLO` order).
+    #[wasm_bindgen(js_name = lastScan)]
+    pub fn last_scan(&self) -> Vec<f64> {
+        self.link.borrow().session.last_scan().to_vec()
+    }
+
+    /// Bearings of the sonars in degrees (the simulator's convention, `[0, 360)`).
+    pub fn bearings(&self) -> Vec<f64> {
+        self.link
+            .borrow()
+            .session
+            .hello()
+            .map(|h| {
+                h.bearings_deg
+                    .iter()
+                    .map(|&b| crate::robot::clean_bearing_deg(b))
+                    .collect()
+            })
+            .unwrap_or_default()
+    }
+
+    /// The sonar ring display: the latest scan drawn around the robot (forward is up), as
+    /// `ImageData` of `width × height` pixels.
+    #[wasm_bindgen(js_name = renderRing)]
+    pub fn render_ring(&self, width_px: u32, height_px: u32) -> JsResult<ImageData> {
+        let mut l = self.link.borrow_mut();
+        let (w, h) = (width_px.clamp(40, 2000), height_px.clamp(40, 2000));
+        let stale = l
+            .ring
+            .as_ref()
+            .is_none_or(|p| p.width() != w || p.height() != h);
+        if stale {
+            l.ring = Some(
+                sonarmap_core::render::new_pixmap(w, h, sonarmap_core::render::draw::WHITE)
+                    .js("ring view")?,
+            );
+        }
+        let Link { ring, session, .. } = &mut *l;
+        let pixmap = ring
+            .as_mut()
+            .ok_or_else(|| invalid("ring view: no pixmap"))?;
+        crate::ring::draw_ring(
+            pixmap,
+            session.hello(),
+            session.last_scan(),
+            session.scans(),
+        );
+        image_data(pixmap.data(), pixmap.width(), pixmap.height())
+    }
+}
+
+impl std::fmt::Debug for RobotLinkHandle {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let l = self.link.try_borrow();
+        f.debug_struct("RobotLink")
+            .field("connected", &l.as_ref().map(|l| l.connected()).ok())
+            .finish_non_exhaustive()
+    }
+}
+
+impl Drop for RobotLinkHandle {
+    fn drop(&mut self) {
+        if let Ok(mut l) = self.link.try_borrow_mut() {
+            l.stop_timer();
+        }
+    }
+}
