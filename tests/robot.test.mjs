@@ -38,6 +38,7 @@ function fakeSerial() {
       this.timer = null;
       this.baud = null;
       this.opens = 0;
+      this.sent = []; // {t, text} of every write from the page
     }
 
     getInfo() {
@@ -61,7 +62,13 @@ function fakeSerial() {
         cancel: () => { this.controller = null; },
       });
       this.writable = new WritableStream({
-        write: (chunk) => { if (robot.isOpen) robot.receive(performance.now(), chunk); },
+        write: (chunk) => {
+          const text = new TextDecoder().decode(chunk);
+          this.sent.push({ t: performance.now(), text });
+          if (this.sent.length > 2000) this.sent.splice(0, 1000);
+          if (text.includes('$STOP,')) sessionStorage.setItem('fake-serial-stop', String(Date.now()));
+          if (robot.isOpen) robot.receive(performance.now(), chunk);
+        },
       });
       robot.open(performance.now());
       this.timer = setInterval(() => this.pump(), 10);
@@ -178,6 +185,24 @@ test('robot panel over an injected serial port: hello, teleop, garbage, explore,
     assert.match(await page.textContent('#robot-hello'), /sonarmap-virtual .* 12 sonars · range 250 cm/);
     assert.equal(await page.getAttribute('#robot-panel', 'data-transport'), 'serial');
 
+    // Keepalives while idle: the page never stays silent for 500 ms.
+    await page.waitForTimeout(1600);
+    const gap = await page.evaluate(() => {
+      const ts = window.fakeSerial.port.sent.map((w) => w.t).filter((t) => t > performance.now() - 1500);
+      return Math.max(...ts.slice(1).map((t, i) => t - ts[i]));
+    });
+    assert.ok(gap > 0 && gap < 500, `longest silence between writes ${gap} ms`);
+
+    // Disconnect sends STOP and closes the port; the granted port then connects again.
+    await page.click('#robot-disconnect');
+    await page.waitForSelector('#robot-panel[data-connected="0"]');
+    assert.equal(await page.evaluate(() => window.fakeSerial.port.opened), false);
+    assert.match(await page.evaluate(() => window.fakeSerial.port.sent.at(-1).text), /^\$STOP,\d+\*[0-9A-F]{2}\n$/);
+    assert.equal(await page.inputValue('#robot-port'), 'port:0');
+    await page.click('#robot-connect');
+    await waitHello(page);
+    assert.equal(await page.evaluate(() => window.fakeSerial.port.opens), 2);
+
     // Teleop a step: DONE arrives, the ring shows the new scan. Then the arrow key does it too.
     await teleopStep(page);
     const dones = Number(await page.getAttribute('#robot-panel', 'data-dones'));
@@ -239,9 +264,14 @@ test('robot panel over an injected serial port: hello, teleop, garbage, explore,
     assert.equal(s.episodes, 2, 'one episode per explore run');
     assert.equal(s.dims, 48);
 
+    // Leaving the page while connected sends STOP (pagehide).
+    await page.evaluate(() => sessionStorage.removeItem('fake-serial-stop'));
+    await page.reload();
+    await page.waitForSelector('body[data-ready="1"]', { timeout: 30000 });
+    assert.ok(await page.evaluate(() => sessionStorage.getItem('fake-serial-stop')), 'STOP written on pagehide');
+    assert.equal(await sequencesOnPage(page), 50);
+
     // Learn map as usual on the robot's data.
-    await page.click('#robot-disconnect');
-    await page.waitForSelector('#robot-panel[data-connected="0"]');
     await page.click('#learn');
     await page.waitForFunction(() => /^\d+$/.test(document.getElementById('summary-states').textContent), null, { timeout: 120000 });
     await idle(page);

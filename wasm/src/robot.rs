@@ -171,6 +171,9 @@ pub struct HostSession {
     info_sent: bool,
     hello_warned: bool,
     hello: Option<Hello>,
+    /// The `HELLO` of the robot that recorded the sequences (kept after the port closes, so
+    /// what it recorded can still be taken into a dataset of its layout).
+    layout: Option<Hello>,
     pending: Option<Pending>,
     last_scan: Vec<f64>,
     scans: u64,
@@ -207,6 +210,7 @@ impl HostSession {
             info_sent: false,
             hello_warned: false,
             hello: None,
+            layout: None,
             pending: None,
             last_scan: Vec::new(),
             scans: 0,
@@ -241,6 +245,7 @@ impl HostSession {
     /// The port closed or was lost: a running explore run ends (what it recorded is kept).
     pub fn closed(&mut self, reason: &str) {
         self.open = false;
+        self.hello = None;
         self.pending = None;
         self.out.clear();
         if let Some(run) = self.explore.take() {
@@ -258,9 +263,15 @@ impl HostSession {
         self.open
     }
 
-    /// The robot's announcement, once it came.
+    /// The connected robot's announcement, once it came (`None` when closed).
     pub fn hello(&self) -> Option<&Hello> {
         self.hello.as_ref()
+    }
+
+    /// The announcement of the robot whose layout recorded sequences have (the latest robot
+    /// that said `HELLO`, connected or not).
+    pub fn layout(&self) -> Option<&Hello> {
+        self.layout.as_ref()
     }
 
     /// Readings of the latest scan (cm, `HELLO` order); empty before the first.
@@ -472,7 +483,7 @@ impl HostSession {
 
     /// An empty dataset with the layout of this robot and the latest explore settings.
     pub fn new_dataset(&self, source: &str) -> Option<Dataset> {
-        let hello = self.hello.as_ref()?;
+        let hello = self.layout.as_ref()?;
         Some(Dataset::new(
             hello
                 .bearings_deg
@@ -669,6 +680,7 @@ impl HostSession {
                 if self.last_scan.len() != h.bearings_deg.len() {
                     self.last_scan.clear();
                 }
+                self.layout = Some(h.clone());
                 self.hello = Some(h);
                 self.events.push(SessionEvent::Hello);
             }

@@ -869,7 +869,7 @@ impl RobotLinkHandle {
         let l = self.link.borrow();
         let hello = l
             .session
-            .hello()
+            .layout()
             .ok_or_else(|| invalid("no robot has announced itself yet"))?;
         let source = if l.session.odometry_is_world {
             format!(
