@@ -217,6 +217,8 @@ struct Link {
     /// The dataset episode of the current explore run, fixed at its first sequence.
     episode: Option<u32>,
     ring: Option<Pixmap>,
+    /// The session asked to close the port (a robot of another protocol version).
+    close_requested: bool,
 }
 
 impl Link {
@@ -236,14 +238,17 @@ impl Link {
                     angle_deg: d.angle_deg,
                     end: d.end.code().to_string(),
                 },
-                SessionEvent::WrongVersion { version } => LinkEvent::Message {
-                    text: format!(
-                        "the robot speaks protocol version {version}; this page speaks version \
-                         {}: disconnect and update the firmware or the page",
-                        sonarmap_core::protocol::PROTOCOL_VERSION
-                    ),
-                    error: true,
-                },
+                SessionEvent::WrongVersion { version } => {
+                    self.close_requested = true;
+                    LinkEvent::Message {
+                        text: format!(
+                            "the robot speaks protocol version {version}; this page speaks \
+                             version {}: the port was closed (update the firmware or the page)",
+                            sonarmap_core::protocol::PROTOCOL_VERSION
+                        ),
+                        error: true,
+                    }
+                }
                 SessionEvent::Sequence => LinkEvent::Sequence,
                 SessionEvent::ExploreEnded { text, error } => {
                     LinkEvent::ExploreEnded { text, error }
@@ -300,8 +305,19 @@ impl Link {
     }
 }
 
-/// Sends the queued events to JS, with no borrow held.
+/// Sends the queued events to JS, with no borrow held; closes the port when the session asked.
 fn dispatch(rc: &Rc<RefCell<Link>>) {
+    send_events(rc);
+    let close = std::mem::take(&mut rc.borrow_mut().close_requested);
+    if close {
+        let rc = rc.clone();
+        spawn_local(async move {
+            close_link(&rc).await;
+        });
+    }
+}
+
+fn send_events(rc: &Rc<RefCell<Link>>) {
     loop {
         let (events, f) = {
             let mut l = rc.borrow_mut();
@@ -488,6 +504,51 @@ async fn read_loop(
     }
 }
 
+/// Send `STOP`, close the port (or the virtual robot) and stop the timer.
+async fn close_link(rc: &Rc<RefCell<Link>>) {
+    let transport = {
+        let mut l = rc.borrow_mut();
+        l.generation = l.generation.wrapping_add(1);
+        l.stop_timer();
+        let stop = l.session.stop_line();
+        l.session.stop(now_ms());
+        l.session.closed("disconnected");
+        let _ = l.session.take_output();
+        let transport = std::mem::replace(&mut l.transport, Transport::Idle);
+        match transport {
+            Transport::Idle => None,
+            Transport::Virtual(mut robot) => {
+                robot.receive(clock_ms(now_ms()), &stop);
+                robot.close();
+                l.events.push(LinkEvent::Closed);
+                None
+            }
+            Transport::Serial(io) => Some((io, stop)),
+        }
+    };
+    if let Some((io, stop)) = transport {
+        let write = io.writer.write_with_chunk(&Uint8Array::from(&stop[..]));
+        let _ = JsFuture::from(Promise::race(&js_sys::Array::of2(
+            &write,
+            &sleep(LAST_WRITE_MS),
+        )))
+        .await;
+        let _ = JsFuture::from(io.reader.cancel()).await;
+        io.reader.release_lock();
+        io.writer.release_lock();
+        let closed = JsFuture::from(io.port.close()).await;
+        let mut l = rc.borrow_mut();
+        if let Err(e) = closed {
+            l.events.push(LinkEvent::Message {
+                text: format!("the port did not close cleanly ({})", js_error_text(&e)),
+                error: false,
+            });
+        }
+        l.events.push(LinkEvent::Closed);
+    }
+    dispatch(rc);
+}
+
 /// A promise that resolves after `ms`.
 fn sleep(ms: i32) -> Promise {
     Promise::new(&mut |resolve, _| {
@@ -584,6 +645,7 @@ impl RobotLinkHandle {
                 virtual_seed: 0,
                 episode: None,
                 ring: None,
+                close_requested: false,
             })),
         }
     }
@@ -724,47 +786,7 @@ impl RobotLinkHandle {
     pub fn disconnect(&self) -> Promise {
         let rc = self.link.clone();
         future_to_promise(async move {
-            let transport = {
-                let mut l = rc.borrow_mut();
-                l.generation = l.generation.wrapping_add(1);
-                l.stop_timer();
-                let stop = l.session.stop_line();
-                l.session.stop(now_ms());
-                l.session.closed("disconnected");
-                let _ = l.session.take_output();
-                let transport = std::mem::replace(&mut l.transport, Transport::Idle);
-                match transport {
-                    Transport::Idle => None,
-                    Transport::Virtual(mut robot) => {
-                        robot.receive(clock_ms(now_ms()), &stop);
-                        robot.close();
-                        l.events.push(LinkEvent::Closed);
-                        None
-                    }
-                    Transport::Serial(io) => Some((io, stop)),
-                }
-            };
-            if let Some((io, stop)) = transport {
-                let write = io.writer.write_with_chunk(&Uint8Array::from(&stop[..]));
-                let _ = JsFuture::from(Promise::race(&js_sys::Array::of2(
-                    &write,
-                    &sleep(LAST_WRITE_MS),
-                )))
-                .await;
-                let _ = JsFuture::from(io.reader.cancel()).await;
-                io.reader.release_lock();
-                io.writer.release_lock();
-                let closed = JsFuture::from(io.port.close()).await;
-                let mut l = rc.borrow_mut();
-                if let Err(e) = closed {
-                    l.events.push(LinkEvent::Message {
-                        text: format!("the port did not close cleanly ({})", js_error_text(&e)),
-                        error: false,
-                    });
-                }
-                l.events.push(LinkEvent::Closed);
-            }
-            dispatch(&rc);
+            close_link(&rc).await;
             Ok(JsValue::UNDEFINED)
         })
     }
