@@ -11,7 +11,7 @@
 //! | [`MapHandle`] (`StateMap`) / [`learn_map`] | [`sonarmap_core::learn`] | learning, the map file, figures data |
 //! | [`WorldView`] | [`sonarmap_core::render::world_view`] | the world picture on a canvas |
 //! | [`Figure`] | [`sonarmap_core::render::figures`] | the paper's figures 5-8 as canvas pixels or PNG |
-//! | [`RobotLinkHandle`] (`RobotLink`) | [`robot::HostSession`] over [`serial`] (Web Serial) or a virtual robot | the robot panel: connect, teleoperate, explore on the robot |
+//! | `serial::RobotLinkHandle` (`RobotLink`, wasm32 only) | [`robot::HostSession`] over Web Serial or a virtual robot | the robot panel: connect, teleoperate, explore on the robot |
 //! | [`VirtualRobotHandle`] (`VirtualRobot`) | `sonarmap_core::protocol::VirtualRobot<SimBody>` | the "Virtual robot (demo)" port, and the tests' fake serial port |
 //!
 //! Conventions: JS names are camelCase (`#[wasm_bindgen(js_name)]`); every fallible call returns

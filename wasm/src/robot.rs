@@ -1,5 +1,5 @@
 //! The host side of the robot wire protocol (`docs/protocol.md`), without the browser: what the
-//! page's robot panel runs over any transport (Web Serial in [`crate::serial`], or the in-page
+//! page's robot panel runs over any transport (Web Serial in `crate::serial`, or the in-page
 //! virtual robot).
 //!
 //! [`HostSession`] is pure: bytes from the robot in ([`HostSession::receive`]), bytes for the
@@ -7,7 +7,7 @@
 //! ([`HostSession::poll`]), and what the page should show as [`SessionEvent`]s. It decodes with
 //! core's [`RobotDecoder`] (never re-implementing the codec), keeps one command in flight with a
 //! deadline, sends `KEEP` so the robot's watchdog never fires while the page is alive, and runs an
-//! [`ExploreRun`] (the simulator's behaviour code, [`SequenceController`]) over the protocol.
+//! explore run (the simulator's behaviour code, [`SequenceController`]) over the protocol.
 //! Native unit tests at the end drive it against core's `VirtualRobot<SimBody>`.
 
 use sonarmap_core::dataset::{turn_action_table, Dataset, SequenceMeta};
