@@ -44,6 +44,9 @@ use web_sys::{
 /// The link's timer period.
 pub const TICK_MS: i32 = 20;
 
+/// Longest stretch of simulated time the virtual robot catches up in one timer tick.
+const VIRTUAL_CATCH_UP_MS: f64 = 5000.0;
+
 /// How long a last `STOP` may take to write before the port is closed anyway.
 const LAST_WRITE_MS: i32 = 500;
 
@@ -219,6 +222,8 @@ struct Link {
     ring: Option<Pixmap>,
     /// The session asked to close the port (a robot of another protocol version).
     close_requested: bool,
+    /// Simulated time the virtual robot has reached.
+    virtual_ms: f64,
 }
 
 impl Link {
@@ -264,21 +269,23 @@ impl Link {
         match &mut self.transport {
             Transport::Idle => {}
             Transport::Virtual(robot) => {
-                for _ in 0..4 {
-                    robot.tick(clock_ms(now));
-                    let bytes = robot.take_output();
-                    if !bytes.is_empty() {
-                        self.session.receive(now, &bytes);
-                    }
-                    self.session.poll(now);
-                    let out = self.session.take_output();
-                    if out.is_empty() && bytes.is_empty() {
+                // Simulated time advances in slices of at most one tick, host and robot taking
+                // turns, so a late timer (a background tab) does not starve the robot of
+                // keepalives; beyond VIRTUAL_CATCH_UP_MS the clock jumps.
+                let from = if now - self.virtual_ms > VIRTUAL_CATCH_UP_MS {
+                    now - VIRTUAL_CATCH_UP_MS
+                } else {
+                    self.virtual_ms
+                };
+                let mut t = from;
+                loop {
+                    t = (t + f64::from(TICK_MS)).min(now);
+                    exchange(&mut self.session, robot, t);
+                    if t >= now {
                         break;
                     }
-                    if !out.is_empty() {
-                        robot.receive(clock_ms(now), &out);
-                    }
                 }
+                self.virtual_ms = now;
             }
             Transport::Serial(io) => {
                 self.session.poll(now);
@@ -301,6 +308,26 @@ impl Link {
                 listener.as_ref().unchecked_ref(),
             );
             self.retired.push(Box::new(listener));
+        }
+    }
+}
+
+/// One host/robot exchange of the virtual transport at `t` (a few rounds, so a reply and the
+/// next command need not wait a tick each).
+fn exchange(session: &mut HostSession, robot: &mut VirtualRobot<SimBody>, t: f64) {
+    for _ in 0..4 {
+        robot.tick(clock_ms(t));
+        let bytes = robot.take_output();
+        if !bytes.is_empty() {
+            session.receive(t, &bytes);
+        }
+        session.poll(t);
+        let out = session.take_output();
+        if out.is_empty() && bytes.is_empty() {
+            break;
+        }
+        if !out.is_empty() {
+            robot.receive(clock_ms(t), &out);
         }
     }
 }
@@ -646,6 +673,7 @@ impl RobotLinkHandle {
                 episode: None,
                 ring: None,
                 close_requested: false,
+                virtual_ms: 0.0,
             })),
         }
     }
@@ -670,6 +698,7 @@ impl RobotLinkHandle {
             l.generation = l.generation.wrapping_add(1);
             l.transport = Transport::Virtual(Box::new(robot));
             l.session.opened(now);
+            l.virtual_ms = now;
             l.session.odometry_is_world = true;
             l.world = Some(world.world.clone());
             l.world_name = world.world.name.clone();

@@ -132,3 +132,44 @@ async fn a_link_explores_on_the_virtual_robot() {
         );
     }
 }
+
+#[wasm_bindgen_test]
+async fn a_late_timer_does_not_trip_the_virtual_robots_watchdog() {
+    let world = WorldHandle::from_json(LAB).expect("lab world");
+    let ends: Rc<RefCell<Vec<String>>> = Rc::default();
+    let log = ends.clone();
+    let on_event = Closure::<dyn FnMut(JsValue)>::new(move |e: JsValue| {
+        if get(&e, "type").as_string().as_deref() == Some("done") {
+            log.borrow_mut()
+                .push(get(&e, "end").as_string().unwrap_or_default());
+        }
+    });
+    let link = RobotLinkHandle::new(
+        on_event
+            .as_ref()
+            .unchecked_ref::<js_sys::Function>()
+            .clone(),
+    );
+    link.connect_virtual(&world, JsValue::UNDEFINED)
+        .expect("connect"); // real time: 20 cm/s
+    let mut waited = 0;
+    while get(&link.status().expect("status"), "hello").is_null() && waited < 5000 {
+        sleep(20).await;
+        waited += 20;
+    }
+    link.step(30.0).expect("step"); // 1.5 s of motion
+                                    // The page is busy for 2 s: no timer runs, no keepalive is written meanwhile.
+    let t0 = js_sys::Date::now();
+    while js_sys::Date::now() - t0 < 2000.0 {}
+    while ends.borrow().is_empty() && waited < 10_000 {
+        sleep(50).await;
+        waited += 50;
+    }
+    assert_eq!(
+        ends.borrow().first().map(String::as_str),
+        Some("C"),
+        "{:?}",
+        ends.borrow()
+    );
+    let _ = JsFuture::from(link.disconnect()).await;
+}
