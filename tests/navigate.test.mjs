@@ -97,6 +97,7 @@ test('Navigate: click a goal, the robot goes there with its belief shown; same s
 
     // A state goal: pick one state in the list, then "Go to selected state".
     await page.click('#navigate');
+    await page.click('.tabs button[data-tab=states]');
     await page.locator('.state-chip').nth(3).click();
     assert.equal(await page.isDisabled('#nav-go-state'), false);
     await page.evaluate(() => { delete document.body.dataset.navResult; });
