@@ -48,7 +48,14 @@ impl Pose {
 /// An angle wrapped into `(-pi, pi]`.
 pub fn normalize_angle_rad(a: f64) -> f64 {
     use std::f64::consts::PI;
-    let mut x = libm::fmod(a + PI, 2.0 * PI);
+    let shifted = a + PI;
+    // fmod(x, y) is exactly x for 0 <= x < y: skip the call for angles already in range (most of
+    // them; the behaviour normalises hundreds per sequence).
+    let mut x = if (0.0..2.0 * PI).contains(&shifted) {
+        shifted
+    } else {
+        libm::fmod(shifted, 2.0 * PI)
+    };
     if x < 0.0 {
         x += 2.0 * PI;
     }
