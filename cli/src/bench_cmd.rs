@@ -160,10 +160,10 @@ pub fn run(a: BenchArgs) -> Result<String> {
     let (scores, centres) = synthetic_scores(n, 10, 117, 2);
     let mut assignments = vec![0u32; n];
     let mut new_centres = vec![0.0; centres.len()];
-    // Cold: no previous assignment to use as a hint (what one scikit-learn Lloyd iteration
-    // does). Clearing the hint (n u32 stores) is inside the timed closure.
-    let cold = time(a.repeat, || {
-        assignments.fill(u32::MAX);
+    let mut pass = |clear_hint: bool| -> Result<_> {
+        if clear_hint {
+            assignments.fill(u32::MAX);
+        }
         Ok(assign_and_update(
             &scores,
             10,
@@ -171,7 +171,10 @@ pub fn run(a: BenchArgs) -> Result<String> {
             &mut assignments,
             &mut new_centres,
         )?)
-    })?;
+    };
+    // Cold: no previous assignment to use as a hint (what one scikit-learn Lloyd iteration
+    // does). Clearing the hint (n u32 stores) is inside the timed closure.
+    let cold = time(a.repeat, || pass(true))?;
     record(
         &mut out,
         &mut cpu,
@@ -180,15 +183,7 @@ pub fn run(a: BenchArgs) -> Result<String> {
     );
     // Warm: the previous pass's assignment as the hint, as in ISODATA's later iterations (the
     // centres here do not move between repeats, so this is the best case).
-    let warm = time(a.repeat, || {
-        Ok(assign_and_update(
-            &scores,
-            10,
-            &centres,
-            &mut assignments,
-            &mut new_centres,
-        )?)
-    })?;
+    let warm = time(a.repeat, || pass(false))?;
     record(
         &mut out,
         &mut cpu,

@@ -128,8 +128,7 @@ impl ExplorerHandle {
 
     /// `[x_cm, y_cm, heading_deg]`.
     pub fn pose(&self) -> Vec<f64> {
-        let p = self.explorer.pose();
-        vec![p.x_cm, p.y_cm, p.heading_deg()]
+        pose_of(&self.explorer)
     }
 
     /// The latest scan, cm per sensor.
@@ -140,11 +139,7 @@ impl ExplorerHandle {
 
     /// The body-centre trail as `[x0, y0, x1, y1, ...]` (NaN pairs separate episodes).
     pub fn trail(&self) -> Vec<f64> {
-        self.explorer
-            .trail()
-            .iter()
-            .flat_map(|p| [p.x, p.y])
-            .collect()
+        trail_of(&self.explorer)
     }
 
     /// A copy of the dataset recorded so far.
@@ -158,6 +153,17 @@ impl ExplorerHandle {
     pub fn stats(&self) -> JsResult<JsValue> {
         to_plain(&self.explorer.stats())
     }
+}
+
+/// An explorer's pose as `[x_cm, y_cm, heading_deg]` (for JS).
+pub(crate) fn pose_of(e: &Explorer<'_>) -> Vec<f64> {
+    let p = e.pose();
+    vec![p.x_cm, p.y_cm, p.heading_deg()]
+}
+
+/// An explorer's trail as `[x0, y0, x1, y1, ...]` (for JS).
+pub(crate) fn trail_of(e: &Explorer<'_>) -> Vec<f64> {
+    e.trail().iter().flat_map(|p| [p.x, p.y]).collect()
 }
 
 impl ExplorerHandle {

@@ -7,7 +7,7 @@
 //! `radius_cm` of it; success when the robot's true position comes within `radius_cm`).
 
 use crate::error::{invalid, JsContext, JsResult};
-use crate::explore::{DatasetHandle, ExploreSettings};
+use crate::explore::{pose_of, trail_of, DatasetHandle, ExploreSettings};
 use crate::learn::MapHandle;
 use crate::world::{from_plain, lend, to_plain, WorldHandle};
 use serde::{Deserialize, Serialize};
@@ -418,8 +418,7 @@ impl NavRunHandle {
 
     /// `[x_cm, y_cm, heading_deg]`.
     pub fn pose(&self) -> Vec<f64> {
-        let p = self.explorer.pose();
-        vec![p.x_cm, p.y_cm, p.heading_deg()]
+        pose_of(&self.explorer)
     }
 
     /// The latest scan, cm per sensor.
@@ -430,11 +429,7 @@ impl NavRunHandle {
 
     /// The path so far as `[x0, y0, x1, y1, ...]`.
     pub fn trail(&self) -> Vec<f64> {
-        self.explorer
-            .trail()
-            .iter()
-            .flat_map(|p| [p.x, p.y])
-            .collect()
+        trail_of(&self.explorer)
     }
 
     /// The number of states of the map.

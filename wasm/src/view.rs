@@ -6,7 +6,7 @@ use crate::explore::{DatasetHandle, ExplorerHandle};
 use crate::learn::MapHandle;
 use crate::navigate::NavRunHandle;
 use crate::world::{from_plain, parse_raw, WorldHandle};
-use sonarmap_core::explore::RobotConfig;
+use sonarmap_core::explore::{Explorer, RobotConfig};
 use sonarmap_core::geom::DVec2;
 use sonarmap_core::render::draw::{self, Pen};
 use sonarmap_core::render::scene::{self, state_palette, View};
@@ -155,29 +155,13 @@ impl WorldView {
     /// Show a running exploration: its trail, the robot and its latest scan.
     #[wasm_bindgen(js_name = showExplorer)]
     pub fn show_explorer(&mut self, explorer: &ExplorerHandle) {
-        let e = explorer.inner();
-        self.trail.clear();
-        self.trail.extend_from_slice(e.trail());
-        self.trail_colors = None;
-        self.robot = Some(RobotState::of_config(
-            e.pose(),
-            e.last_scan().to_vec(),
-            e.config(),
-        ));
+        self.show_running(explorer.inner());
     }
 
     /// Show a navigation run like an exploration: its path, the robot and its latest scan.
     #[wasm_bindgen(js_name = showNavRun)]
     pub fn show_nav_run(&mut self, run: &NavRunHandle) {
-        let e = run.inner();
-        self.trail.clear();
-        self.trail.extend_from_slice(e.trail());
-        self.trail_colors = None;
-        self.robot = Some(RobotState::of_config(
-            e.pose(),
-            e.last_scan().to_vec(),
-            e.config(),
-        ));
+        self.show_running(run.inner());
     }
 
     /// Show the robot at `[x, y, heading_deg]` with a noiseless scan of `world` (default sonar
@@ -356,6 +340,18 @@ impl WorldView {
 }
 
 impl WorldView {
+    /// A simulated robot on the move: its trail, the robot and its latest scan.
+    fn show_running(&mut self, e: &Explorer<'_>) {
+        self.trail.clear();
+        self.trail.extend_from_slice(e.trail());
+        self.trail_colors = None;
+        self.robot = Some(RobotState::of_config(
+            e.pose(),
+            e.last_scan().to_vec(),
+            e.config(),
+        ));
+    }
+
     fn dataset_trail(&mut self, dataset: &DatasetHandle, map: Option<&MapHandle>) {
         let d = &dataset.dataset;
         let states = map.and_then(|m| {
