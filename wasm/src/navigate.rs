@@ -15,6 +15,7 @@ use sonarmap_core::dataset::Dataset;
 use sonarmap_core::explore::Explorer;
 use sonarmap_core::geom::DVec2;
 use sonarmap_core::learn::Map;
+use sonarmap_core::nav::trial::navigated_sequence;
 use sonarmap_core::nav::{Goal, NavSettings, Navigator};
 use sonarmap_core::rng::SimRng;
 use sonarmap_core::robot::Pose;
@@ -320,34 +321,15 @@ impl NavRunHandle {
         if self.is_done() {
             return Ok(false);
         }
-        let mut chosen = None;
-        let mut failure = None;
-        let nav = &mut self.nav;
-        let index = self
-            .explorer
-            .step_sequence_with(|readings| match nav.step(readings) {
-                Ok(a) => {
-                    chosen = Some(a);
-                    nav.turn_deg(a).unwrap_or(0)
-                }
-                Err(e) => {
-                    failure = Some(e);
-                    0
-                }
-            });
-        if let Some(e) = failure {
-            return Err(invalid(format!("navigation: {e}")));
-        }
-        let Some(i) = index else {
+        let step = navigated_sequence(&mut self.explorer, &mut self.nav)
+            .map_err(|e| invalid(format!("navigation: {e}")))?;
+        let Some((i, chosen)) = step else {
             self.sequences = self.budget;
             return Ok(false);
         };
         self.sequences += 1;
         let meta = self.explorer.dataset().meta()[i].clone();
-        self.nav
-            .executed(meta.action, meta.avoid)
-            .js("navigation")?;
-        self.requested_deg = chosen.and_then(|a| self.nav.turn_deg(a));
+        self.requested_deg = self.nav.turn_deg(chosen);
         self.executed_deg = self
             .explorer
             .dataset()

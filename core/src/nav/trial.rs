@@ -313,6 +313,36 @@ pub fn start_poses(
 /// One trial from `start`.
 ///
 /// With `trace`, the outcome lists every sequence ([`TraceStep`]).
+/// One sequence driven by `nav`: the robot records a sequence, the navigator updates its belief
+/// and asks for a turn, avoidance may override it, and the navigator is told what was executed.
+/// Returns the new sequence's index in the explorer's dataset and the action the navigator chose,
+/// or `None` when the explorer has recorded all its sequences.
+pub fn navigated_sequence(
+    explorer: &mut Explorer<'_>,
+    nav: &mut Navigator,
+) -> Result<Option<(usize, u32)>, NavError> {
+    let mut chosen = 0;
+    let mut failure = None;
+    let index = explorer.step_sequence_with(|readings| match nav.step(readings) {
+        Ok(a) => {
+            chosen = a;
+            nav.turn_deg(a).unwrap_or(0)
+        }
+        Err(e) => {
+            failure = Some(e);
+            0
+        }
+    });
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    let Some(i) = index else { return Ok(None) };
+    if let Some(meta) = explorer.dataset().meta().get(i) {
+        nav.executed(meta.action, meta.avoid)?;
+    }
+    Ok(Some((i, chosen)))
+}
+
 pub fn run_trial(
     world: &World,
     config: &RobotConfig,
@@ -352,26 +382,10 @@ pub fn run_trial(
                     .map_or(0, |d| libm::round(d) as i32);
                 explorer.step_sequence_with(|_| turn)
             }
-            Controller::Map(nav) => {
-                let mut failure = None;
-                let index = explorer.step_sequence_with(|readings| match nav.step(readings) {
-                    Ok(a) => {
-                        chosen = Some(a);
-                        nav.turn_deg(a).unwrap_or(0)
-                    }
-                    Err(e) => {
-                        failure = Some(e);
-                        0
-                    }
-                });
-                if let Some(e) = failure {
-                    return Err(e);
-                }
-                if let Some(meta) = index.and_then(|i| explorer.dataset().meta().get(i)) {
-                    nav.executed(meta.action, meta.avoid)?;
-                }
-                index
-            }
+            Controller::Map(nav) => navigated_sequence(&mut explorer, nav)?.map(|(i, a)| {
+                chosen = Some(a);
+                i
+            }),
         };
         let Some(i) = index else { break };
         sequences += 1;
