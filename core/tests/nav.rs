@@ -186,9 +186,20 @@ fn tiny_world() -> World {
 }
 
 fn explore(world: &World, sequences: u32, episodes: u32, seed: u64) -> Dataset {
+    explore_m(
+        world,
+        sequences,
+        episodes,
+        seed,
+        ExploreParams::default().steps,
+    )
+}
+
+fn explore_m(world: &World, sequences: u32, episodes: u32, seed: u64, steps: u32) -> Dataset {
     let params = ExploreParams {
         sequences,
         episodes,
+        steps,
         ..ExploreParams::default()
     };
     let mut e = Explorer::new(world, RobotConfig::default(), params, seed).expect("explorer");
@@ -266,8 +277,12 @@ fn requested_turn_model_and_navigator_api() {
 
 #[test]
 fn navigation_on_a_tiny_world_reaches_the_goal_and_beats_random_turns() {
+    // m = 3, as docs/experiments.md finds best for navigation: at m = 4 the map barely beats
+    // random turns in this symmetric corridor. With 100 trials of 30 sequences, six (explore
+    // seed, trial seed) pairs (3, 5), (4, 5), (5, 5), (3, 6), (3, 7), (6, 8) gave map − random
+    // of +32, +13, +24, +25, +28, +20 successes; this test pins the first.
     let world = tiny_world();
-    let data = explore(&world, 1500, 10, 3);
+    let data = explore_m(&world, 1500, 10, 3, 3);
     let learned = learn(&data, &LearnSettings::default()).expect("learn");
     let map = &learned.map;
     let assignments = classify_all(map, &data).expect("classify");
@@ -278,7 +293,7 @@ fn navigation_on_a_tiny_world_reaches_the_goal_and_beats_random_turns() {
         avoid: Default::default(),
         region: RegionGoal::parse("goal").expect("spec"),
         trials: TrialParams {
-            trials: 40,
+            trials: 100,
             budget: 30,
             ..TrialParams::default()
         },
@@ -299,7 +314,7 @@ fn navigation_on_a_tiny_world_reaches_the_goal_and_beats_random_turns() {
     let map_s = result.get("map").expect("map");
     let random = result.get("random").expect("random");
     assert!(
-        map_s.success_rate >= 0.7 && map_s.successes >= random.successes + 4,
+        map_s.success_rate >= 0.7 && map_s.successes >= random.successes + 20,
         "map {}/{} vs random {}/{}",
         map_s.successes,
         map_s.trials,

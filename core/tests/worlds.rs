@@ -1,5 +1,5 @@
 //! Pins down the bundled worlds and exploration on them: every world parses and is explored for
-//! 100,000 moves with zero bumps at the default noise; the same seed gives a byte-identical
+//! 100,000 moves, and with 120 random starts, with zero bumps at the default noise; the same seed gives a byte-identical
 //! dataset CSV and a different seed different data.
 
 use sonarmap_core::explore::{explore, ExploreParams, Explorer, RobotConfig};
@@ -74,6 +74,31 @@ fn every_bundled_world_explores_100000_moves_without_a_bump() {
                 "{name}: body overlaps a wall at {p:?}"
             );
         }
+    }
+}
+
+#[test]
+fn every_bundled_world_explores_120_random_starts_without_a_bump() {
+    // Random episode starts put the robot down anywhere, facing anything: it looks around and
+    // turns away before its first move. 12,000 sequences with 120 starts, seed 5 (with the CLI:
+    // `sonarmap explore --world worlds/W.json --sequences 12000 --episodes 120 --seed 5`).
+    for name in WORLDS {
+        let w = load(name);
+        let params = ExploreParams {
+            sequences: 12_000,
+            episodes: 120,
+            ..ExploreParams::default()
+        };
+        let (data, s) = explore(&w, RobotConfig::default(), params, 5).expect("valid params");
+        assert_eq!(s.bumps, 0, "{name}: {s:?}");
+        assert_eq!(
+            s.snapshots,
+            12_000 * 4,
+            "{name}: only recorded snapshots count"
+        );
+        let episodes: std::collections::BTreeSet<u32> =
+            data.meta().iter().map(|m| m.episode).collect();
+        assert_eq!(episodes.len(), 120, "{name}");
     }
 }
 

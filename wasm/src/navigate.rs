@@ -277,7 +277,13 @@ impl NavRunHandle {
                 let mut rng = SimRng::seed_from_u64(run.seed ^ 0x57a7_7105);
                 let mut best: Option<(f64, DVec2)> = None;
                 for _ in 0..200 {
-                    let Some(p) = world.world.free_space().sample(&mut rng) else {
+                    let clearance = world.world.body_radius_cm()
+                        + sonarmap_core::explore::AvoidParams::default().margin_cm;
+                    let Some(p) = sonarmap_core::explore::sample_clear_point(
+                        &world.world,
+                        &mut rng,
+                        clearance,
+                    ) else {
                         break;
                     };
                     let d = goal_points

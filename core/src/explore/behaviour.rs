@@ -84,6 +84,13 @@ impl Heard {
         }
     }
 
+    /// The body touched something while driving straight ahead: remember a surface right at the
+    /// front of the body (a line facing bearing 0 at `radius_cm`), so every way within about
+    /// ±90° of the current heading is blocked until the robot has turned away.
+    pub fn add_contact(&mut self, radius_cm: f64) {
+        self.lines.push((0.0, radius_cm));
+    }
+
     /// The robot turned in place by `angle_rad` (positive = left).
     pub fn turned(&mut self, angle_rad: f64) {
         for (b, _) in &mut self.lines {
@@ -129,6 +136,7 @@ pub struct Behaviour {
     cos_half_beam: f64,
     radius_cm: f64,
     path_cm: f64,
+    lookahead_cm: f64,
     tolerance_rad: f64,
     margin_cm: f64,
     /// Candidate avoidance turns in the order tried: 0, ±30, ±60, ±90.
@@ -150,10 +158,16 @@ impl Behaviour {
             cos_half_beam: libm::cos(0.5 * config.sonar.beam_width_deg.to_radians()),
             radius_cm: config.body_radius_cm,
             path_cm: (steps.saturating_sub(1)) as f64 * step_cm + avoid.lookahead_cm,
+            lookahead_cm: avoid.lookahead_cm,
             tolerance_rad: avoid.normal_tolerance_deg.to_radians(),
             margin_cm: avoid.margin_cm,
             magnitudes: [0, 30, 60, 90],
         }
+    }
+
+    /// The body radius, cm.
+    pub fn radius_cm(&self) -> f64 {
+        self.radius_cm
     }
 
     /// The sonar's maximum range, cm (readings at it say nothing).
@@ -181,6 +195,11 @@ impl Behaviour {
             best = best.min(run);
         }
         best
+    }
+
+    /// Whether `cm` more of straight driving ahead (plus the lookahead) is clear.
+    pub fn ahead_clear(&self, heard: &Heard, cm: f64) -> bool {
+        self.free_run_cm(heard, 0) > cm + self.lookahead_cm
     }
 
     /// Whether the next sequence's path along `turn_deg` is clear.

@@ -13,6 +13,15 @@
 //!
 //! What the behaviour decides on is what it heard during the sequence and after each chained
 //! turn ([`Heard`]), dead-reckoned from the reported forward distance and the commanded turns.
+//!
+//! A robot put down at a new place (a new episode at a random pose) has heard nothing yet, so
+//! its first sequence would drive blind. [`SequenceController::begin_at_new_place`] first looks
+//! around (scans, turns 15° left, scans, turns back, scans: a corner in the blind strip between
+//! two cones in one scan lies inside a cone in the other) and, when the way ahead is blocked,
+//! turns away by the same avoidance rule (re-scanning after each turn) before the first
+//! snapshot; those scans and turns belong to no sequence. While it records that first sequence,
+//! the rest of its path is checked before every forward step; a blocked one is dropped and the
+//! orientation starts again (at most [`MAX_REORIENTS`] times).
 
 use super::behaviour::{Behaviour, Heard, TurnDecision};
 use super::{ExploreError, ExploreParams, RobotConfig};
@@ -85,6 +94,16 @@ enum Phase {
     Finished,
 }
 
+/// Most orientation turns at a new place before the controller takes the most open way.
+const MAX_ORIENT_TURNS: u32 = 6;
+
+/// At a new place the controller also scans with the ring turned by this much and back: the
+/// narrow blind strips between neighbouring cones then fall inside a cone of the other scan.
+const LOOK_AROUND_DEG: i32 = 15;
+
+/// Most times the first sequence at a new place is dropped and the orientation started again.
+const MAX_REORIENTS: u32 = 3;
+
 /// The exploration behaviour for one robot, sequence by sequence.
 #[derive(Debug, Clone)]
 pub struct SequenceController {
@@ -101,6 +120,17 @@ pub struct SequenceController {
     avoided: bool,
     bumped: bool,
     chains: u32,
+    /// Before the first snapshot at a new place: scans and turns until the way ahead is clear.
+    orienting: bool,
+    /// Look-around turns still to do before deciding at a new place (2, 1, 0).
+    looks_left: u8,
+    /// Recording the first sequence at a new place: the rest of its path is checked before
+    /// every forward step, and a blocked one starts the orientation again.
+    first_at_place: bool,
+    /// Orientations started again at this place.
+    reorients: u32,
+    /// A forward step of this sequence bumped: the rest of its snapshots are taken in place.
+    contact: bool,
     done: Option<RecordedSequence>,
 }
 
@@ -172,6 +202,11 @@ impl SequenceController {
             avoided: false,
             bumped: false,
             chains: 0,
+            orienting: false,
+            looks_left: 0,
+            first_at_place: false,
+            reorients: 0,
+            contact: false,
             done: None,
         })
     }
@@ -186,7 +221,23 @@ impl SequenceController {
         self.avoided = false;
         self.bumped = false;
         self.chains = 0;
+        self.orienting = false;
+        self.looks_left = 0;
+        self.first_at_place = false;
+        self.reorients = 0;
+        self.contact = false;
         self.done = None;
+    }
+
+    /// Like [`begin`](Self::begin), for a robot just put down somewhere new: it first asks for a
+    /// scan (`Scan { in_sequence: false }`) and, while the way ahead is blocked, for avoidance
+    /// turns and re-scans, then records the sequence as usual. These turns are part of no
+    /// sequence's action (there is no earlier sequence at this place).
+    pub fn begin_at_new_place(&mut self) {
+        self.begin();
+        self.orienting = true;
+        self.looks_left = 2;
+        self.phase = Phase::ChainScan;
     }
 
     /// What to do now.
@@ -257,7 +308,26 @@ impl SequenceController {
                 unreachable!("checked above")
             };
             self.readings.extend_from_slice(&clamped);
-            self.phase = if k + 1 < self.steps {
+            let rest_cm = (self.steps - 1 - k) as f64 * self.step_cm;
+            if k + 1 < self.steps
+                && self.first_at_place
+                && !self.contact
+                && self.reorients < MAX_REORIENTS
+                && !self.behaviour.ahead_clear(&self.heard, rest_cm)
+            {
+                // The first sequence at a new place would drive into something it has just
+                // heard: drop it and orient again (nothing of this place is recorded yet).
+                let (reorients, heard) = (self.reorients + 1, std::mem::take(&mut self.heard));
+                self.begin_at_new_place();
+                // What it heard (and any bump) stays remembered for the new decision.
+                self.heard = heard;
+                self.reorients = reorients;
+                return Ok(());
+            }
+            self.phase = if k + 1 < self.steps && self.contact {
+                // Touching something ahead: no more forward steps in this sequence.
+                Phase::Snapshot(k + 1)
+            } else if k + 1 < self.steps {
                 Phase::Moving(k + 1)
             } else {
                 Phase::ChooseTurn
@@ -285,6 +355,9 @@ impl SequenceController {
     /// Report the motion asked for by [`Action::Forward`] or [`Action::Turn`]: `forward_cm` is
     /// the distance actually driven for a forward step (ignored for a turn, whose commanded angle
     /// is what the behaviour's memory turns by), `bumped` whether the body touched something.
+    /// After a forward step that bumped, the behaviour remembers a surface touching the front of
+    /// the body (so the turn after the sequence leads away from it) and takes the sequence's
+    /// remaining snapshots in place instead of driving into it again.
     pub fn moved(&mut self, forward_cm: f64, bumped: bool) -> Result<(), ControllerError> {
         self.bumped |= bumped;
         match self.phase {
@@ -295,11 +368,17 @@ impl SequenceController {
                     self.step_cm
                 };
                 self.heard.moved_forward(cm);
+                if bumped {
+                    self.contact = true;
+                    self.heard.add_contact(self.behaviour.radius_cm());
+                }
                 self.phase = Phase::Snapshot(k);
                 Ok(())
             }
             Phase::Turning { deg, last } => {
-                if last {
+                if last && self.orienting {
+                    self.start_recording();
+                } else if last {
                     self.finish();
                 } else {
                     self.heard.turned((deg as f64).to_radians());
@@ -326,6 +405,10 @@ impl SequenceController {
     }
 
     fn decide(&mut self) {
+        if self.orienting {
+            self.orient();
+            return;
+        }
         if self.chains >= MAX_CHAINS {
             // Boxed in on every side: go the most open way and let bumps count.
             let best = self.behaviour.most_open_turn(&self.heard);
@@ -358,6 +441,54 @@ impl SequenceController {
                 };
             }
         }
+    }
+
+    /// One decision before the first snapshot at a new place (see
+    /// [`begin_at_new_place`](Self::begin_at_new_place)).
+    fn orient(&mut self) {
+        // First look around: scan, turn by LOOK_AROUND_DEG, scan, turn back, scan.
+        match self.looks_left {
+            2 | 1 => {
+                let deg = if self.looks_left == 2 {
+                    LOOK_AROUND_DEG
+                } else {
+                    -LOOK_AROUND_DEG
+                };
+                self.looks_left -= 1;
+                self.phase = Phase::Turning { deg, last: false };
+                return;
+            }
+            _ => {}
+        }
+        if self.chains >= MAX_ORIENT_TURNS {
+            // Boxed in: take the most open way, then start recording whatever it is.
+            match self.behaviour.most_open_turn(&self.heard) {
+                0 => self.start_recording(),
+                deg => self.phase = Phase::Turning { deg, last: true },
+            }
+            return;
+        }
+        let turn = match self.behaviour.decide(&self.heard, 0, false) {
+            TurnDecision::Go { turn_deg: 0, .. } => None,
+            TurnDecision::Go { turn_deg, .. } | TurnDecision::Chain { turn_deg } => Some(turn_deg),
+        };
+        match turn {
+            Some(deg) => {
+                self.chains += 1;
+                // Re-scan after the turn (never `last`: the sequence has not begun).
+                self.phase = Phase::Turning { deg, last: false };
+            }
+            None => self.start_recording(),
+        }
+    }
+
+    /// Leave the orientation and wait for the first snapshot, with a fresh memory.
+    fn start_recording(&mut self) {
+        self.orienting = false;
+        self.first_at_place = true;
+        self.chains = 0;
+        self.heard = Heard::default();
+        self.phase = Phase::Snapshot(0);
     }
 
     fn finish(&mut self) {
@@ -449,6 +580,114 @@ mod tests {
         let s = c.take_sequence().expect("finished");
         assert!(s.avoided && s.bumped);
         assert_eq!(s.readings, [boxed.clone(), boxed].concat());
+    }
+
+    /// Every reading at max range but the front sensor's.
+    fn wall_ahead(cm: f64) -> Vec<f64> {
+        let mut v = vec![250.0; 12];
+        v[0] = cm;
+        v
+    }
+
+    #[test]
+    fn a_new_place_looks_around_then_turns_away_from_a_wall_before_recording() {
+        let mut c = controller(4);
+        c.begin_at_new_place();
+        assert_eq!(c.action(), Action::Scan { in_sequence: false });
+        c.scanned(&wall_ahead(30.0)).expect("first look");
+        assert_eq!(c.action(), Action::Turn { deg: 15 });
+        c.moved(0.0, false).expect("look left");
+        c.scanned(&[250.0; 12]).expect("second look");
+        assert_eq!(c.action(), Action::Turn { deg: -15 });
+        c.moved(0.0, false).expect("look back");
+        c.scanned(&wall_ahead(30.0)).expect("third look");
+        // The wall 30 cm ahead blocks the way: an avoidance turn, then a re-check.
+        let Action::Turn { deg } = c.action() else {
+            panic!("expected an avoidance turn, got {:?}", c.action())
+        };
+        assert_ne!(deg, 0);
+        c.moved(0.0, false).expect("turn away");
+        assert_eq!(c.action(), Action::Scan { in_sequence: false });
+        c.scanned(&[250.0; 12]).expect("re-check");
+        // Clear: the sequence proper starts, and the orientation is part of no action.
+        assert_eq!(c.action(), Action::Scan { in_sequence: true });
+        assert!(c.partial_readings().is_empty());
+        for k in 0..4 {
+            c.scanned(&[250.0; 12]).expect("snapshot");
+            if k < 3 {
+                assert_eq!(c.action(), Action::Forward { cm: 20.0 });
+                c.moved(20.0, false).expect("step");
+            }
+        }
+        c.choose(30).expect("choose");
+        assert_eq!(c.action(), Action::Turn { deg: 30 });
+        c.moved(0.0, false).expect("turn");
+        let s = c.take_sequence().expect("finished");
+        assert_eq!((s.turn_deg, s.avoided, s.bumped), (30, false, false));
+        assert_eq!(s.readings, vec![250.0; 48]);
+    }
+
+    #[test]
+    fn the_first_sequence_at_a_new_place_is_dropped_when_its_path_becomes_blocked() {
+        let mut c = controller(4);
+        c.begin_at_new_place();
+        for _ in 0..2 {
+            c.scanned(&[250.0; 12]).expect("look");
+            c.moved(0.0, false).expect("look turn");
+        }
+        c.scanned(&[250.0; 12]).expect("look");
+        assert_eq!(c.action(), Action::Scan { in_sequence: true });
+        c.scanned(&[250.0; 12]).expect("snapshot 0");
+        c.moved(20.0, false).expect("step");
+        // Something 35 cm ahead comes into view: 40 cm of path are left, so it is dropped.
+        c.scanned(&wall_ahead(35.0)).expect("snapshot 1");
+        assert_eq!(c.action(), Action::Scan { in_sequence: false });
+        assert!(
+            c.partial_readings().is_empty(),
+            "the partial sequence is dropped"
+        );
+        // The new orientation still knows the wall: after looking around it turns away.
+        c.scanned(&[250.0; 12]).expect("look");
+        c.moved(0.0, false).expect("look turn");
+        c.scanned(&[250.0; 12]).expect("look");
+        c.moved(0.0, false).expect("look turn");
+        c.scanned(&[250.0; 12]).expect("look");
+        let Action::Turn { deg } = c.action() else {
+            panic!("expected an avoidance turn, got {:?}", c.action())
+        };
+        assert_ne!(deg, 0);
+    }
+
+    #[test]
+    fn a_bump_stops_the_forward_steps_and_the_turn_leads_away() {
+        let mut c = controller(4);
+        c.begin();
+        c.scanned(&[250.0; 12]).expect("snapshot 0");
+        assert_eq!(c.action(), Action::Forward { cm: 20.0 });
+        // Touched something unseen after 5 cm.
+        c.moved(5.0, true).expect("step");
+        for _ in 0..3 {
+            assert_eq!(c.action(), Action::Scan { in_sequence: true });
+            c.scanned(&[250.0; 12]).expect("snapshot in place");
+        }
+        assert_eq!(c.action(), Action::ChooseTurn);
+        c.choose(0).expect("choose");
+        let mut total = 0;
+        loop {
+            match c.action() {
+                Action::Turn { deg } => {
+                    total += deg;
+                    c.moved(0.0, false).expect("turn");
+                }
+                Action::Scan { in_sequence: false } => c.scanned(&[250.0; 12]).expect("chain"),
+                Action::Finished => break,
+                other => panic!("unexpected {other:?}"),
+            }
+        }
+        let s = c.take_sequence().expect("finished");
+        assert!(s.bumped && s.avoided);
+        assert!(total.abs() > 90, "turned away from the contact: {total}°");
+        assert_eq!(s.turn_deg, total);
     }
 
     #[test]

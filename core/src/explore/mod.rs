@@ -63,7 +63,9 @@ pub struct ExploreParams {
     pub step_cm: f64,
     /// The random turns, degrees (multiples of 30). Default 0, ±30, ±60, ±90.
     pub random_turns_deg: Vec<i32>,
-    /// Number of episodes; each after the first starts at a random free pose. Default 1.
+    /// Number of episodes; each after the first starts at a random heading at a random free
+    /// point with the avoidance margin clear ([`sample_clear_point`]), and looks (and turns away
+    /// if blocked) before its first move. Default 1.
     pub episodes: u32,
     pub avoid: AvoidParams,
 }
@@ -117,6 +119,9 @@ pub struct Explorer<'w> {
     rng: SimRng,
     pose: Pose,
     episode: u32,
+    /// Whether the robot was just put down somewhere (a random episode start or
+    /// [`Explorer::set_pose`]): the next sequence first looks before it moves.
+    at_new_place: bool,
     scan: Vec<f64>,
     dataset: Dataset,
     stats: ExploreStats,
@@ -162,6 +167,7 @@ impl<'w> Explorer<'w> {
             rng: SimRng::seed_from_u64(seed),
             pose: world.start,
             episode: 0,
+            at_new_place: false,
             scan: vec![0.0; n],
             dataset,
             stats: ExploreStats::default(),
@@ -207,11 +213,13 @@ impl<'w> Explorer<'w> {
         let next = self.dataset.len() as u32 / per;
         if next > self.episode && next < self.params.episodes {
             self.episode = next;
-            if let Some(p) = self.world.free_space().sample(&mut self.rng) {
+            let clearance = self.config.body_radius_cm + self.params.avoid.margin_cm;
+            if let Some(p) = sample_clear_point(self.world, &mut self.rng, clearance) {
                 let heading = self
                     .rng
                     .uniform_range(-std::f64::consts::PI, std::f64::consts::PI);
                 self.pose = Pose::new(p.x, p.y, heading);
+                self.at_new_place = true;
                 self.trail.push(DVec2::NAN);
                 self.trail.push(p);
             }
@@ -238,6 +246,7 @@ impl<'w> Explorer<'w> {
     /// point) unless nothing has been recorded yet.
     pub fn set_pose(&mut self, pose: Pose) {
         self.pose = pose;
+        self.at_new_place = true;
         if self.dataset.is_empty() {
             self.trail.clear();
         } else {
@@ -251,25 +260,38 @@ impl<'w> Explorer<'w> {
             return None;
         }
         self.start_new_episode_if_due();
-        let start_pose = self.pose;
-        self.controller.begin();
+        if std::mem::take(&mut self.at_new_place) {
+            // Put down at a random heading it may face a wall: look before the first move.
+            self.controller.begin_at_new_place();
+        } else {
+            self.controller.begin();
+        }
+        let mut start_pose = self.pose;
         let sequence = loop {
             match self.controller.action() {
                 Action::Scan { in_sequence } => {
-                    self.take_snapshot();
-                    if in_sequence {
-                        self.stats.snapshots += 1;
+                    if in_sequence && self.controller.partial_readings().is_empty() {
+                        // After any orientation turns: the sequence starts here.
+                        start_pose = self.pose;
                     }
+                    self.take_snapshot();
                     // The sonar model's readings are finite and within range.
                     self.controller.scanned(&self.scan).ok()?;
                 }
                 Action::Forward { cm } => {
                     let cmd = self.config.drive.move_command(cm);
+                    let before = self.pose.position();
                     let bumped = self.drive(cmd);
                     self.stats.moves += 1;
                     self.trail.push(self.pose.position());
-                    // Dead reckoning of the commanded step, as the behaviour assumes.
-                    self.controller.moved(cm, bumped).ok()?;
+                    // Dead reckoning of the commanded step, as the behaviour assumes; a bump
+                    // stops the body short, which a real robot's bumper would also tell.
+                    let driven = if bumped {
+                        self.pose.position().distance(before)
+                    } else {
+                        cm
+                    };
+                    self.controller.moved(driven, bumped).ok()?;
                 }
                 Action::ChooseTurn => {
                     let wanted = match choose.as_mut() {
@@ -286,6 +308,8 @@ impl<'w> Explorer<'w> {
                 Action::Finished => break self.controller.take_sequence()?,
             }
         };
+        // Counted here: a dropped first sequence at a new place records none.
+        self.stats.snapshots += self.controller.steps() as u64;
         if sequence.avoided {
             self.stats.avoidances += 1;
         }
@@ -363,4 +387,20 @@ pub fn explore(
     e.run(|_, _| {});
     let stats = e.stats();
     Ok((e.into_dataset(), stats))
+}
+
+/// A uniformly drawn free point at least `clearance_cm` from every wall and obstacle edge, for a
+/// random episode or trial start: the robot is put down where its own avoidance margin holds,
+/// not touching a wall, since a corner a few cm from the body can lie in the blind gap between
+/// two sonar cones. Falls back to a plain free point after 64 tries; `None` if there is none.
+pub fn sample_clear_point(world: &World, rng: &mut SimRng, clearance_cm: f64) -> Option<DVec2> {
+    let mut any = None;
+    for _ in 0..64 {
+        let p = world.free_space().sample(rng)?;
+        if world.index().nearest_distance(p, clearance_cm).is_none() {
+            return Some(p);
+        }
+        any.get_or_insert(p);
+    }
+    any
 }

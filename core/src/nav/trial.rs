@@ -289,7 +289,10 @@ pub fn start_poses(
     for _ in 0..n {
         let mut found = None;
         for _ in 0..max_attempts.max(1) {
-            let Some(p) = world.free_space().sample(&mut rng) else {
+            // Put down with the avoidance margin clear, as exploration's random starts.
+            let clearance =
+                world.body_radius_cm() + crate::explore::AvoidParams::default().margin_cm;
+            let Some(p) = crate::explore::sample_clear_point(world, &mut rng, clearance) else {
                 break;
             };
             if distance_to_any(&polygons, p) >= min_distance_cm {

@@ -123,7 +123,8 @@ impl DriveModel {
     }
 
     /// Execute wheel travels from `pose`, sweeping the round body of `radius_cm` along the arc and
-    /// stopping at first contact with a wall (a bump).
+    /// stopping its travel at first contact with a wall (a bump; the rotation of the piece of arc
+    /// being swept still completes).
     pub fn execute(
         &self,
         pose: &Pose,
@@ -147,13 +148,15 @@ impl DriveModel {
             let dir = chord / len;
             let free = index.sweep_circle(current.position(), dir, len, radius_cm);
             if free < len {
-                // Stop at contact, a hair short so the body never overlaps the wall.
+                // Stop the travel at contact, a hair short so the body never overlaps the wall.
+                // Turning a round body about its centre cannot move it into the wall, so this
+                // piece's rotation still completes (the wheels slip); the rest is dropped. (A
+                // turn in place whose noise drifts the centre into a touching wall thus still
+                // turns.)
                 let ok = (free - 1e-6).max(0.0);
                 let p = current.position() + dir * ok;
-                let heading =
-                    current.heading_rad + (target.heading_rad - current.heading_rad) * (ok / len);
                 return MotionOutcome {
-                    pose: Pose::new(p.x, p.y, normalize_angle_rad(heading)),
+                    pose: Pose::new(p.x, p.y, target.heading_rad),
                     travelled_cm: travelled + ok,
                     bumped: true,
                 };
@@ -243,5 +246,28 @@ mod tests {
         assert!((out.travelled_cm - 80.0).abs() < 1e-3);
         let out = m.execute(&Pose::new(0.0, 0.0, 0.0), (40.0, 40.0), &index, 20.0);
         assert!(!out.bumped && (out.pose.x_cm - 40.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_turn_in_place_touching_a_wall_still_turns() {
+        let index = SegmentIndex::new(vec![Segment {
+            a: DVec2::new(100.0, -50.0),
+            b: DVec2::new(100.0, 50.0),
+        }]);
+        let m = DriveModel::default();
+        // Touching the wall (body edge 1e-6 cm from it); unequal wheels drift the centre
+        // towards it while turning left by 90°.
+        let start = Pose::new(80.0 - 1e-6, 0.0, 0.0);
+        let (l, r) = m.turn_command(FRAC_PI_2);
+        let out = m.execute(&start, (l * 0.9, r * 1.1), &index, 20.0);
+        assert!(out.bumped, "the drift touches the wall: {out:?}");
+        assert!(
+            out.pose.x_cm < 80.0,
+            "no overlap with the wall at x = 100: {out:?}"
+        );
+        let turned = normalize_angle_rad(out.pose.heading_rad - start.heading_rad);
+        let expected = integrate_wheels(&start, l * 0.9, r * 1.1, m.wheel_base_cm).heading_rad;
+        assert!((turned - expected).abs() < 1e-12, "{turned} vs {expected}");
+        assert!((turned - FRAC_PI_2).abs() < 0.2, "{turned}");
     }
 }
