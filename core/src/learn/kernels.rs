@@ -282,6 +282,8 @@ pub(crate) struct CentreTable {
     neighbours: Vec<u32>,
     /// ... and those distances.
     neighbour_dist: Vec<f64>,
+    /// Whether the neighbour lists were built (else hints are ignored).
+    hints: bool,
 }
 
 /// Points and centres of norm at least this take the exact path. Below it the f32 squares stay
@@ -302,6 +304,16 @@ const HINT_MAX_CANDIDATES: usize = 16;
 impl CentreTable {
     /// From row-major centres (`count × dims`).
     pub(crate) fn new(centres: &[f64], dims: usize) -> Self {
+        Self::build(centres, dims, true)
+    }
+
+    /// Like [`CentreTable::new`] without the neighbour lists, for a pass in which no point has a
+    /// hint (hints are then ignored; the answers are the same).
+    pub(crate) fn without_hints(centres: &[f64], dims: usize) -> Self {
+        Self::build(centres, dims, false)
+    }
+
+    fn build(centres: &[f64], dims: usize, hints: bool) -> Self {
         let count = centres.len().checked_div(dims).unwrap_or(0);
         let padded = count.div_ceil(CENTRE_LANES).max(1) * CENTRE_LANES;
         let mut coords = vec![0.0; dims * padded];
@@ -323,15 +335,16 @@ impl CentreTable {
         // at every assignment of ISODATA, and the full sort cost more than the pass itself at
         // 3000 points and 117 centres). (distance, index) is a total order, so the unstable
         // selection and sort give exactly the stable sort's first entries.
-        let others = count.saturating_sub(1);
+        let others = if hints { count.saturating_sub(1) } else { 0 };
         let kept = others.min(HINT_MAX_CANDIDATES + 1);
         let mut neighbours = Vec::with_capacity(count * kept);
         let mut neighbour_dist = Vec::with_capacity(count * kept);
         let mut row: Vec<(f64, u32)> = Vec::with_capacity(others);
         let order = |x: &(f64, u32), y: &(f64, u32)| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1));
         // Each pair's distance once (the arithmetic is symmetric: (a - b)² = (b - a)²).
-        let mut pair = vec![0.0; count * count];
-        for a in 0..count {
+        let pairs = if hints { count } else { 0 };
+        let mut pair = vec![0.0; pairs * pairs];
+        for a in 0..pairs {
             for b in a + 1..count {
                 let d = squared_distance(
                     &rows[a * dims..(a + 1) * dims],
@@ -342,7 +355,7 @@ impl CentreTable {
                 pair[b * count + a] = d;
             }
         }
-        for a in 0..count {
+        for a in 0..pairs {
             row.clear();
             let distances = &pair[a * count..(a + 1) * count];
             row.extend(
@@ -370,6 +383,7 @@ impl CentreTable {
             kept,
             neighbours,
             neighbour_dist,
+            hints,
         }
     }
 
@@ -387,6 +401,9 @@ impl CentreTable {
     /// path (lowest index on ties), so the answer is exactly the full argmin.
     #[inline(always)]
     fn nearest_with_hint(&self, x: &[f64], hint: usize) -> Option<(u32, f64)> {
+        if !self.hints {
+            return None;
+        }
         let dims = self.dims;
         let centre = self.rows.get(hint * dims..(hint + 1) * dims)?;
         let r2 = squared_distance(x, centre);

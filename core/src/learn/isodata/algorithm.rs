@@ -230,9 +230,58 @@ impl State<'_> {
         if removed > 0 {
             self.retain_centres(&keep, None);
             // Points of kept clusters keep their nearest centre; the others move to theirs.
-            self.assign();
+            self.assign_orphans();
         }
         u32_saturating(removed as u64)
+    }
+
+    /// The assignment right after [`State::retain_centres`] dropped centres (no centre moved):
+    /// exactly what [`State::assign`] gives, at the cost of the orphaned points alone. A point
+    /// whose centre survived keeps it and its distance (dropping other centres brings none
+    /// nearer, and the survivors keep their order, so ties resolve as before); a point without
+    /// one (label `u32::MAX`) gets its nearest survivor by the same exact search; sums and counts
+    /// are then added up in point order, as `assign` does.
+    fn assign_orphans(&mut self) {
+        let dims = self.dims;
+        let orphans: Vec<usize> = (0..self.assignments.len())
+            .filter(|&i| self.assignments[i] == u32::MAX)
+            .collect();
+        if !orphans.is_empty() {
+            let table = CentreTable::without_hints(&self.centres, dims);
+            let mut points = Vec::with_capacity(orphans.len() * dims);
+            for &i in &orphans {
+                points.extend_from_slice(&self.data[i * dims..(i + 1) * dims]);
+            }
+            let mut labels = vec![u32::MAX; orphans.len()];
+            let mut sq = vec![0.0; orphans.len()];
+            let mut sums = vec![0.0; self.centres.len()];
+            let mut counts = vec![0u64; table.count()];
+            assign(
+                &points,
+                &table,
+                AssignOutput {
+                    assignments: &mut labels,
+                    min_sq: Some(&mut sq),
+                    sums: &mut sums,
+                    counts: &mut counts,
+                },
+            );
+            for ((&i, &label), &d) in orphans.iter().zip(&labels).zip(&sq) {
+                self.assignments[i] = label;
+                self.min_sq[i] = d;
+            }
+        }
+        self.sums.clear();
+        self.sums.resize(self.centres.len(), 0.0);
+        self.counts.clear();
+        self.counts.resize(self.count(), 0);
+        for (x, &a) in self.data.chunks_exact(dims).zip(&self.assignments) {
+            let b = a as usize;
+            self.counts[b] += 1;
+            for (s, &v) in self.sums[b * dims..(b + 1) * dims].iter_mut().zip(x) {
+                *s += v;
+            }
+        }
     }
 
     /// Drops the centres with `keep[c] == false` (order preserved) and relabels the points so the
