@@ -171,6 +171,7 @@ pub fn fit(
 }
 
 /// Working state of one run.
+#[derive(Clone)]
 struct State<'a> {
     data: &'a [f64],
     dims: usize,
@@ -617,6 +618,45 @@ mod tests {
     use super::super::IsodataParams;
     use super::*;
     use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// Reassigning only the orphans after a discard gives bit for bit what a full pass gives.
+        #[test]
+        fn reassigning_orphans_equals_a_full_assignment(
+            seed in 0u64..1000,
+            n in 1usize..300,
+            k in 2usize..40,
+            drop_mask in any::<u64>(),
+        ) {
+            let dims = 3;
+            let mut rng = SimRng::seed_from_u64(seed);
+            // Coarse values so ties between centres happen too.
+            let data: Vec<f64> = (0..n * dims).map(|_| (rng.below(8) as f64) * 0.5).collect();
+            let centres: Vec<f64> = (0..k * dims).map(|_| (rng.below(8) as f64) * 0.5).collect();
+            let mut st = State {
+                data: &data,
+                dims,
+                centres,
+                assignments: vec![u32::MAX; n],
+                min_sq: vec![0.0; n],
+                sums: Vec::new(),
+                counts: Vec::new(),
+            };
+            st.assign();
+            let mut keep: Vec<bool> = (0..k).map(|c| drop_mask >> (c % 64) & 1 == 1).collect();
+            keep[0] = true;
+            st.retain_centres(&keep, None);
+            let mut full = st.clone();
+            full.assign();
+            st.assign_orphans();
+            prop_assert_eq!(&st.assignments, &full.assignments);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            prop_assert_eq!(bits(&st.min_sq), bits(&full.min_sq));
+            prop_assert_eq!(bits(&st.sums), bits(&full.sums));
+            prop_assert_eq!(&st.counts, &full.counts);
+        }
+    }
 
     /// `per_blob` points around each centre with the given std per dimension, interleaved.
     fn blobs(
