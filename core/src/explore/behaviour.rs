@@ -57,6 +57,9 @@ impl Default for AvoidParams {
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Heard {
     lines: Vec<(f64, f64)>,
+    /// `libm::cos` of each line's bearing (NaN until needed after a turn), so straight moves do
+    /// not recompute it: the same value either way.
+    cos_bearing: Vec<f64>,
     last_scan: Vec<f64>,
 }
 
@@ -71,6 +74,7 @@ impl Heard {
         {
             if r < behaviour.max_range_cm - 1e-9 {
                 self.lines.push((b, off + r * behaviour.cos_half_beam));
+                self.cos_bearing.push(f64::NAN);
             }
         }
         self.last_scan.clear();
@@ -79,8 +83,11 @@ impl Heard {
 
     /// The robot drove `cm` straight ahead.
     pub fn moved_forward(&mut self, cm: f64) {
-        for (b, d) in &mut self.lines {
-            *d -= cm * libm::cos(*b);
+        for ((b, d), c) in self.lines.iter_mut().zip(&mut self.cos_bearing) {
+            if c.is_nan() {
+                *c = libm::cos(*b);
+            }
+            *d -= cm * *c;
         }
     }
 
@@ -89,12 +96,14 @@ impl Heard {
     /// ±90° of the current heading is blocked until the robot has turned away.
     pub fn add_contact(&mut self, radius_cm: f64) {
         self.lines.push((0.0, radius_cm));
+        self.cos_bearing.push(1.0);
     }
 
     /// The robot turned in place by `angle_rad` (positive = left).
     pub fn turned(&mut self, angle_rad: f64) {
-        for (b, _) in &mut self.lines {
+        for ((b, _), c) in self.lines.iter_mut().zip(&mut self.cos_bearing) {
             *b = crate::robot::normalize_angle_rad(*b - angle_rad);
+            *c = f64::NAN;
         }
     }
 
@@ -178,33 +187,50 @@ impl Behaviour {
     /// How far (cm) the body can go along `turn_deg` (robot frame) before it may reach a surface
     /// it has heard.
     pub fn free_run_cm(&self, heard: &Heard, turn_deg: i32) -> f64 {
+        self.free_run_down_to(heard, turn_deg, f64::NEG_INFINITY)
+    }
+
+    /// [`Behaviour::free_run_cm`], except that it may stop early with any value `<= stop_cm`
+    /// once the run is known to be that short (exact whenever the true run is above it).
+    fn free_run_down_to(&self, heard: &Heard, turn_deg: i32, stop_cm: f64) -> f64 {
         let h = (turn_deg as f64).to_radians();
         let mut best = f64::INFINITY;
         for &(b, distance) in &heard.lines {
+            let gap = distance - self.radius_cm - self.margin_cm;
+            // A run is never shorter than its gap (it divides by a cosine <= 1), so a line
+            // whose gap is already no nearer than the best cannot change the minimum.
+            if gap >= best {
+                continue;
+            }
             let rel = crate::robot::normalize_angle_rad(b - h).abs();
             let approach = (rel - self.tolerance_rad).max(0.0);
             if approach >= std::f64::consts::FRAC_PI_2 {
                 continue;
             }
-            let gap = distance - self.radius_cm - self.margin_cm;
             let run = if gap <= 0.0 {
                 0.0
+            } else if approach == 0.0 {
+                gap // libm::cos(0) is exactly 1
             } else {
                 gap / libm::cos(approach)
             };
             best = best.min(run);
+            if best <= stop_cm {
+                return best;
+            }
         }
         best
     }
 
     /// Whether `cm` more of straight driving ahead (plus the lookahead) is clear.
     pub fn ahead_clear(&self, heard: &Heard, cm: f64) -> bool {
-        self.free_run_cm(heard, 0) > cm + self.lookahead_cm
+        let need = cm + self.lookahead_cm;
+        self.free_run_down_to(heard, 0, need) > need
     }
 
     /// Whether the next sequence's path along `turn_deg` is clear.
     pub fn clears(&self, heard: &Heard, turn_deg: i32) -> bool {
-        self.free_run_cm(heard, turn_deg) > self.path_cm
+        self.free_run_down_to(heard, turn_deg, self.path_cm) > self.path_cm
     }
 
     /// Sum of readings on the left (positive bearings) minus the right: > 0 means more room left.
