@@ -529,7 +529,8 @@ impl HostSession {
         };
         let mut controller =
             SequenceController::new(&config, &params).map_err(|e| e.to_string())?;
-        controller.begin();
+        // The robot stands wherever it was put: look around before the first move.
+        controller.begin_at_new_place();
         self.explore = Some(ExploreRun {
             controller,
             rng: SimRng::seed_from_u64(settings.seed),
@@ -777,7 +778,11 @@ impl HostSession {
         let Some(run) = self.explore.as_mut() else {
             return;
         };
-        if run.start_pose.is_none() && self.odometry_is_world {
+        // The pose at the first snapshot of a sequence (not at the scans of looking around).
+        let first_snapshot = run.controller.action() == (Action::Scan { in_sequence: true })
+            && run.controller.partial_readings().is_empty();
+        if first_snapshot && self.odometry_is_world {
+            run.start_pose = None;
             run.want_start_pose = true;
         }
         if let Err(e) = run.controller.scanned(&scan) {
