@@ -549,20 +549,18 @@ impl SegmentIndex {
         }
         let (x0, y0) = self.cell_of(p - DVec2::splat(radius_cm));
         let (x1, y1) = self.cell_of(p + DVec2::splat(radius_cm));
-        let mut ids: Vec<u32> = Vec::new();
+        // A segment listed in several cells adds its endpoints several times; the sort and
+        // dedup below remove the copies (no allocation for a list of segments).
+        let r2 = radius_cm * radius_cm;
         for cy in y0..=y1 {
             for cx in x0..=x1 {
-                ids.extend_from_slice(self.cell_ids(cx, cy));
-            }
-        }
-        ids.sort_unstable();
-        ids.dedup();
-        let r2 = radius_cm * radius_cm;
-        for id in ids {
-            let seg = &self.segments[id as usize];
-            for e in [seg.a, seg.b] {
-                if (e - p).length_squared() <= r2 {
-                    out.push(e);
+                for &id in self.cell_ids(cx, cy) {
+                    let seg = &self.segments[id as usize];
+                    for e in [seg.a, seg.b] {
+                        if (e - p).length_squared() <= r2 {
+                            out.push(e);
+                        }
+                    }
                 }
             }
         }

@@ -275,28 +275,95 @@ fn rotate(v: DVec2, c: f64, s: f64) -> DVec2 {
     DVec2::new(c * v.x - s * v.y, s * v.x + c * v.y)
 }
 
-/// What a scan computes once for all its beams: the fan's trigonometry, the cone's half-angle
-/// and the buffers of the per-beam candidate gather.
+/// What a scan computes once for all its beams: the fan's trigonometry, the cone's half-angle,
+/// the sensors' bearings and the buffers of the per-beam candidate gather. One is kept per thread
+/// and reused by every scan ([`with_scan_setup`]); the trigonometry is recomputed only when the
+/// model's angles change (so it is the very same bits as computing it afresh).
 struct ScanSetup {
+    /// The parameters the trigonometry was computed from: the bits of `beam_width_deg` and
+    /// `critical_angle_deg`, and `rays_per_beam`.
+    key: (u64, u64, u32),
     fan: RayFan,
     cos_critical: f64,
     /// Cosine and sine of half the beam width.
     cos_half: f64,
     sin_half: f64,
     candidates: FanCandidates,
+    /// The vertices near the current pose ([`SonarModel::vertices_near`]).
+    vertices: Vec<DVec2>,
+    /// Per ring position, the bits of the last bearing seen there and its cosine and sine.
+    bearings: Vec<(u64, f64, f64)>,
 }
 
 impl ScanSetup {
+    fn key(model: &SonarModel) -> (u64, u64, u32) {
+        (
+            model.beam_width_deg.to_bits(),
+            model.critical_angle_deg.to_bits(),
+            model.rays_per_beam,
+        )
+    }
+
     fn new(model: &SonarModel) -> Self {
         let half = 0.5 * model.beam_width_deg.to_radians();
         Self {
+            key: Self::key(model),
             fan: RayFan::new(model),
             cos_critical: libm::cos(model.critical_angle_deg.to_radians()),
             cos_half: libm::cos(half),
             sin_half: libm::sin(half),
             candidates: FanCandidates::default(),
+            vertices: Vec::new(),
+            bearings: Vec::new(),
         }
     }
+
+    /// Makes the trigonometry that of `model` (keeping the buffers).
+    fn refresh(&mut self, model: &SonarModel) {
+        if self.key != Self::key(model) {
+            let fresh = Self::new(model);
+            self.key = fresh.key;
+            self.fan = fresh.fan;
+            self.cos_critical = fresh.cos_critical;
+            self.cos_half = fresh.cos_half;
+            self.sin_half = fresh.sin_half;
+        }
+    }
+
+    /// `(cos, sin)` of the bearing of the sensor at ring position `i` (computed when it differs
+    /// from the last bearing seen there).
+    fn bearing_cos_sin(&mut self, i: usize, bearing_rad: f64) -> (f64, f64) {
+        if self.bearings.len() <= i {
+            self.bearings
+                .resize(i + 1, (f64::NAN.to_bits(), f64::NAN, f64::NAN));
+        }
+        let slot = &mut self.bearings[i];
+        if slot.0 != bearing_rad.to_bits() {
+            *slot = (
+                bearing_rad.to_bits(),
+                libm::cos(bearing_rad),
+                libm::sin(bearing_rad),
+            );
+        }
+        (slot.1, slot.2)
+    }
+}
+
+std::thread_local! {
+    static SCAN_SETUP: std::cell::RefCell<Option<ScanSetup>> = const { std::cell::RefCell::new(None) };
+}
+
+/// Runs `f` with this thread's [`ScanSetup`], made current for `model` (a fresh one if it is
+/// already in use further up the stack).
+fn with_scan_setup<R>(model: &SonarModel, f: impl FnOnce(&mut ScanSetup) -> R) -> R {
+    SCAN_SETUP.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut slot) => {
+            let setup = slot.get_or_insert_with(|| ScanSetup::new(model));
+            setup.refresh(model);
+            f(setup)
+        }
+        Err(_) => f(&mut ScanSetup::new(model)),
+    })
 }
 
 /// The cosines and sines of a model's ray offsets, computed once per scan.
@@ -420,6 +487,11 @@ impl SonarModel {
 
     fn beam_with(mount: &SonarMount, pose: &Pose, ch: f64, sh: f64) -> Beam {
         let (cb, sb) = (libm::cos(mount.bearing_rad), libm::sin(mount.bearing_rad));
+        Self::beam_from(mount, (cb, sb), pose, ch, sh)
+    }
+
+    /// [`SonarModel::beam_with`] given the cosine and sine of the mount's bearing.
+    fn beam_from(mount: &SonarMount, (cb, sb): (f64, f64), pose: &Pose, ch: f64, sh: f64) -> Beam {
         let axis = rotate(DVec2::new(cb, sb), ch, sh);
         Beam {
             origin_in_world: pose.position() + axis * mount.offset_cm,
@@ -446,7 +518,8 @@ impl SonarModel {
         let (ch, sh) = (libm::cos(pose.heading_rad), libm::sin(pose.heading_rad));
         let beam = Self::beam_with(mount, pose, ch, sh);
         let mut setup = ScanSetup::new(self);
-        let vertices = self.vertices_near(index, pose);
+        let mut vertices = Vec::new();
+        self.vertices_near(index, pose, &mut vertices);
         self.nearest_echo(&beam, &mut setup, &vertices, index)
     }
 
@@ -480,14 +553,13 @@ impl SonarModel {
     }
 
     /// Segment endpoints that could echo for a robot at `pose` (within edge range of any sensor).
-    fn vertices_near(&self, index: &SegmentIndex, pose: &Pose) -> Vec<DVec2> {
-        let mut out = Vec::new();
+    fn vertices_near(&self, index: &SegmentIndex, pose: &Pose, out: &mut Vec<DVec2>) {
+        out.clear();
         if self.edge_echo_range_cm > 0.0 {
             // Sensors sit on the body rim; 100 cm covers any sane ring offset.
             let reach = self.edge_echo_range_cm.min(self.max_range_cm) + 100.0;
-            index.endpoints_near(pose.position(), reach, &mut out);
+            index.endpoints_near(pose.position(), reach, out);
         }
-        out
     }
 
     /// The nearest vertex inside the cone, in range and in line of sight.
@@ -589,16 +661,20 @@ impl SonarModel {
     ) {
         debug_assert_eq!(out_cm.len(), ring.len(), "one output per sensor");
         let (ch, sh) = (libm::cos(pose.heading_rad), libm::sin(pose.heading_rad));
-        let mut setup = ScanSetup::new(self);
-        let vertices = self.vertices_near(index, pose);
-        for (mount, out) in ring.mounts.iter().zip(out_cm.iter_mut()) {
-            let beam = Self::beam_with(mount, pose, ch, sh);
-            let echo = self.nearest_echo(&beam, &mut setup, &vertices, index);
-            *out = match echo {
-                Some(e) => self.clamp_range(e.range_cm),
-                None => self.max_range_cm,
-            };
-        }
+        with_scan_setup(self, |setup| {
+            let mut vertices = std::mem::take(&mut setup.vertices);
+            self.vertices_near(index, pose, &mut vertices);
+            for (i, (mount, out)) in ring.mounts.iter().zip(out_cm.iter_mut()).enumerate() {
+                let bearing = setup.bearing_cos_sin(i, mount.bearing_rad);
+                let beam = Self::beam_from(mount, bearing, pose, ch, sh);
+                let echo = self.nearest_echo(&beam, setup, &vertices, index);
+                *out = match echo {
+                    Some(e) => self.clamp_range(e.range_cm),
+                    None => self.max_range_cm,
+                };
+            }
+            setup.vertices = vertices;
+        });
     }
 
     /// A noisy scan: the exact model plus Gaussian noise and dropouts, drawing from `rng` in the
@@ -614,22 +690,26 @@ impl SonarModel {
     ) {
         debug_assert_eq!(out_cm.len(), ring.len(), "one output per sensor");
         let (ch, sh) = (libm::cos(pose.heading_rad), libm::sin(pose.heading_rad));
-        let mut setup = ScanSetup::new(self);
-        let vertices = self.vertices_near(index, pose);
-        for (mount, out) in ring.mounts.iter().zip(out_cm.iter_mut()) {
-            let dropped = rng.uniform() < self.dropout_probability;
-            let beam = Self::beam_with(mount, pose, ch, sh);
-            let echo = self.nearest_echo(&beam, &mut setup, &vertices, index);
-            let reading = match echo {
-                Some(e) => {
-                    let z = rng.normal();
-                    let sd = self.noise_const_cm + self.noise_proportional * e.range_cm;
-                    self.clamp_range(e.range_cm + sd * z)
-                }
-                None => self.max_range_cm,
-            };
-            *out = if dropped { self.max_range_cm } else { reading };
-        }
+        with_scan_setup(self, |setup| {
+            let mut vertices = std::mem::take(&mut setup.vertices);
+            self.vertices_near(index, pose, &mut vertices);
+            for (i, (mount, out)) in ring.mounts.iter().zip(out_cm.iter_mut()).enumerate() {
+                let dropped = rng.uniform() < self.dropout_probability;
+                let bearing = setup.bearing_cos_sin(i, mount.bearing_rad);
+                let beam = Self::beam_from(mount, bearing, pose, ch, sh);
+                let echo = self.nearest_echo(&beam, setup, &vertices, index);
+                let reading = match echo {
+                    Some(e) => {
+                        let z = rng.normal();
+                        let sd = self.noise_const_cm + self.noise_proportional * e.range_cm;
+                        self.clamp_range(e.range_cm + sd * z)
+                    }
+                    None => self.max_range_cm,
+                };
+                *out = if dropped { self.max_range_cm } else { reading };
+            }
+            setup.vertices = vertices;
+        });
     }
 }
 
