@@ -301,13 +301,25 @@ impl SequenceController {
             return Err(ControllerError::BadReading { index, value });
         }
         let max = self.behaviour.max_range_cm();
-        let clamped: Vec<f64> = scan.iter().map(|&r| r.clamp(0.0, max)).collect();
-        self.heard.add_scan(&self.behaviour, &clamped);
+        // The clamped copy lives on the stack for any sane ring (no allocation per scan).
+        let mut small = [0.0f64; 32];
+        let mut large = Vec::new();
+        let clamped: &mut [f64] = if scan.len() <= small.len() {
+            &mut small[..scan.len()]
+        } else {
+            large.resize(scan.len(), 0.0);
+            &mut large
+        };
+        for (c, &r) in clamped.iter_mut().zip(scan) {
+            *c = r.clamp(0.0, max);
+        }
+        let clamped = &*clamped;
+        self.heard.add_scan(&self.behaviour, clamped);
         if in_sequence {
             let Phase::Snapshot(k) = self.phase else {
                 unreachable!("checked above")
             };
-            self.readings.extend_from_slice(&clamped);
+            self.readings.extend_from_slice(clamped);
             let rest_cm = (self.steps - 1 - k) as f64 * self.step_cm;
             if k + 1 < self.steps
                 && self.first_at_place

@@ -49,12 +49,17 @@ impl Pose {
 pub fn normalize_angle_rad(a: f64) -> f64 {
     use std::f64::consts::PI;
     let shifted = a + PI;
-    // fmod(x, y) is exactly x for 0 <= x < y: skip the call for angles already in range (most of
-    // them; the behaviour normalises hundreds per sequence).
-    let mut x = if (0.0..2.0 * PI).contains(&shifted) {
+    // fmod(x, y) is exact, so where its result is known it is computed directly (the behaviour
+    // normalises hundreds of angles per sequence, nearly all within one turn of the range):
+    // it is x itself for |x| < y, and x - y for y <= x < 2y (exactly representable by
+    // Sterbenz's lemma, so the subtraction is exact too).
+    let tau = 2.0 * PI;
+    let mut x = if shifted > -tau && shifted < tau {
         shifted
+    } else if (tau..2.0 * tau).contains(&shifted) {
+        shifted - tau
     } else {
-        libm::fmod(shifted, 2.0 * PI)
+        libm::fmod(shifted, tau)
     };
     if x < 0.0 {
         x += 2.0 * PI;
@@ -70,6 +75,7 @@ pub fn normalize_angle_rad(a: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::Strategy;
 
     #[test]
     fn normalizes_angles_into_half_open_interval() {
@@ -78,6 +84,41 @@ mod tests {
         assert!((normalize_angle_rad(-PI) - PI).abs() < 1e-12);
         assert!((normalize_angle_rad(0.5) - 0.5).abs() < 1e-12);
         assert!((normalize_angle_rad(-0.5 - 4.0 * PI) + 0.5).abs() < 1e-12);
+    }
+
+    /// The definition: `fmod` always.
+    fn normalize_reference(a: f64) -> f64 {
+        use std::f64::consts::PI;
+        let mut x = libm::fmod(a + PI, 2.0 * PI);
+        if x < 0.0 {
+            x += 2.0 * PI;
+        }
+        let r = x - PI;
+        if r <= -PI {
+            r + 2.0 * PI
+        } else {
+            r
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn normalize_equals_the_fmod_definition(
+            a in proptest::prop_oneof![
+                -20.0..20.0f64,
+                -1e6..1e6f64,
+                (-8i32..=8).prop_map(|k| k as f64 * std::f64::consts::PI),
+                (-8i32..=8, -3i32..=3).prop_map(|(k, u)| {
+                    let x = k as f64 * std::f64::consts::PI;
+                    f64::from_bits((x.to_bits() as i64 + u as i64) as u64)
+                }),
+                proptest::prelude::Just(f64::NAN),
+                proptest::prelude::Just(f64::INFINITY),
+            ],
+        ) {
+            let (got, want) = (normalize_angle_rad(a), normalize_reference(a));
+            proptest::prop_assert!(got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()), "{} {} {}", a, got, want);
+        }
     }
 
     #[test]
