@@ -543,18 +543,38 @@ impl SegmentIndex {
     /// so the cost depends on the walls near `p`, not on the size of the world. Used for the
     /// sonar's edge echoes.
     pub fn endpoints_near(&self, p: DVec2, radius_cm: f64, out: &mut Vec<DVec2>) {
+        self.endpoints_near_with(p, radius_cm, out, &mut FanCandidates::default());
+    }
+
+    /// [`SegmentIndex::endpoints_near`] with the segment marks of `scratch` (a gather's
+    /// buffers, left as they were) to visit each segment once without allocating.
+    pub(crate) fn endpoints_near_with(
+        &self,
+        p: DVec2,
+        radius_cm: f64,
+        out: &mut Vec<DVec2>,
+        scratch: &mut FanCandidates,
+    ) {
         out.clear();
         if !(p.is_finite() && radius_cm >= 0.0) || self.segments.is_empty() {
             return;
         }
         let (x0, y0) = self.cell_of(p - DVec2::splat(radius_cm));
         let (x1, y1) = self.cell_of(p + DVec2::splat(radius_cm));
-        // A segment listed in several cells adds its endpoints several times; the sort and
-        // dedup below remove the copies (no allocation for a list of segments).
+        let words = self.segments.len() / 64 + 1;
+        if scratch.seen.len() < words {
+            scratch.seen.resize(words, 0);
+        }
         let r2 = radius_cm * radius_cm;
         for cy in y0..=y1 {
             for cx in x0..=x1 {
                 for &id in self.cell_ids(cx, cy) {
+                    let (w, bit) = ((id / 64) as usize, 1u64 << (id % 64));
+                    if scratch.seen[w] & bit != 0 {
+                        continue;
+                    }
+                    scratch.seen[w] |= bit;
+                    scratch.marked.push(id);
                     let seg = &self.segments[id as usize];
                     for e in [seg.a, seg.b] {
                         if (e - p).length_squared() <= r2 {
@@ -564,6 +584,10 @@ impl SegmentIndex {
                 }
             }
         }
+        for &id in &scratch.marked {
+            scratch.seen[(id / 64) as usize] = 0;
+        }
+        scratch.marked.clear();
         out.sort_unstable_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
         out.dedup();
     }

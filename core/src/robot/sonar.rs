@@ -519,7 +519,7 @@ impl SonarModel {
         let beam = Self::beam_with(mount, pose, ch, sh);
         let mut setup = ScanSetup::new(self);
         let mut vertices = Vec::new();
-        self.vertices_near(index, pose, &mut vertices);
+        self.vertices_near(index, pose, &mut vertices, &mut setup.candidates);
         self.nearest_echo(&beam, &mut setup, &vertices, index)
     }
 
@@ -553,12 +553,18 @@ impl SonarModel {
     }
 
     /// Segment endpoints that could echo for a robot at `pose` (within edge range of any sensor).
-    fn vertices_near(&self, index: &SegmentIndex, pose: &Pose, out: &mut Vec<DVec2>) {
+    fn vertices_near(
+        &self,
+        index: &SegmentIndex,
+        pose: &Pose,
+        out: &mut Vec<DVec2>,
+        scratch: &mut FanCandidates,
+    ) {
         out.clear();
         if self.edge_echo_range_cm > 0.0 {
             // Sensors sit on the body rim; 100 cm covers any sane ring offset.
             let reach = self.edge_echo_range_cm.min(self.max_range_cm) + 100.0;
-            index.endpoints_near(pose.position(), reach, out);
+            index.endpoints_near_with(pose.position(), reach, out, scratch);
         }
     }
 
@@ -663,7 +669,7 @@ impl SonarModel {
         let (ch, sh) = (libm::cos(pose.heading_rad), libm::sin(pose.heading_rad));
         with_scan_setup(self, |setup| {
             let mut vertices = std::mem::take(&mut setup.vertices);
-            self.vertices_near(index, pose, &mut vertices);
+            self.vertices_near(index, pose, &mut vertices, &mut setup.candidates);
             for (i, (mount, out)) in ring.mounts.iter().zip(out_cm.iter_mut()).enumerate() {
                 let bearing = setup.bearing_cos_sin(i, mount.bearing_rad);
                 let beam = Self::beam_from(mount, bearing, pose, ch, sh);
@@ -692,7 +698,7 @@ impl SonarModel {
         let (ch, sh) = (libm::cos(pose.heading_rad), libm::sin(pose.heading_rad));
         with_scan_setup(self, |setup| {
             let mut vertices = std::mem::take(&mut setup.vertices);
-            self.vertices_near(index, pose, &mut vertices);
+            self.vertices_near(index, pose, &mut vertices, &mut setup.candidates);
             for (i, (mount, out)) in ring.mounts.iter().zip(out_cm.iter_mut()).enumerate() {
                 let dropped = rng.uniform() < self.dropout_probability;
                 let bearing = setup.bearing_cos_sin(i, mount.bearing_rad);
