@@ -257,6 +257,35 @@ fn cpu_time_summary() {
                 "  {name:>9}: brute force over 50 walls, 250 cm {:6.2} M rays/s",
                 brute50 * 1e-6
             );
+            // The issue's calibration ("a compiled brute-force loop reaches about 6.6 million
+            // here with 50 walls"): the textbook loop, two divisions per wall, no tolerances.
+            let walls: Vec<[f64; 4]> = index.segments()[..50]
+                .iter()
+                .map(|s| [s.a.x, s.a.y, s.b.x - s.a.x, s.b.y - s.a.y])
+                .collect();
+            let plain50 = per_cpu_second(RAYS, || {
+                let mut sum = 0.0;
+                for &(o, d) in &rays {
+                    let (o, d) = (black_box(o), black_box(d));
+                    let mut best = 250.0f64;
+                    for &[ax, ay, ex, ey] in &walls {
+                        let den = d.x * ey - d.y * ex;
+                        let (qx, qy) = (ax - o.x, ay - o.y);
+                        let t = (qx * ey - qy * ex) / den;
+                        let u = (qx * d.y - qy * d.x) / den;
+                        if t >= 0.0 && t < best && (0.0..=1.0).contains(&u) {
+                            best = t;
+                        }
+                    }
+                    sum += best;
+                }
+                sum
+            })
+            .unwrap_or(0.0);
+            eprintln!(
+                "  {name:>9}: plain brute-force loop over 50 walls (calibration) {:6.2} M rays/s",
+                plain50 * 1e-6
+            );
             let brute = per_cpu_second(RAYS, || {
                 let mut sum = 0.0;
                 for &(o, d) in &rays {
