@@ -229,9 +229,10 @@ impl SequenceController {
         self.done = None;
     }
 
-    /// Like [`begin`](Self::begin), for a robot just put down somewhere new: it first asks for a
-    /// scan (`Scan { in_sequence: false }`) and, while the way ahead is blocked, for avoidance
-    /// turns and re-scans, then records the sequence as usual. These turns are part of no
+    /// Like [`begin`](Self::begin), for a robot just put down somewhere new: it first looks
+    /// around (`Scan { in_sequence: false }`, `Turn { deg: 15 }`, scan, `Turn { deg: -15 }`,
+    /// scan) and, while the way ahead is blocked, asks for avoidance turns and re-scans, then
+    /// records the sequence as usual (see the module docs). These turns are part of no
     /// sequence's action (there is no earlier sequence at this place).
     pub fn begin_at_new_place(&mut self) {
         self.begin();
