@@ -1,5 +1,6 @@
 //! Ray-cast and sonar-scan throughput on two seeded synthetic worlds.
 //!
+//! - `corr.json`: the bundled `worlds/corridors.json` (rays start in its free space).
 //! - `corridors`: a 5 × 5 grid of 3 m blocks with 1.5 m corridors inside a 24 m square (104 walls).
 //! - `boxes5000`: 1000 random boxes and 996 random short walls over 50 m × 50 m (5,000 walls).
 //!
@@ -11,6 +12,7 @@ use criterion::{criterion_group, BenchmarkId, Criterion, Throughput};
 use sonarmap_core::geom::{DVec2, Segment, SegmentIndex};
 use sonarmap_core::rng::SimRng;
 use sonarmap_core::robot::{Pose, SonarModel, SonarRing};
+use sonarmap_core::world::World;
 use std::hint::black_box;
 
 fn rect(segs: &mut Vec<Segment>, x0: f64, y0: f64, x1: f64, y1: f64) {
@@ -60,23 +62,33 @@ fn boxes5000() -> SegmentIndex {
     SegmentIndex::new(segs)
 }
 
-/// `n` random points at least `clearance` from every wall, inside the world's bounds.
-fn free_points(index: &SegmentIndex, n: usize, clearance: f64, seed: u64) -> Vec<DVec2> {
+/// A benchmark world: its index, and for a world file its free space (where rays start).
+struct BenchWorld {
+    name: &'static str,
+    index: SegmentIndex,
+    world: Option<World>,
+}
+
+/// `n` random points at least `clearance` from every wall, inside the world's bounds (and, for a
+/// world file, in its free space reachable from the start).
+fn free_points(bw: &BenchWorld, n: usize, clearance: f64, seed: u64) -> Vec<DVec2> {
+    let index = &bw.index;
     let mut rng = SimRng::seed_from_u64(seed);
     let (lo, hi) = index.bounds();
     let mut pts = Vec::with_capacity(n);
     while pts.len() < n {
         let p = DVec2::new(rng.uniform_range(lo.x, hi.x), rng.uniform_range(lo.y, hi.y));
-        if index.nearest_distance(p, clearance).is_none() {
+        let free = bw.world.as_ref().is_none_or(|w| w.free_space().contains(p));
+        if free && index.nearest_distance(p, clearance).is_none() {
             pts.push(p);
         }
     }
     pts
 }
 
-fn rays(index: &SegmentIndex, n: usize, seed: u64) -> Vec<(DVec2, DVec2)> {
+fn rays(bw: &BenchWorld, n: usize, seed: u64) -> Vec<(DVec2, DVec2)> {
     let mut rng = SimRng::seed_from_u64(seed ^ 0xa5a5);
-    free_points(index, n, 20.0, seed)
+    free_points(bw, n, 20.0, seed)
         .into_iter()
         .map(|p| {
             let a = rng.uniform_range(0.0, std::f64::consts::TAU);
@@ -85,8 +97,28 @@ fn rays(index: &SegmentIndex, n: usize, seed: u64) -> Vec<(DVec2, DVec2)> {
         .collect()
 }
 
-fn worlds() -> Vec<(&'static str, SegmentIndex)> {
-    vec![("corridors", corridors()), ("boxes5000", boxes5000())]
+/// The bundled `worlds/corridors.json` (the world), the synthetic grid and boxes5000.
+fn worlds() -> Vec<BenchWorld> {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../worlds/corridors.json");
+    let text = std::fs::read_to_string(path).expect("worlds/corridors.json");
+    let world = World::from_json(&text).expect("corridors.json parses");
+    vec![
+        BenchWorld {
+            name: "corr.json",
+            index: world.index().clone(),
+            world: Some(world),
+        },
+        BenchWorld {
+            name: "corridors",
+            index: corridors(),
+            world: None,
+        },
+        BenchWorld {
+            name: "boxes5000",
+            index: boxes5000(),
+            world: None,
+        },
+    ]
 }
 
 fn bench_cast(c: &mut Criterion) {
@@ -94,9 +126,10 @@ fn bench_cast(c: &mut Criterion) {
     const RANGE_CM: f64 = 250.0;
     let mut group = c.benchmark_group("cast");
     group.throughput(Throughput::Elements(RAYS as u64));
-    for (name, index) in worlds() {
+    for bw in worlds() {
+        let (name, index) = (bw.name, &bw.index);
         eprintln!("{name}: {index:?}");
-        let rays = rays(&index, RAYS, 7);
+        let rays = rays(&bw, RAYS, 7);
         let hits = rays
             .iter()
             .filter(|(o, d)| index.cast(*o, *d, RANGE_CM).is_some())
@@ -128,7 +161,7 @@ fn bench_cast(c: &mut Criterion) {
                 })
             },
         );
-        if index.len() <= 200 {
+        if (50..=200).contains(&index.len()) {
             group.bench_with_input(BenchmarkId::new("brute", name), &rays, |b, rays| {
                 b.iter(|| {
                     let mut sum = 0.0;
@@ -151,9 +184,10 @@ fn bench_scan(c: &mut Criterion) {
     let model = SonarModel::default();
     let mut group = c.benchmark_group("scan");
     group.throughput(Throughput::Elements(POSES as u64));
-    for (name, index) in worlds() {
+    for bw in worlds() {
+        let (name, index) = (bw.name, &bw.index);
         let mut rng = SimRng::seed_from_u64(11);
-        let poses: Vec<Pose> = free_points(&index, POSES, 20.0, 3)
+        let poses: Vec<Pose> = free_points(&bw, POSES, 20.0, 3)
             .into_iter()
             .map(|p| Pose::new(p.x, p.y, rng.uniform_range(-3.2, 3.2)))
             .collect();
@@ -166,7 +200,7 @@ fn bench_scan(c: &mut Criterion) {
                 b.iter(|| {
                     let mut sum = 0.0;
                     for pose in poses {
-                        model.scan(&ring, &index, black_box(pose), &mut rng, &mut out);
+                        model.scan(&ring, index, black_box(pose), &mut rng, &mut out);
                         sum += out[0];
                     }
                     sum
@@ -219,8 +253,9 @@ fn cpu_time_summary() {
     eprintln!("CPU-time throughput (one thread):");
     let ring = SonarRing::default_ring(20.0);
     let model = SonarModel::default();
-    for (name, index) in worlds() {
-        let rays = rays(&index, RAYS, 7);
+    for bw in worlds() {
+        let (name, index) = (bw.name, &bw.index);
+        let rays = rays(&bw, RAYS, 7);
         let cast = |range: f64| {
             per_cpu_second(RAYS, || {
                 let mut sum = 0.0;
@@ -239,7 +274,7 @@ fn cpu_time_summary() {
             r250 * 1e-6,
             rinf * 1e-6
         );
-        if index.len() <= 200 {
+        if (50..=200).contains(&index.len()) {
             // A calibration figure: brute force over the first 50 walls (the room and 11.5
             // blocks), the same rays.
             let first50 = SegmentIndex::new(index.segments()[..50].to_vec());
@@ -302,7 +337,7 @@ fn cpu_time_summary() {
             );
         }
         let mut rng = SimRng::seed_from_u64(11);
-        let poses: Vec<Pose> = free_points(&index, 256, 20.0, 3)
+        let poses: Vec<Pose> = free_points(&bw, 256, 20.0, 3)
             .into_iter()
             .map(|p| Pose::new(p.x, p.y, rng.uniform_range(-3.2, 3.2)))
             .collect();
@@ -310,7 +345,7 @@ fn cpu_time_summary() {
         let mut scan_rng = SimRng::seed_from_u64(1);
         let scans = per_cpu_second(poses.len(), || {
             for pose in &poses {
-                model.scan(&ring, &index, black_box(pose), &mut scan_rng, &mut out);
+                model.scan(&ring, index, black_box(pose), &mut scan_rng, &mut out);
             }
             out[0]
         })
@@ -340,11 +375,12 @@ fn fixed_passes() -> bool {
     let (scan, brute) = (what == "scan", what == "brute");
     let ring = SonarRing::default_ring(20.0);
     let model = SonarModel::default();
-    for (name, index) in worlds() {
+    for bw in worlds() {
+        let (name, index) = (bw.name, &bw.index);
         if only.as_deref().is_some_and(|o| o != name) {
             continue;
         }
-        let rays = rays(&index, 4096, 7);
+        let rays = rays(&bw, 4096, 7);
         let mut sum = 0.0;
         let mut out = [0.0; 12];
         let mut rng = SimRng::seed_from_u64(1);
@@ -352,7 +388,7 @@ fn fixed_passes() -> bool {
             if scan {
                 for &(o, d) in rays.iter().take(256) {
                     let pose = Pose::new(o.x, o.y, libm::atan2(d.y, d.x));
-                    model.scan(&ring, &index, black_box(&pose), &mut rng, &mut out);
+                    model.scan(&ring, index, black_box(&pose), &mut rng, &mut out);
                     sum += out[0];
                 }
             } else if brute {
