@@ -20,7 +20,10 @@
 //! so a surface heard `s` cm ago along the way is now `s · cos(bearing)` nearer along that
 //! sensor's axis, and a turn by θ moves every remembered bearing by −θ. This matters for corners and wall ends
 //! (edge echoes): neighbouring cones start at different points of the body rim, so a narrow strip
-//! between them is blind from any one pose, but a vertex never stays in it for a whole sequence.
+//! between them (about 10 cm wide) is blind from any one pose, and moving usually brings a vertex
+//! into a cone before the body reaches it. Not always: a few bumps remain with many random starts
+//! (0-4 per 20,000 sequences in 60 episodes on the bundled worlds, `docs/experiments.md`); a bump
+//! is then remembered as a surface touching the front of the body ([`Heard::add_contact`]).
 
 use super::RobotConfig;
 use serde::{Deserialize, Serialize};

@@ -233,12 +233,17 @@ mod tests {
         assert!(end.heading_rad.abs() > 0.0, "unequal wheels curve the path");
     }
 
-    #[test]
-    fn motion_stops_at_a_wall_and_counts_a_bump() {
-        let index = SegmentIndex::new(vec![Segment {
+    /// A wall along x = 100 from y = -50 to 50.
+    fn wall_at_x100() -> SegmentIndex {
+        SegmentIndex::new(vec![Segment {
             a: DVec2::new(100.0, -50.0),
             b: DVec2::new(100.0, 50.0),
-        }]);
+        }])
+    }
+
+    #[test]
+    fn motion_stops_at_a_wall_and_counts_a_bump() {
+        let index = wall_at_x100();
         let m = DriveModel::default();
         let out = m.execute(&Pose::new(0.0, 0.0, 0.0), (200.0, 200.0), &index, 20.0);
         assert!(out.bumped);
@@ -250,10 +255,7 @@ mod tests {
 
     #[test]
     fn a_turn_in_place_touching_a_wall_still_turns() {
-        let index = SegmentIndex::new(vec![Segment {
-            a: DVec2::new(100.0, -50.0),
-            b: DVec2::new(100.0, 50.0),
-        }]);
+        let index = wall_at_x100();
         let m = DriveModel::default();
         // Touching the wall (body edge 1e-6 cm from it); unequal wheels drift the centre
         // towards it while turning left by 90°.
