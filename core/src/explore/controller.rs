@@ -21,7 +21,7 @@
 //! turns away by the same avoidance rule (re-scanning after each turn) before the first
 //! snapshot; those scans and turns belong to no sequence. While it records that first sequence,
 //! the rest of its path is checked before every forward step; a blocked one is dropped and the
-//! orientation starts again (at most [`MAX_REORIENTS`] times).
+//! orientation starts again (at most `MAX_REORIENTS` = 3 times).
 
 use super::behaviour::{Behaviour, Heard, TurnDecision};
 use super::{ExploreError, ExploreParams, RobotConfig};
