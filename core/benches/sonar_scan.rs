@@ -128,12 +128,12 @@ fn bench_cast(c: &mut Criterion) {
     group.throughput(Throughput::Elements(RAYS as u64));
     for bw in worlds() {
         let (name, index) = (bw.name, &bw.index);
-        eprintln!("{name}: {index:?}");
         let rays = rays(&bw, RAYS, 7);
         let hits = rays
             .iter()
             .filter(|(o, d)| index.cast(*o, *d, RANGE_CM).is_some())
             .count();
+        eprintln!("{name}: {index:?}");
         eprintln!("{name}: {hits}/{RAYS} rays hit within {RANGE_CM} cm");
         group.bench_with_input(BenchmarkId::new("grid", name), &rays, |b, rays| {
             b.iter(|| {
@@ -360,7 +360,8 @@ fn cpu_time_summary() {
 
 criterion_group!(benches, bench_cast, bench_scan);
 
-/// `SONARMAP_BENCH_PASSES=N [SONARMAP_BENCH_WORLD=name] [SONARMAP_BENCH_WHAT=cast|scan]`:
+/// `SONARMAP_BENCH_PASSES=N [SONARMAP_BENCH_WORLD=name] [SONARMAP_BENCH_WHAT=cast|scan|brute]
+/// [SONARMAP_BENCH_RANGE=cm]`:
 /// run N passes of one workload and exit, for counting instructions under
 /// `valgrind --tool=cachegrind` (run with two values of N and take the difference).
 fn fixed_passes() -> bool {
@@ -373,6 +374,11 @@ fn fixed_passes() -> bool {
     let only = std::env::var("SONARMAP_BENCH_WORLD").ok();
     let what = std::env::var("SONARMAP_BENCH_WHAT").unwrap_or_default();
     let (scan, brute) = (what == "scan", what == "brute");
+    // `SONARMAP_BENCH_RANGE=cm` (default 250) for the casts.
+    let range: f64 = std::env::var("SONARMAP_BENCH_RANGE")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(250.0);
     let ring = SonarRing::default_ring(20.0);
     let model = SonarModel::default();
     for bw in worlds() {
@@ -399,7 +405,7 @@ fn fixed_passes() -> bool {
                 }
             } else {
                 for &(o, d) in &rays {
-                    if let Some(h) = index.cast(black_box(o), black_box(d), 250.0) {
+                    if let Some(h) = index.cast(black_box(o), black_box(d), range) {
                         sum += h.distance_cm;
                     }
                 }

@@ -1,21 +1,37 @@
 //! A uniform-grid spatial index over segments: exact ray casts, nearest-wall distances, disc
 //! sweeps and line-of-sight checks.
 //!
+//! ## How a cast is answered
+//! 1. **Sector lists** (module `sectors`): a unit ray of at most 256 cm (the sonar's 250 cm
+//!    range) from inside the segments' bounding box tests the candidates listed for its 40 cm
+//!    cell and octant of direction, nearest first, and stops at the first one whose distance
+//!    bound lies beyond its best hit. The lists are built on the first such cast; lists longer
+//!    than 8 entries (clutter, where a miss would test them all) are left out, and so is the
+//!    whole structure where it would exceed 2^23 entries.
+//! 2. **Short walk** ([`SegmentIndex::walk_short`]): a ray of at most 400 cm from the segments'
+//!    cells walks the grid (Amanatides-Woo) with no exit test, since the grid is padded with
+//!    enough empty cells that it cannot leave; the steps and the best-hit update are selects,
+//!    not branches (for random directions both are coin tosses).
+//! 3. **Walk** ([`SegmentIndex::walk`]): any other ray is clipped to the grid and walks to the
+//!    exit.
+//!
 //! ## Layout
-//! The grid covers the segments' bounding box (padded slightly), plus one ring of empty cells
-//! all round, so a walk needs no per-axis step counters: it stops where the ray would enter the
-//! ring, and rounding can take it at most one step into it. Each cell lists the segments that
-//! come within a small margin of it, in a flat CSR array (`cell_start[c]..cell_start[c + 1]`
-//! indexes `cell_items`, in ascending segment index); an entry holds the segment's ray-test data
-//! and its index inline (40 bytes, no indirection in the walk).
+//! The grid covers the segments' bounding box (padded slightly), plus rings of empty cells all
+//! round (enough for the short walk, at least one), so a walk needs no per-axis step counters:
+//! it stops where the ray would enter the outermost ring, and rounding can take it at most one
+//! step into it. Each cell lists the segments that come within a small margin of it, in a flat
+//! CSR array (`cell_start[c]..cell_start[c + 1]` indexes `cell_items`, in ascending segment
+//! index); an entry holds the segment's ray-test data and its index inline (40 bytes, no
+//! indirection in the walk).
 //!
 //! ## Fans
 //! The sonar casts several rays from one sensor inside one cone. [`SegmentIndex::gather_fan`]
 //! collects once the segments such rays can hit (the cells under the cone's bounding box, each
 //! segment once, less those wholly outside the cone, ordered by a lower bound of their
 //! distance) and [`SegmentIndex::cast_among`] casts a ray of the cone against those alone,
-//! stopping at the first candidate that lies beyond its best hit. Where the cone covers more than
-//! a few grid entries (fine grids in cluttered worlds) the gather declines and the rays walk.
+//! stopping at the first candidate that lies beyond its best hit. Where the sector lists answer
+//! the cone's range (they are cheaper), and where the cone covers more than a few grid entries
+//! (fine grids in cluttered worlds), the gather declines and each ray is a plain cast.
 //!
 //! ## Cell size
 //! Chosen at build time from a cost model evaluated on the real rasterisation for cell sizes
@@ -32,16 +48,19 @@
 //! current cell, so no nearer segment can be left untested. Ties in distance go to the lower
 //! segment index, in both the grid and the reference. The one theoretical exception is a ray
 //! grazing a segment at an angle so small (below about 1e-9 rad) that the intersection distance
-//! itself is ill-conditioned. [`SegmentIndex::cast_among`] applies the walk's rule (nearest,
-//! then lower index) to a superset of the segments the ray can hit, so it equals the walk too.
+//! itself is ill-conditioned. [`SegmentIndex::cast_among`] and the sector lists apply the
+//! walk's rule (nearest, then lower index) to a superset of the segments the ray can hit, so
+//! they equal the walk too.
 //!
 //! Segments with non-finite coordinates are kept in [`SegmentIndex::segments`] (indices stay
 //! stable) but ignored by every query.
 
 use std::fmt;
+use std::sync::OnceLock;
 
 use glam::DVec2;
 
+use super::sectors::SectorLists;
 use super::segment::{
     distance_ad, ray_data, ray_t, sweep_disc_segment, RayHit, Segment, END_SLACK,
 };
@@ -96,6 +115,28 @@ fn fmin(a: f64, b: f64) -> f64 {
     }
 }
 
+/// Rays up to this long (cm) from inside the segments' bounding box use the sector lists: the
+/// sonar's default range, 250 cm, and a little more.
+const SECTOR_RANGE_CM: f64 = 256.0;
+
+/// Cell size of the sector lists (cm).
+const SECTOR_CELL_CM: f64 = 40.0;
+
+/// Rays up to this long (cm) starting among the segments' cells take the short walk, which
+/// needs no exit distance: the grid is padded with enough empty cells that they cannot leave it
+/// (see [`pad_rings`]). Above the sonar's 250 cm range, with room for its multipath echoes.
+const SHORT_RAY_CM: f64 = 400.0;
+
+/// Rings of empty cells around the segments' cells: enough for a ray of [`SHORT_RAY_CM`] from
+/// any inner cell (one more than its length in cells), at least one (the walk of longer rays
+/// stops where it would enter the outermost ring), and at most 64 or as many as keep the
+/// padding within the inner cell count.
+fn pad_rings(cell_cm: f64, inner_cells: usize) -> usize {
+    let want = (SHORT_RAY_CM / cell_cm).ceil() + 2.0;
+    let cap = 64.0f64.min((inner_cells as f64).sqrt().max(2.0));
+    want.min(cap).max(2.0) as usize
+}
+
 /// Hard cap on the number of grid cells (16 MiB of cell offsets).
 const MAX_CELLS: usize = 1 << 22;
 
@@ -121,10 +162,20 @@ pub struct SegmentIndex {
     ny: usize,
     /// `(nx, ny)` as floats.
     n_f: DVec2,
+    /// The cells that hold segments, in cell units: `[inner_lo, inner_hi)` on each axis (the
+    /// rest is the padding of empty cells, [`pad_rings`] deep).
+    inner_lo: f64,
+    inner_hi: DVec2,
+    /// How far a ray starting among the inner cells can go without leaving the grid (cm, per
+    /// axis): casts up to this far take the short walk ([`SegmentIndex::walk_short`]).
+    short_reach: f64,
     cell_start: Vec<u32>,
     cell_items: Vec<CellItem>,
     /// The segment index of each entry of `cell_items` (apart, so an entry is 32 bytes).
     cell_ids: Vec<u32>,
+    /// The sector lists for short rays, built on the first cast that can use them (`None`
+    /// where they would be too large).
+    sectors: OnceLock<Option<SectorLists>>,
 }
 
 impl fmt::Debug for SegmentIndex {
@@ -135,6 +186,7 @@ impl fmt::Debug for SegmentIndex {
             .field("cell_cm", &self.cell_cm)
             .field("cells", &(self.nx, self.ny))
             .field("items", &self.cell_items.len())
+            .field("sectors", &self.sectors.get())
             .finish()
     }
 }
@@ -279,10 +331,11 @@ impl SegmentIndex {
         // Fill the CSR arrays (two passes: count, then place).
         // One ring of empty cells around the grid: a walk stops at the exit of the inner cells
         // (see `walk`), and rounding may take it one step further, never out of the array.
+        let pad = pad_rings(best.cell, best.cells());
         let shape = GridShape {
-            lo: best.lo - DVec2::splat(best.cell),
-            nx: best.nx + 2,
-            ny: best.ny + 2,
+            lo: best.lo - DVec2::splat(best.cell * pad as f64),
+            nx: best.nx + 2 * pad,
+            ny: best.ny + 2 * pad,
             ..best
         };
         let mut cell_start = vec![0u32; shape.cells() + 1];
@@ -335,10 +388,33 @@ impl SegmentIndex {
             nx: shape.nx,
             ny: shape.ny,
             n_f: DVec2::new(shape.nx as f64, shape.ny as f64),
+            inner_lo: pad as f64,
+            inner_hi: DVec2::new((shape.nx - pad) as f64, (shape.ny - pad) as f64),
+            short_reach: (pad - 1) as f64 * shape.cell,
             cell_start,
             cell_items,
             cell_ids,
+            sectors: OnceLock::new(),
         }
+    }
+
+    /// The sector lists (built on first use; see the module docs).
+    fn sectors(&self) -> Option<&SectorLists> {
+        self.sectors
+            .get_or_init(|| {
+                if self.cell_items.is_empty() {
+                    return None;
+                }
+                let segs: Vec<(DVec2, DVec2)> = self.ray.iter().map(|s| (s.a, s.d)).collect();
+                SectorLists::build(
+                    &segs,
+                    self.bounds_min,
+                    self.bounds_max,
+                    SECTOR_RANGE_CM,
+                    SECTOR_CELL_CM,
+                )
+            })
+            .as_ref()
     }
 
     /// The segments, in the order given to [`SegmentIndex::new`] (hit indices refer to it).
@@ -384,7 +460,27 @@ impl SegmentIndex {
     pub fn cast(&self, origin: DVec2, dir_unit: DVec2, max_dist_cm: f64) -> Option<RayHit> {
         // The origin in cell units. The common case, a valid ray starting inside the grid, goes
         // straight to the walk; everything else (outside, NaN, bad limits) takes the slow path.
+        if let Some(lists) = self.sectors() {
+            let unit = (dir_unit.length_squared() - 1.0).abs() < 1e-9;
+            if unit & (max_dist_cm >= 0.0) & (max_dist_cm <= lists.range_cm()) {
+                if let Some(list) = lists.list(origin, dir_unit) {
+                    return self.cast_list(list, origin, dir_unit, max_dist_cm);
+                }
+            }
+        }
         let g = (origin - self.lo) * self.inv_cell;
+        // Short rays among the segments' cells (the sonar's) cannot leave the padded grid.
+        let reach = DVec2::splat(max_dist_cm) * dir_unit.abs();
+        let short = (max_dist_cm >= 0.0)
+            & (reach.x <= self.short_reach)
+            & (reach.y <= self.short_reach)
+            & (g.x >= self.inner_lo)
+            & (g.y >= self.inner_lo)
+            & (g.x < self.inner_hi.x)
+            & (g.y < self.inner_hi.y);
+        if short {
+            return self.walk_short(origin, dir_unit, g, max_dist_cm);
+        }
         let inside = (g.x >= 0.0) & (g.y >= 0.0) & (g.x < self.n_f.x) & (g.y < self.n_f.y);
         if inside & (max_dist_cm >= 0.0) & dir_unit.is_finite() {
             self.walk(origin, dir_unit, g, 0.0, max_dist_cm, max_dist_cm)
@@ -511,6 +607,104 @@ impl SegmentIndex {
                 ty += dty;
                 cell = cell.wrapping_add(sy);
             }
+        }
+        if best_id == u32::MAX {
+            None
+        } else {
+            Some(self.hit(origin, dir, best_t, best_id))
+        }
+    }
+
+    /// The cast through one sector list: its candidates nearest first, up to the first whose
+    /// distance bound lies beyond the best hit (every segment the ray can hit is listed, and its
+    /// hit is at least `1e-6` cm beyond its bound; see the `sectors` module docs).
+    #[inline(always)]
+    fn cast_list(
+        &self,
+        list: &[(f32, u32)],
+        origin: DVec2,
+        dir: DVec2,
+        max_dist_cm: f64,
+    ) -> Option<RayHit> {
+        let mut best_t = max_dist_cm;
+        let mut best_id = u32::MAX;
+        let ray = &self.ray[..];
+        for &(bound, id) in list {
+            if bound as f64 > best_t {
+                break;
+            }
+            let s = &ray[id as usize];
+            let t = ray_t(origin, dir, s.a, s.d);
+            if t <= best_t && (t < best_t || id < best_id) {
+                best_t = t;
+                best_id = id;
+            }
+        }
+        (best_id != u32::MAX).then(|| self.hit(origin, dir, best_t, best_id))
+    }
+
+    /// [`SegmentIndex::walk`] for a ray that cannot leave the grid (see [`SHORT_RAY_CM`]): no
+    /// exit distance, so the walk ends at the best hit or at `max_dist_cm`. `g` is the origin
+    /// in cell units, among the inner cells; `dir` is finite (else the caller's reach test
+    /// fails), and may be zero (no step on either axis).
+    #[inline(always)]
+    fn walk_short(&self, origin: DVec2, dir: DVec2, g: DVec2, max_dist_cm: f64) -> Option<RayHit> {
+        let nx = self.nx;
+        // `g` is positive, so `as` is the floor.
+        let (cx, cy) = (g.x as usize, g.y as usize);
+        let f = g - DVec2::new(cx as f64, cy as f64);
+        // Distance per cell along each axis (`f64::MAX` for a zero component, so that a step
+        // times 0 is 0).
+        let dt = (DVec2::splat(self.cell_cm) / dir.abs()).min(DVec2::splat(f64::MAX));
+        let (px, py) = (dir.x > 0.0, dir.y > 0.0);
+        let (fx, fy) = (
+            if px { 1.0 - f.x } else { f.x },
+            if py { 1.0 - f.y } else { f.y },
+        );
+        let (dtx, dty) = (dt.x, dt.y);
+        // A zero component never steps (its first boundary at infinity).
+        let mut tx = if dir.x == 0.0 {
+            f64::INFINITY
+        } else {
+            fx * dtx
+        };
+        let mut ty = if dir.y == 0.0 {
+            f64::INFINITY
+        } else {
+            fy * dty
+        };
+        let sx = if px { 1usize } else { 1usize.wrapping_neg() };
+        let sy = if py { nx } else { nx.wrapping_neg() };
+
+        let mut cell = cy * nx + cx;
+        // As in `walk`: a hit at exactly `max_dist_cm` wins through the tie rule. The best hit
+        // never exceeds `max_dist_cm`, so it is also where the walk ends.
+        let mut best_t = max_dist_cm;
+        let mut best_id = u32::MAX;
+        let starts = &self.cell_start[..];
+        let items = &self.cell_items[..];
+        loop {
+            let (s, e) = (starts[cell] as usize, starts[cell + 1] as usize);
+            for it in &items[s..e] {
+                let t = ray_t(origin, dir, it.a, it.d);
+                // Nearest, then the lower index (selects: a hit is a coin toss too).
+                let better = (t < best_t) | ((t == best_t) & (it.id < best_id));
+                best_id = if better { it.id } else { best_id };
+                best_t = fmin(t, best_t);
+            }
+            // Step along the axis whose boundary comes first (selected, not branched on: for
+            // most directions the choice alternates irregularly), until that boundary is
+            // beyond the best hit.
+            let along_x = tx < ty;
+            if fmin(tx, ty) >= best_t {
+                break;
+            }
+            cell = cell.wrapping_add(if along_x { sx } else { sy });
+            // Arithmetic, not a select (which the compiler would turn back into a branch):
+            // adding 0 * a finite step leaves the other boundary exactly as it was.
+            let kx = along_x as u8 as f64;
+            tx += kx * dtx;
+            ty += (1.0 - kx) * dty;
         }
         if best_id == u32::MAX {
             None
@@ -755,6 +949,10 @@ impl SegmentIndex {
     ) {
         out.len = 0;
         out.valid = false;
+        // Where the sector lists answer the fan's rays, they are cheaper than a gather.
+        if self.sectors().is_some_and(|l| range_cm <= l.range_cm()) {
+            return;
+        }
         let finite = origin.is_finite() && right.is_finite() && left.is_finite();
         // Fans of (nearly) 180° or more, and silly ranges, take the plain walk.
         if !finite || !(0.0..=1e7).contains(&range_cm) || right.perp_dot(left) < -1e-9 {
@@ -1054,6 +1252,25 @@ mod tests {
     }
 
     #[test]
+    fn short_casts_go_through_the_sector_lists() {
+        // A room with a pillar: the lists exist, hold entries, and a cast through them finds
+        // the pillar in front of the far wall.
+        let mut segs = square_room(600.0);
+        segs.push(Segment::from_coords(300.0, 250.0, 300.0, 350.0));
+        let idx = SegmentIndex::new(segs);
+        let lists = idx.sectors().expect("sector lists for a small room");
+        let (o, d) = (v(100.0, 300.0), v(1.0, 0.0));
+        let list = lists.list(o, d).expect("a list for a ray inside the room");
+        assert!(list.iter().any(|&(_, id)| id == 4), "{list:?}");
+        let h = idx.cast(o, d, 250.0).expect("the pillar");
+        assert_eq!((h.distance_cm, h.segment), (200.0, 4));
+        assert_eq!(Some(h), idx.cast_brute(o, d, 250.0));
+        // Beyond the lists' range the walk answers, the same way.
+        let h = idx.cast(v(100.0, 100.0), d, 1000.0).expect("the east wall");
+        assert_eq!((h.distance_cm, h.segment), (500.0, 1));
+    }
+
+    #[test]
     fn grid_is_fine_enough_for_many_segments() {
         let segs: Vec<Segment> = (0..400)
             .map(|i| {
@@ -1126,6 +1343,39 @@ mod tests {
                 let g = idx.cast(o, d, m);
                 let b = idx.cast_brute(o, d, m);
                 prop_assert_eq!(g, b, "origin {:?} dir {:?} max {} in {:?}", o, d, m, idx);
+            }
+        }
+
+        /// Short casts (the sector lists' rays) from points on, near and beside segments, along
+        /// and across them, up to and just past the lists' range.
+        #[test]
+        fn short_casts_equal_brute_force(
+            segs in prop::collection::vec(segment(), 1..120),
+            rays in prop::collection::vec(
+                (0..120usize, 0.0..=1.0f64, -3i32..=3, 0.0..1.0f64, 0..4u8, direction(), 0.0..1.0f64),
+                48,
+            ),
+        ) {
+            let idx = SegmentIndex::new(segs.clone());
+            for (k, s, offset_exp, side, how, dir, frac) in rays {
+                let seg = segs[k % segs.len()];
+                let along = seg.b - seg.a;
+                // A point of the segment, or up to 10^3 cm to one side of it.
+                let normal = DVec2::new(-along.y, along.x).normalize_or_zero();
+                let off = if offset_exp == -3 { 0.0 } else { 10f64.powi(offset_exp * 2 - 1) };
+                let o = seg.a + along * s + normal * off * (side * 2.0 - 1.0);
+                let d = match how {
+                    0 => along.normalize_or(dir),
+                    1 => (seg.b - o).normalize_or(dir),
+                    _ => dir,
+                };
+                for m in [SECTOR_RANGE_CM * frac, SECTOR_RANGE_CM, SECTOR_RANGE_CM * 1.01, 250.0] {
+                    prop_assert_eq!(
+                        idx.cast(o, d, m),
+                        idx.cast_brute(o, d, m),
+                        "origin {:?} dir {:?} max {} in {:?}", o, d, m, idx
+                    );
+                }
             }
         }
 

@@ -6,6 +6,7 @@
 //! move) and line-of-sight checks, each bit-identical to its brute-force reference.
 
 mod index;
+mod sectors;
 mod segment;
 
 pub use glam::DVec2;
