@@ -2,7 +2,10 @@
 //!
 //! - `corr.json`: the bundled `worlds/corridors.json` (rays start in its free space).
 //! - `corridors`: a 5 × 5 grid of 3 m blocks with 1.5 m corridors inside a 24 m square (104 walls).
-//! - `boxes5000`: 1000 random boxes and 996 random short walls over 50 m × 50 m (5,000 walls).
+//! - `boxes5000`: 1000 random boxes and 996 random short walls over 50 m × 50 m (5,000 walls);
+//!   far more cluttered than any bundled world.
+//! - `tiled5000`: `worlds/corridors.json` tiled 16 × 12 times in a border (5,000 walls over
+//!   224 m × 156 m; rays start in the copies' free space).
 //!
 //! `cast/*` casts rays of the sonar's 250 cm range from random points at least 20 cm from every
 //! wall (elements = rays); `scan/*` runs the default 12-sensor, 7-ray model at random poses
@@ -62,11 +65,47 @@ fn boxes5000() -> SegmentIndex {
     SegmentIndex::new(segs)
 }
 
-/// A benchmark world: its index, and for a world file its free space (where rays start).
+/// A benchmark world: its index, and for a world file its free space (where rays start),
+/// repeated every `tile` cm when the world is tiled.
 struct BenchWorld {
     name: &'static str,
     index: SegmentIndex,
     world: Option<World>,
+    tile: Option<DVec2>,
+}
+
+/// `worlds/corridors.json` tiled 16 × 12 times (4,992 walls) inside a border of 8 walls: 5,000
+/// walls with the density of the bundled world, so that its casts cost what they cost there
+/// if the index does not slow down with the number of walls. Returns the walls and the tile
+/// pitch.
+fn tiled5000(world: &World) -> (Vec<Segment>, DVec2) {
+    let (lo, hi) = world.index().bounds();
+    let pitch = hi + DVec2::splat(100.0) - lo.min(DVec2::ZERO);
+    let mut segs = Vec::new();
+    for i in 0..16 {
+        for j in 0..12 {
+            let off = DVec2::new(i as f64, j as f64) * pitch;
+            for s in world.index().segments() {
+                segs.push(Segment::new(s.a + off, s.b + off));
+            }
+        }
+    }
+    // The border, each side in two halves.
+    let (w, h) = (16.0 * pitch.x, 12.0 * pitch.y);
+    let corners = [
+        DVec2::new(0.0, 0.0),
+        DVec2::new(w / 2.0, 0.0),
+        DVec2::new(w, 0.0),
+        DVec2::new(w, h / 2.0),
+        DVec2::new(w, h),
+        DVec2::new(w / 2.0, h),
+        DVec2::new(0.0, h),
+        DVec2::new(0.0, h / 2.0),
+    ];
+    for k in 0..8 {
+        segs.push(Segment::new(corners[k], corners[(k + 1) % 8]));
+    }
+    (segs, pitch)
 }
 
 /// `n` random points at least `clearance` from every wall, inside the world's bounds (and, for a
@@ -78,7 +117,14 @@ fn free_points(bw: &BenchWorld, n: usize, clearance: f64, seed: u64) -> Vec<DVec
     let mut pts = Vec::with_capacity(n);
     while pts.len() < n {
         let p = DVec2::new(rng.uniform_range(lo.x, hi.x), rng.uniform_range(lo.y, hi.y));
-        let free = bw.world.as_ref().is_none_or(|w| w.free_space().contains(p));
+        let local = match bw.tile {
+            Some(t) => p - (p / t).floor() * t,
+            None => p,
+        };
+        let free = bw
+            .world
+            .as_ref()
+            .is_none_or(|w| w.free_space().contains(local));
         if free && index.nearest_distance(p, clearance).is_none() {
             pts.push(p);
         }
@@ -97,26 +143,37 @@ fn rays(bw: &BenchWorld, n: usize, seed: u64) -> Vec<(DVec2, DVec2)> {
         .collect()
 }
 
-/// The bundled `worlds/corridors.json` (the world), the synthetic grid and boxes5000.
+/// The bundled `worlds/corridors.json` (the world), the synthetic grid, boxes5000 and
+/// tiled5000.
 fn worlds() -> Vec<BenchWorld> {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../worlds/corridors.json");
     let text = std::fs::read_to_string(path).expect("worlds/corridors.json");
     let world = World::from_json(&text).expect("corridors.json parses");
+    let (tiled, pitch) = tiled5000(&world);
     vec![
         BenchWorld {
             name: "corr.json",
             index: world.index().clone(),
-            world: Some(world),
+            world: Some(world.clone()),
+            tile: None,
         },
         BenchWorld {
             name: "corridors",
             index: corridors(),
             world: None,
+            tile: None,
         },
         BenchWorld {
             name: "boxes5000",
             index: boxes5000(),
             world: None,
+            tile: None,
+        },
+        BenchWorld {
+            name: "tiled5000",
+            index: SegmentIndex::new(tiled),
+            world: Some(world),
+            tile: Some(pitch),
         },
     ]
 }

@@ -12,8 +12,10 @@
 //! it is left out and such rays walk the grid, which stops at the first hit.
 //!
 //! Sizes on the benchmark worlds (`cargo bench -p sonarmap-core --bench sonar_scan` prints
-//! them): `worlds/corridors.json` 13,893 entries over 31 × 28 cells (about 110 KiB),
-//! `boxes5000` (5,000 walls over 50 m) 1.57 million before the long lists are dropped.
+//! them): `worlds/corridors.json` 13,893 entries over 31 × 28 cells (about 110 KiB); the
+//! cluttered `boxes5000` (5,000 walls over 50 m) 189,428 left of 1.57 million once the long
+//! lists are dropped; `tiled5000` (5,000 walls over 224 m × 156 m) 3.5 million (28 MB). Built
+//! on the first short cast: a few ms for a bundled world, 0.15–0.35 s natively for these two.
 //!
 //! ## Octants
 //! Octant `k` holds the directions whose pseudo-angle ([`pseudo_angle`], a monotone stand-in
