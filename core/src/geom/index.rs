@@ -73,6 +73,17 @@ struct SegData {
     d: DVec2,
 }
 
+/// A segment's ray-test data ([`ray_data`]) and its [`Segment::unit_normal`], on one cache line:
+/// a cast through a sector list tests the segment and takes the normal of its hit from the same
+/// line.
+#[derive(Debug, Clone, Copy)]
+#[repr(align(64))]
+struct RayRec {
+    a: DVec2,
+    d: DVec2,
+    normal: DVec2,
+}
+
 /// One entry of a cell: the segment's ray-test data inline (no indirection in the hot loop; see
 /// [`ray_data`]) and its index.
 #[derive(Debug, Clone, Copy, Default)]
@@ -128,9 +139,10 @@ const SECTOR_CELL_CM: f64 = 40.0;
 const SHORT_RAY_CM: f64 = 400.0;
 
 /// Rings of empty cells around the segments' cells: enough for a ray of [`SHORT_RAY_CM`] from
-/// any inner cell (one more than its length in cells), at least one (the walk of longer rays
-/// stops where it would enter the outermost ring), and at most 64 or as many as keep the
-/// padding within the inner cell count.
+/// any inner cell (its length in cells, plus two), at least two (the walk of longer rays stops
+/// where it would enter the outermost ring), at most 64, and at most the square root of the
+/// inner cell count, so the padding never dwarfs a small grid (the short walk then takes only
+/// rays up to `(rings - 1)` cells long).
 fn pad_rings(cell_cm: f64, inner_cells: usize) -> usize {
     let want = (SHORT_RAY_CM / cell_cm).ceil() + 2.0;
     let cap = 64.0f64.min((inner_cells as f64).sqrt().max(2.0));
@@ -146,10 +158,9 @@ pub struct SegmentIndex {
     segments: Vec<Segment>,
     /// Exact `(a, b - a)` per segment (distances and sweeps).
     data: Vec<SegData>,
-    /// Per segment, the form the ray test uses ([`ray_data`]: ends pushed out by the slack).
-    ray: Vec<SegData>,
-    /// [`Segment::unit_normal`] of every segment.
-    normals: Vec<DVec2>,
+    /// Per segment, the form the ray test uses ([`ray_data`]: ends pushed out by the slack),
+    /// and its unit normal.
+    ray: Vec<RayRec>,
     bounds_min: DVec2,
     bounds_max: DVec2,
     /// Lower corner of the grid.
@@ -351,11 +362,16 @@ impl SegmentIndex {
             d: DVec2::ZERO,
             id: 0,
         };
-        let ray: Vec<SegData> = data
+        let ray: Vec<RayRec> = data
             .iter()
-            .map(|s| {
+            .zip(&segments)
+            .map(|(s, seg)| {
                 let (a, d) = ray_data(s.a, s.d);
-                SegData { a, d }
+                RayRec {
+                    a,
+                    d,
+                    normal: seg.unit_normal(),
+                }
             })
             .collect();
         let mut cell_items = vec![blank; cell_start[shape.cells()] as usize];
@@ -373,12 +389,10 @@ impl SegmentIndex {
             });
         }
 
-        let normals = segments.iter().map(Segment::unit_normal).collect();
         Self {
             segments,
             data,
             ray,
-            normals,
             bounds_min: bmin,
             bounds_max: bmax,
             lo: shape.lo,
@@ -450,7 +464,7 @@ impl SegmentIndex {
     }
 
     fn hit(&self, origin: DVec2, dir: DVec2, t: f64, id: u32) -> RayHit {
-        RayHit::new(origin, dir, t, self.normals[id as usize], id)
+        RayHit::new(origin, dir, t, self.ray[id as usize].normal, id)
     }
 
     /// The nearest hit of the ray `origin + t * dir_unit`, `0 <= t <= max_dist_cm`, found by
@@ -621,7 +635,7 @@ impl SegmentIndex {
     #[inline(always)]
     fn cast_list(
         &self,
-        list: &[(f32, u32)],
+        list: &[[u32; 2]],
         origin: DVec2,
         dir: DVec2,
         max_dist_cm: f64,
@@ -629,8 +643,8 @@ impl SegmentIndex {
         let mut best_t = max_dist_cm;
         let mut best_id = u32::MAX;
         let ray = &self.ray[..];
-        for &(bound, id) in list {
-            if bound as f64 > best_t {
+        for &[bound, id] in list {
+            if f32::from_bits(bound) as f64 > best_t {
                 break;
             }
             let s = &ray[id as usize];
@@ -1261,7 +1275,7 @@ mod tests {
         let lists = idx.sectors().expect("sector lists for a small room");
         let (o, d) = (v(100.0, 300.0), v(1.0, 0.0));
         let list = lists.list(o, d).expect("a list for a ray inside the room");
-        assert!(list.iter().any(|&(_, id)| id == 4), "{list:?}");
+        assert!(list.iter().any(|&[_, id]| id == 4), "{list:?}");
         let h = idx.cast(o, d, 250.0).expect("the pillar");
         assert_eq!((h.distance_cm, h.segment), (200.0, 4));
         assert_eq!(Some(h), idx.cast_brute(o, d, 250.0));
@@ -1360,7 +1374,7 @@ mod tests {
             for (k, s, offset_exp, side, how, dir, frac) in rays {
                 let seg = segs[k % segs.len()];
                 let along = seg.b - seg.a;
-                // A point of the segment, or up to 10^3 cm to one side of it.
+                // A point of the segment, or 1e-5 to 1e5 cm to one side of it.
                 let normal = DVec2::new(-along.y, along.x).normalize_or_zero();
                 let off = if offset_exp == -3 { 0.0 } else { 10f64.powi(offset_exp * 2 - 1) };
                 let o = seg.a + along * s + normal * off * (side * 2.0 - 1.0);

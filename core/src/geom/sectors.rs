@@ -150,29 +150,34 @@ fn octants_towards(a: DVec2, d: DVec2, lo: DVec2, hi: DVec2, eps: f64) -> u8 {
 }
 
 /// The lists (see the module docs), built for the segments given in the ray test's form.
+///
+/// Laid out so that a cast touches one small block: per cell, a header slot (the eight lists'
+/// lengths, one byte each) followed by the entries of octants 0 to 7 in turn, each entry the
+/// distance bound (`f32` bits, rounded down) and the segment's index. A cell with no entries
+/// points at a shared empty header.
 #[derive(Clone)]
 pub(crate) struct SectorLists {
     lo: DVec2,
     inv_cell: f64,
     nx: usize,
+    ny: usize,
     n_f: DVec2,
     range_cm: f64,
-    /// Per `(cell, octant)` (index `cell * 8 + octant`), its entries are
-    /// `entries[start[i]..start[i + 1]]`.
-    start: Vec<u32>,
-    /// The lower bound of the distance (rounded down) and the segment's index.
-    entries: Vec<(f32, u32)>,
-    /// Lists left to the walk (more than [`MAX_LIST`] entries).
-    long: Vec<bool>,
+    /// Per cell, where its block starts in `slots` (low 24 bits) and the octants whose list is
+    /// left to the walk (more than [`MAX_LIST`] entries; bit `24 + k` for octant `k`): one word,
+    /// so a cast reads one word and one block.
+    cell_meta: Vec<u32>,
+    /// The blocks: a header `[lengths of octants 0-3, of 4-7]`, then `[bound bits, segment]`.
+    slots: Vec<[u32; 2]>,
 }
 
 impl std::fmt::Debug for SectorLists {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("SectorLists")
-            .field("cells", &(self.nx, self.start.len() / 8 / self.nx.max(1)))
+            .field("cells", &(self.nx, self.ny))
             .field("cell_cm", &(1.0 / self.inv_cell))
             .field("range_cm", &self.range_cm)
-            .field("entries", &self.entries.len())
+            .field("slots", &self.slots.len())
             .finish()
     }
 }
@@ -250,32 +255,59 @@ impl SectorLists {
             }
         }
         pairs.sort_unstable_by(|p, q| p.0.cmp(&q.0).then(p.1.total_cmp(&q.1)));
-        let lists = nx * ny * 8;
-        let mut count = vec![0u32; lists];
-        for p in &pairs {
-            count[p.0 as usize] += 1;
+        let cells = nx * ny;
+        let mut cell_meta = vec![0u32; cells];
+        // Slot 0 is the shared empty header.
+        let mut slots: Vec<[u32; 2]> = vec![[0, 0]];
+        let mut rest = &pairs[..];
+        for (cell, meta) in cell_meta.iter_mut().enumerate() {
+            // This cell's pairs, octant by octant (they are sorted by list index).
+            let n = rest.iter().take_while(|p| p.0 as usize / 8 == cell).count();
+            let (mine, after) = rest.split_at(n);
+            rest = after;
+            if mine.is_empty() {
+                continue;
+            }
+            let mut counts = 0u64;
+            let header = slots.len();
+            slots.push([0, 0]);
+            let mut next = 0;
+            for k in 0..8 {
+                let m = mine[next..]
+                    .iter()
+                    .take_while(|p| p.0 as usize % 8 == k)
+                    .count();
+                let list = &mine[next..next + m];
+                next += m;
+                // Long lists (cluttered places) are left to the grid walk, which stops at the
+                // first hit instead of working through every candidate a missing ray has.
+                if list.len() > MAX_LIST {
+                    *meta |= 1 << (24 + k);
+                    continue;
+                }
+                counts |= (list.len() as u64) << (8 * k);
+                slots.extend(list.iter().map(|p| [p.1.to_bits(), p.2]));
+            }
+            if counts == 0 {
+                // Every list long: no block.
+                slots.truncate(header);
+                continue;
+            }
+            slots[header] = [counts as u32, (counts >> 32) as u32];
+            if header >= 1 << 24 {
+                return None;
+            }
+            *meta |= header as u32;
         }
-        // Long lists (cluttered places) are left to the grid walk, which stops at the first
-        // hit instead of working through every candidate a missing ray has.
-        let long: Vec<bool> = count.iter().map(|&c| c as usize > MAX_LIST).collect();
-        let mut start = vec![0u32; lists + 1];
-        for i in 0..lists {
-            start[i + 1] = start[i] + if long[i] { 0 } else { count[i] };
-        }
-        let entries = pairs
-            .iter()
-            .filter(|p| !long[p.0 as usize])
-            .map(|p| (p.1, p.2))
-            .collect();
         Some(Self {
             lo,
             inv_cell: 1.0 / cell_cm,
             nx,
+            ny,
             n_f: DVec2::new(nx as f64, ny as f64),
             range_cm,
-            start,
-            entries,
-            long,
+            cell_meta,
+            slots,
         })
     }
 
@@ -284,22 +316,31 @@ impl SectorLists {
         self.range_cm
     }
 
-    /// The list for a ray from `origin` along the (unit) direction `dir`, or `None` if the
-    /// origin lies outside the cells.
+    /// The list for a ray from `origin` along the (unit) direction `dir` (`[bound bits,
+    /// segment]` entries, nearest first), or `None` if the origin lies outside the cells or the
+    /// list is left to the walk.
     #[inline(always)]
-    pub(crate) fn list(&self, origin: DVec2, dir: DVec2) -> Option<&[(f32, u32)]> {
+    pub(crate) fn list(&self, origin: DVec2, dir: DVec2) -> Option<&[[u32; 2]]> {
         let g = (origin - self.lo) * self.inv_cell;
         let inside = (g.x >= 0.0) & (g.y >= 0.0) & (g.x < self.n_f.x) & (g.y < self.n_f.y);
         if !inside {
             return None;
         }
         let cell = g.y as usize * self.nx + g.x as usize;
-        let i = cell * 8 + octant(dir);
-        if self.long[i] {
+        let k = octant(dir);
+        let meta = self.cell_meta[cell];
+        if meta >> (24 + k) & 1 != 0 {
             return None;
         }
-        let (s, e) = (self.start[i] as usize, self.start[i + 1] as usize);
-        Some(&self.entries[s..e])
+        let off = (meta & 0x00ff_ffff) as usize;
+        let [lo, hi] = self.slots[off];
+        let counts = lo as u64 | (hi as u64) << 32;
+        let n = (counts >> (8 * k)) as usize & 0xff;
+        // The lengths of the octants before `k`: byte `k` of the byte-wise prefix sums (no
+        // carries: at most 8 × MAX_LIST entries in all).
+        let before = ((counts << 8).wrapping_mul(0x0101_0101_0101_0101) >> (8 * k)) as usize & 0xff;
+        let start = off + 1 + before;
+        Some(&self.slots[start..start + n])
     }
 }
 
