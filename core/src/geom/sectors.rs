@@ -12,10 +12,11 @@
 //! it is left out and such rays walk the grid, which stops at the first hit.
 //!
 //! Sizes on the benchmark worlds (`cargo bench -p sonarmap-core --bench sonar_scan` prints
-//! them): `worlds/corridors.json` 13,893 entries over 31 × 28 cells (about 110 KiB); the
-//! cluttered `boxes5000` (5,000 walls over 50 m) 189,428 left of 1.57 million once the long
-//! lists are dropped; `tiled5000` (5,000 walls over 224 m × 156 m) 3.5 million (28 MB). Built
-//! on the first short cast: a few ms for a bundled world, 0.15–0.35 s natively for these two.
+//! them, in 8-byte slots): `worlds/corridors.json` 14,742 slots over 31 × 28 cells (about
+//! 115 KiB); the cluttered `boxes5000` (5,000 walls over 50 m) 201,899, what is left of 1.57
+//! million candidate entries once the long lists are dropped; `tiled5000` (5,000 walls over
+//! 224 m × 156 m) 3.7 million (30 MB). Built on the first short cast: a few ms for a bundled
+//! world, 0.15–0.35 s natively for these two.
 //!
 //! ## Octants
 //! Octant `k` holds the directions whose pseudo-angle ([`pseudo_angle`], a monotone stand-in
