@@ -10,10 +10,12 @@
 //!    whole structure where it would exceed 2^23 entries.
 //! 2. **Short walk** ([`SegmentIndex::walk_short`]): a ray of at most 400 cm from the segments'
 //!    cells walks the grid (Amanatides-Woo) with no exit test, since the grid is padded with
-//!    enough empty cells that it cannot leave; the steps and the best-hit update are selects,
-//!    not branches (for random directions both are coin tosses).
+//!    enough empty cells that it cannot leave.
 //! 3. **Walk** ([`SegmentIndex::walk`]): any other ray is clipped to the grid and walks to the
 //!    exit.
+//!
+//! Both walks share one loop ([`SegmentIndex::walk_cells`]), whose steps and best-hit update
+//! are selects, not branches (for random directions both are coin tosses).
 //!
 //! ## Layout
 //! The grid covers the segments' bounding box (padded slightly), plus rings of empty cells all
@@ -147,6 +149,20 @@ fn pad_rings(cell_cm: f64, inner_cells: usize) -> usize {
     let want = (SHORT_RAY_CM / cell_cm).ceil() + 2.0;
     let cap = 64.0f64.min((inner_cells as f64).sqrt().max(2.0));
     want.min(cap).max(2.0) as usize
+}
+
+/// Where a grid walk starts: the cell (flat index), the distances along the ray to its next
+/// boundary on each axis, and per axis the distance per cell (finite: `f64::MAX` for a zero
+/// component) and the flat-index step.
+#[derive(Debug, Clone, Copy)]
+struct WalkStart {
+    cell: usize,
+    tx: f64,
+    ty: f64,
+    dtx: f64,
+    dty: f64,
+    sx: usize,
+    sy: usize,
 }
 
 /// Hard cap on the number of grid cells (16 MiB of cell offsets).
@@ -568,14 +584,14 @@ impl SegmentIndex {
             fmin(h / dir.x.abs(), f64::MAX),
             fmin(h / dir.y.abs(), f64::MAX),
         );
-        let (mut tx, sx, lx) = if dir.x > 0.0 {
+        let (tx, sx, lx) = if dir.x > 0.0 {
             (t0 + (1.0 - fx) * dtx, 1usize, nx - 1 - cx)
         } else if dir.x < 0.0 {
             (t0 + fx * dtx, 1usize.wrapping_neg(), cx)
         } else {
             (f64::INFINITY, 0, 0)
         };
-        let (mut ty, sy, ly) = if dir.y > 0.0 {
+        let (ty, sy, ly) = if dir.y > 0.0 {
             (t0 + (1.0 - fy) * dty, nx, ny - 1 - cy)
         } else if dir.y < 0.0 {
             (t0 + fy * dty, nx.wrapping_neg(), cy)
@@ -588,8 +604,40 @@ impl SegmentIndex {
         // step into the ring, which is empty and still inside the array.
         let exit = fmin(tx + (lx as f64 - 1.0) * dtx, ty + (ly as f64 - 1.0) * dty);
         let end = fmin(t1, exit);
+        let cell = cy * nx + cx;
+        let start = WalkStart {
+            cell,
+            tx,
+            ty,
+            dtx,
+            dty,
+            sx,
+            sy,
+        };
+        self.walk_cells(origin, dir, start, end, max_dist_cm)
+    }
 
-        let mut cell = cy * nx + cx;
+    /// The loop of [`SegmentIndex::walk`] and [`SegmentIndex::walk_short`]: from the start
+    /// cell, test each cell's segments and step to the next until the next boundary lies
+    /// beyond the best hit or `end`.
+    #[inline(always)]
+    fn walk_cells(
+        &self,
+        origin: DVec2,
+        dir: DVec2,
+        start: WalkStart,
+        end: f64,
+        max_dist_cm: f64,
+    ) -> Option<RayHit> {
+        let WalkStart {
+            mut cell,
+            mut tx,
+            mut ty,
+            dtx,
+            dty,
+            sx,
+            sy,
+        } = start;
         // Hits beyond `max_dist_cm` are refused by starting from it (an id of u32::MAX means
         // none yet; a hit at exactly `max_dist_cm` is accepted through the tie rule; a miss is
         // +inf, never below `f64::MAX`).
@@ -601,26 +649,24 @@ impl SegmentIndex {
             let (s, e) = (starts[cell] as usize, starts[cell + 1] as usize);
             for it in &items[s..e] {
                 let t = ray_t(origin, dir, it.a, it.d);
-                if t <= best_t && (t < best_t || it.id < best_id) {
-                    best_t = t;
-                    best_id = it.id;
-                }
+                // Nearest, then the lower index (selects: a hit is a coin toss too).
+                let better = (t < best_t) | ((t == best_t) & (it.id < best_id));
+                best_id = if better { it.id } else { best_id };
+                best_t = fmin(t, best_t);
             }
-            // Stop once the next boundary is beyond the best hit or the end of the ray.
-            let stop = fmin(best_t, end);
-            if tx < ty {
-                if tx >= stop {
-                    break;
-                }
-                tx += dtx;
-                cell = cell.wrapping_add(sx);
-            } else {
-                if ty >= stop {
-                    break;
-                }
-                ty += dty;
-                cell = cell.wrapping_add(sy);
+            // Step along the axis whose boundary comes first (selected, not branched on: for
+            // most directions the choice alternates irregularly), until that boundary is
+            // beyond the best hit or the end of the ray.
+            let along_x = tx < ty;
+            if fmin(tx, ty) >= fmin(best_t, end) {
+                break;
             }
+            cell = cell.wrapping_add(if along_x { sx } else { sy });
+            // Arithmetic, not a select (which the compiler would turn back into a branch):
+            // adding 0 * a finite step leaves the other boundary exactly as it was.
+            let kx = along_x as u8 as f64;
+            tx += kx * dtx;
+            ty += (1.0 - kx) * dty;
         }
         if best_id == u32::MAX {
             None
@@ -677,12 +723,12 @@ impl SegmentIndex {
         );
         let (dtx, dty) = (dt.x, dt.y);
         // A zero component never steps (its first boundary at infinity).
-        let mut tx = if dir.x == 0.0 {
+        let tx = if dir.x == 0.0 {
             f64::INFINITY
         } else {
             fx * dtx
         };
-        let mut ty = if dir.y == 0.0 {
+        let ty = if dir.y == 0.0 {
             f64::INFINITY
         } else {
             fy * dty
@@ -690,41 +736,17 @@ impl SegmentIndex {
         let sx = if px { 1usize } else { 1usize.wrapping_neg() };
         let sy = if py { nx } else { nx.wrapping_neg() };
 
-        let mut cell = cy * nx + cx;
-        // As in `walk`: a hit at exactly `max_dist_cm` wins through the tie rule. The best hit
-        // never exceeds `max_dist_cm`, so it is also where the walk ends.
-        let mut best_t = max_dist_cm;
-        let mut best_id = u32::MAX;
-        let starts = &self.cell_start[..];
-        let items = &self.cell_items[..];
-        loop {
-            let (s, e) = (starts[cell] as usize, starts[cell + 1] as usize);
-            for it in &items[s..e] {
-                let t = ray_t(origin, dir, it.a, it.d);
-                // Nearest, then the lower index (selects: a hit is a coin toss too).
-                let better = (t < best_t) | ((t == best_t) & (it.id < best_id));
-                best_id = if better { it.id } else { best_id };
-                best_t = fmin(t, best_t);
-            }
-            // Step along the axis whose boundary comes first (selected, not branched on: for
-            // most directions the choice alternates irregularly), until that boundary is
-            // beyond the best hit.
-            let along_x = tx < ty;
-            if fmin(tx, ty) >= best_t {
-                break;
-            }
-            cell = cell.wrapping_add(if along_x { sx } else { sy });
-            // Arithmetic, not a select (which the compiler would turn back into a branch):
-            // adding 0 * a finite step leaves the other boundary exactly as it was.
-            let kx = along_x as u8 as f64;
-            tx += kx * dtx;
-            ty += (1.0 - kx) * dty;
-        }
-        if best_id == u32::MAX {
-            None
-        } else {
-            Some(self.hit(origin, dir, best_t, best_id))
-        }
+        let start = WalkStart {
+            cell: cy * nx + cx,
+            tx,
+            ty,
+            dtx,
+            dty,
+            sx,
+            sy,
+        };
+        // The best hit never exceeds `max_dist_cm`, so it is also where the walk ends.
+        self.walk_cells(origin, dir, start, f64::INFINITY, max_dist_cm)
     }
 
     /// The reference for [`SegmentIndex::cast`]: every segment tested in index order.
