@@ -34,6 +34,8 @@
 
 use glam::DVec2;
 
+use super::segment::distance_ad;
+
 /// How far the cell is grown (cm) before bounds and directions are taken.
 const MARGIN_CM: f64 = 1e-6;
 
@@ -76,17 +78,6 @@ fn point_box_distance(p: DVec2, lo: DVec2, hi: DVec2) -> f64 {
     (lo - p).max(p - hi).max(DVec2::ZERO).length()
 }
 
-/// Distance from `p` to the segment `a + s d`, `s` in `[0, 1]`.
-fn point_segment_distance(p: DVec2, a: DVec2, d: DVec2) -> f64 {
-    let dd = d.dot(d);
-    let s = if dd > 0.0 {
-        ((p - a).dot(d) / dd).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p - (a + d * s)).length()
-}
-
 /// Whether the segment `a + s d` meets the box `[lo, hi]` (Liang-Barsky clipping).
 fn segment_meets_box(a: DVec2, d: DVec2, lo: DVec2, hi: DVec2) -> bool {
     let (mut s0, mut s1) = (0.0f64, 1.0f64);
@@ -112,7 +103,7 @@ fn box_segment_distance(a: DVec2, d: DVec2, lo: DVec2, hi: DVec2) -> f64 {
     let corners = [lo, DVec2::new(hi.x, lo.y), hi, DVec2::new(lo.x, hi.y)];
     let mut best = point_box_distance(a, lo, hi).min(point_box_distance(a + d, lo, hi));
     for c in corners {
-        best = best.min(point_segment_distance(c, a, d));
+        best = best.min(distance_ad(a, d, c));
     }
     best
 }
