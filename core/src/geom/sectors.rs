@@ -12,11 +12,14 @@
 //! it is left out and such rays walk the grid, which stops at the first hit.
 //!
 //! Sizes on the benchmark worlds (`cargo bench -p sonarmap-core --bench sonar_scan` prints
-//! them, in 8-byte slots): `worlds/corridors.json` 14,742 slots over 31 × 28 cells (about
-//! 115 KiB); the cluttered `boxes5000` (5,000 walls over 50 m) 201,899, what is left of 1.57
-//! million candidate entries once the long lists are dropped; `tiled5000` (5,000 walls over
-//! 224 m × 156 m) 3.7 million (30 MB). Built on the first short cast: a few ms for a bundled
-//! world, 0.15–0.35 s natively for these two.
+//! them, in 8-byte slots, with the candidate entries found before long lists are dropped):
+//! `worlds/corridors.json` 14,742 slots over 31 × 28 cells (about 115 KiB); the cluttered
+//! `boxes5000` (5,000 walls over 50 m) 201,899 slots kept of 1,566,887 candidates; `tiled5000`
+//! (5,000 walls over 224 m × 156 m) 3.7 million slots (30 MB). Built on the first short cast:
+//! under 2 ms for `corridors.json`, about 0.13 s and 0.24 s natively for the two 5,000-wall
+//! worlds (`SONARMAP_BENCH_PASSES=1 SONARMAP_BENCH_RANGE=0 SONARMAP_BENCH_WORLD=W perf stat` on
+//! the bench binary, less the same with `W=none`; upper bounds, as they include drawing the
+//! rays).
 //!
 //! ## Octants
 //! Octant `k` holds the directions whose pseudo-angle ([`pseudo_angle`], a monotone stand-in
@@ -161,6 +164,8 @@ pub(crate) struct SectorLists {
     cell_meta: Vec<u32>,
     /// The blocks: a header `[lengths of octants 0-3, of 4-7]`, then `[bound bits, segment]`.
     slots: Vec<[u32; 2]>,
+    /// How many (cell, octant, segment) entries there were before the long lists were dropped.
+    candidates: usize,
 }
 
 impl std::fmt::Debug for SectorLists {
@@ -170,6 +175,7 @@ impl std::fmt::Debug for SectorLists {
             .field("cell_cm", &(1.0 / self.inv_cell))
             .field("range_cm", &self.range_cm)
             .field("slots", &self.slots.len())
+            .field("candidates", &self.candidates)
             .finish()
     }
 }
@@ -300,6 +306,7 @@ impl SectorLists {
             range_cm,
             cell_meta,
             slots,
+            candidates: pairs.len(),
         })
     }
 
