@@ -464,8 +464,8 @@ impl SegmentIndex {
     /// hit so far lies within the current cell. Identical to [`SegmentIndex::cast_brute`]
     /// (distance and segment; ties go to the lower segment index).
     pub fn cast(&self, origin: DVec2, dir_unit: DVec2, max_dist_cm: f64) -> Option<RayHit> {
-        // The origin in cell units. The common case, a valid ray starting inside the grid, goes
-        // straight to the walk; everything else (outside, NaN, bad limits) takes the slow path.
+        // The common case, a short unit ray from a cell with a short list, takes the list; the
+        // walks are apart (not inlined), so that this path saves and restores few registers.
         if let Some(lists) = self.sectors() {
             let unit = (dir_unit.length_squared() - 1.0).abs() < 1e-9;
             if unit & (max_dist_cm >= 0.0) & (max_dist_cm <= lists.range_cm()) {
@@ -474,6 +474,14 @@ impl SegmentIndex {
                 }
             }
         }
+        self.cast_walk(origin, dir_unit, max_dist_cm)
+    }
+
+    /// [`SegmentIndex::cast`] by a grid walk. The origin in cell units: the common case, a
+    /// valid ray starting inside the grid, goes straight to the walk; everything else (outside,
+    /// NaN, bad limits) takes the slow path.
+    #[inline(never)]
+    fn cast_walk(&self, origin: DVec2, dir_unit: DVec2, max_dist_cm: f64) -> Option<RayHit> {
         let g = (origin - self.lo) * self.inv_cell;
         // Short rays among the segments' cells (the sonar's) cannot leave the padded grid.
         let reach = DVec2::splat(max_dist_cm) * dir_unit.abs();
@@ -669,7 +677,11 @@ impl SegmentIndex {
             if f32::from_bits(bound) as f64 > best_t {
                 break;
             }
-            let s = &ray[id as usize];
+            // A stop entry (no segment, `sectors::STOP`) that the best hit has not stopped at:
+            // segments left out of the list might be nearer; the walk decides.
+            let Some(s) = ray.get(id as usize) else {
+                return self.cast_walk(origin, dir, max_dist_cm);
+            };
             let t = ray_t(origin, dir, s.a, s.d);
             if t <= best_t && (t < best_t || id < best_id) {
                 best_t = t;
@@ -686,8 +698,9 @@ impl SegmentIndex {
     #[inline(always)]
     fn walk_short(&self, origin: DVec2, dir: DVec2, g: DVec2, max_dist_cm: f64) -> Option<RayHit> {
         let nx = self.nx;
-        // `g` is positive, so `as` is the floor.
-        let (cx, cy) = (g.x as usize, g.y as usize);
+        // `g` is positive and below the grid's size, so `as` is the floor (through `u32`: one
+        // instruction, where a conversion to `usize` takes several).
+        let (cx, cy) = (g.x as u32 as usize, g.y as u32 as usize);
         let f = g - DVec2::new(cx as f64, cy as f64);
         // Distance per cell along each axis (`f64::MAX` for a zero component, so that a step
         // times 0 is 0).

@@ -9,13 +9,14 @@
 //! lies beyond its best hit (as [`super::SegmentIndex::cast_among`] does for a fan). The walk
 //! over grid cells is replaced by one short list, which suits the sonar's rays: short and random
 //! in direction. Where a list would be long (clutter: a ray that misses would test every entry)
-//! it is left out and such rays walk the grid, which stops at the first hit.
+//! it is replaced by a stop entry and such rays walk the grid, which stops at the first hit.
 //!
 //! Sizes on the benchmark worlds (`cargo bench -p sonarmap-core --bench sonar_scan` prints
-//! them, in 8-byte slots, with the candidate entries found before long lists are dropped):
-//! `worlds/corridors.json` 14,742 slots over 31 × 28 cells (about 115 KiB); the cluttered
-//! `boxes5000` (5,000 walls over 50 m) 201,899 slots kept of 1,566,887 candidates; `tiled5000`
-//! (5,000 walls over 224 m × 156 m) 3.7 million slots (30 MB). Built on the first short cast:
+//! them: entries in 8-byte slots, with the candidate entries found before long lists are
+//! replaced; plus one 8-byte word per cell): `worlds/corridors.json` 13,893 slots over 31 × 28
+//! cells (about 116 KiB); the cluttered `boxes5000` (5,000 walls over 50 m) 280,987 slots for
+//! 1,566,887 candidates; `tiled5000` (5,000 walls over 224 m × 156 m) 3.5 million slots (30 MB
+//! with the cell words). Built on the first short cast:
 //! under 2 ms for `corridors.json`, about 0.13 s and 0.24 s natively for the two 5,000-wall
 //! worlds (`SONARMAP_BENCH_PASSES=1 SONARMAP_BENCH_RANGE=0 SONARMAP_BENCH_WORLD=W perf stat` on
 //! the bench binary, less the same with `W=none`; upper bounds, as they include drawing the
@@ -42,8 +43,12 @@ use super::segment::distance_ad;
 /// How far the cell is grown (cm) before bounds and directions are taken.
 const MARGIN_CM: f64 = 1e-6;
 
-/// Longest list kept (longer ones are left to the grid walk).
+/// Longest list kept (a longer one is replaced by a stop entry). A length is stored in 4 bits.
 const MAX_LIST: usize = 8;
+const _: () = assert!(MAX_LIST < 16);
+
+/// The segment of a stop entry (see [`SectorLists`]): no segment.
+pub(crate) const STOP: u32 = u32::MAX;
 
 /// Most entries the lists may hold (8 bytes each); a denser world keeps the grid walk.
 const MAX_ENTRIES: usize = 1 << 23;
@@ -146,10 +151,10 @@ fn octants_towards(a: DVec2, d: DVec2, lo: DVec2, hi: DVec2, eps: f64) -> u8 {
 
 /// The lists (see the module docs), built for the segments given in the ray test's form.
 ///
-/// Laid out so that a cast touches one small block: per cell, a header slot (the eight lists'
-/// lengths, one byte each) followed by the entries of octants 0 to 7 in turn, each entry the
-/// distance bound (`f32` bits, rounded down) and the segment's index. A cell with no entries
-/// points at a shared empty header.
+/// Laid out so that a cast reads one word and then its list: per cell, one word holding where
+/// the cell's entries start and the eight lists' lengths; the entries of octants 0 to 7 follow
+/// each other, each the distance bound (`f32` bits, rounded down) and the segment's index. A
+/// list that would be longer than [`MAX_LIST`] is one stop entry instead, `[0, STOP]`.
 #[derive(Clone)]
 pub(crate) struct SectorLists {
     lo: DVec2,
@@ -158,11 +163,11 @@ pub(crate) struct SectorLists {
     ny: usize,
     n_f: DVec2,
     range_cm: f64,
-    /// Per cell, where its block starts in `slots` (low 24 bits) and the octants whose list is
-    /// left to the walk (more than [`MAX_LIST`] entries; bit `24 + k` for octant `k`): one word,
-    /// so a cast reads one word and one block.
-    cell_meta: Vec<u32>,
-    /// The blocks: a header `[lengths of octants 0-3, of 4-7]`, then `[bound bits, segment]`.
+    /// Per cell, where its entries start in `slots` (low 32 bits) and the lists' lengths (4 bits
+    /// each from bit 32, octant by octant): one word, so a cast reads one word and then only the
+    /// entries of its list.
+    cell_meta: Vec<u64>,
+    /// The entries, `[bound bits, segment]`, cell by cell and within a cell octant by octant.
     slots: Vec<[u32; 2]>,
     /// How many (cell, octant, segment) entries there were before the long lists were dropped.
     candidates: usize,
@@ -254,21 +259,19 @@ impl SectorLists {
         }
         pairs.sort_unstable_by(|p, q| p.0.cmp(&q.0).then(p.1.total_cmp(&q.1)));
         let cells = nx * ny;
-        let mut cell_meta = vec![0u32; cells];
-        // Slot 0 is the shared empty header.
-        let mut slots: Vec<[u32; 2]> = vec![[0, 0]];
+        let mut cell_meta = vec![0u64; cells];
+        let mut slots: Vec<[u32; 2]> = Vec::new();
         let mut rest = &pairs[..];
         for (cell, meta) in cell_meta.iter_mut().enumerate() {
             // This cell's pairs, octant by octant (they are sorted by list index).
             let n = rest.iter().take_while(|p| p.0 as usize / 8 == cell).count();
             let (mine, after) = rest.split_at(n);
             rest = after;
-            if mine.is_empty() {
-                continue;
-            }
-            let mut counts = 0u64;
-            let header = slots.len();
-            slots.push([0, 0]);
+            let start = slots.len();
+            let Ok(start) = u32::try_from(start) else {
+                return None;
+            };
+            let mut lengths = 0u64;
             let mut next = 0;
             for k in 0..8 {
                 let m = mine[next..]
@@ -277,25 +280,18 @@ impl SectorLists {
                     .count();
                 let list = &mine[next..next + m];
                 next += m;
-                // Long lists (cluttered places) are left to the grid walk, which stops at the
-                // first hit instead of working through every candidate a missing ray has.
+                // A long list (clutter) is replaced by a stop entry (bound 0, no segment:
+                // [`STOP`]), which sends the cast to the grid walk: the walk stops at the first
+                // hit, where a missing ray would test every entry of the list.
                 if list.len() > MAX_LIST {
-                    *meta |= 1 << (24 + k);
-                    continue;
+                    slots.push([0, STOP]);
+                    lengths |= 1 << (4 * k);
+                } else {
+                    slots.extend(list.iter().map(|p| [p.1.to_bits(), p.2]));
+                    lengths |= (list.len() as u64) << (4 * k);
                 }
-                counts |= (list.len() as u64) << (8 * k);
-                slots.extend(list.iter().map(|p| [p.1.to_bits(), p.2]));
             }
-            if counts == 0 {
-                // Every list long: no block.
-                slots.truncate(header);
-                continue;
-            }
-            slots[header] = [counts as u32, (counts >> 32) as u32];
-            if header >= 1 << 24 {
-                return None;
-            }
-            *meta |= header as u32;
+            *meta = start as u64 | lengths << 32;
         }
         Some(Self {
             lo,
@@ -325,20 +321,19 @@ impl SectorLists {
         if !inside {
             return None;
         }
-        let cell = g.y as usize * self.nx + g.x as usize;
+        // In range (checked above), so the cheap conversion through `u32` is exact.
+        let cell = g.y as u32 as usize * self.nx + g.x as u32 as usize;
         let k = octant(dir);
         let meta = self.cell_meta[cell];
-        if meta >> (24 + k) & 1 != 0 {
-            return None;
-        }
-        let off = (meta & 0x00ff_ffff) as usize;
-        let [lo, hi] = self.slots[off];
-        let counts = lo as u64 | (hi as u64) << 32;
-        let n = (counts >> (8 * k)) as usize & 0xff;
-        // The lengths of the octants before `k`: byte `k` of the byte-wise prefix sums (no
-        // carries: at most 8 × MAX_LIST entries in all).
-        let before = ((counts << 8).wrapping_mul(0x0101_0101_0101_0101) >> (8 * k)) as usize & 0xff;
-        let start = off + 1 + before;
+        let lengths = (meta >> 32) as u32;
+        let n = (lengths >> (4 * k)) as usize & 0xf;
+        // The entries of the octants before `k`: the sum of the nibbles below nibble `k`, added
+        // pairwise into bytes (at most 16 each) and then across by a multiplication (at most
+        // 7 × (MAX_LIST + 1) in all: no carries).
+        let below = lengths & ((1u64 << (4 * k)) - 1) as u32;
+        let pairs = (below & 0x0f0f_0f0f) + (below >> 4 & 0x0f0f_0f0f);
+        let before = (pairs.wrapping_mul(0x0101_0101) >> 24) as usize;
+        let start = meta as u32 as usize + before;
         Some(&self.slots[start..start + n])
     }
 }

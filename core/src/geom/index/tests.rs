@@ -160,6 +160,44 @@ fn short_casts_go_through_the_sector_lists() {
 }
 
 #[test]
+fn long_lists_hand_over_to_the_walk() {
+    // Twenty short walls east of the origin, 10 cm apart from 40 to 230 cm, alternately above
+    // and below the x axis: the eastern lists of the origin's cell would hold more than eight
+    // of them, so each is a single stop entry, and the casts walk the grid. Rays that pass
+    // between the walls and rays that hit one must agree with the brute force.
+    let mut segs = square_room(600.0);
+    let base = v(100.0, 300.0);
+    for i in 0..20 {
+        let x = base.x + 40.0 + 10.0 * i as f64;
+        let (y0, y1) = if i % 2 == 0 {
+            (2.0, 12.0)
+        } else {
+            (-12.0, -2.0)
+        };
+        segs.push(Segment::from_coords(x, base.y + y0, x, base.y + y1));
+    }
+    let idx = SegmentIndex::new(segs);
+    let lists = idx.sectors().expect("sector lists");
+    let list = lists.list(base, v(1.0, 0.1).normalize()).expect("a list");
+    assert_eq!(list, &[[0, super::super::sectors::STOP]]);
+    let (mut walls, mut room) = (0, 0);
+    for i in 0..=90 {
+        let a = (i as f64 - 45.0).to_radians() * 0.5;
+        let d = v(libm::cos(a), libm::sin(a));
+        let want = idx.cast_brute(base, d, 250.0);
+        assert_eq!(idx.cast(base, d, 250.0), want, "angle {a}");
+        match want {
+            Some(h) if h.segment >= 4 => walls += 1,
+            _ => room += 1,
+        }
+    }
+    assert!(
+        walls > 0 && room > 0,
+        "{walls} rays hit the short walls, {room} passed them"
+    );
+}
+
+#[test]
 fn grid_is_fine_enough_for_many_segments() {
     let segs: Vec<Segment> = (0..400)
         .map(|i| {
