@@ -4,7 +4,8 @@
 //! `mean_sequences_all` counts a failure as the budget) for the chosen policy (`--policy`, default
 //! QMDP), the same for `baseline_random` (uniformly random turns with the same avoidance) and
 //! `baseline_straight` (always 0°), every map policy under `policies`, and with `--oracle-cell-cm`
-//! the ground-truth-grid oracle. All controllers get the same starts and simulator seeds.
+//! the ground-truth-grid oracle. All controllers get the same starts and simulator seeds. With
+//! `--history` it also prints `history_split_states`.
 
 use crate::common::{load_dataset, load_world, read_text, write_atomic};
 use crate::explore_cmd::SonarArgs;
@@ -15,8 +16,8 @@ use sonarmap_core::explore::RobotConfig;
 use sonarmap_core::learn::Map;
 use sonarmap_core::nav::trial::{check_layout, explore_params_for, start_poses};
 use sonarmap_core::nav::{
-    run_trials, BeliefParams, Controller, Goal, NavSettings, Navigator, PlanParams, Planner,
-    PolicyKind, RegionGoal, TrialParams, TrialSummary,
+    run_trials, BeliefParams, Controller, Goal, HistoryParams, NavSettings, Navigator, PlanParams,
+    Planner, PolicyKind, RegionGoal, TrialParams, TrialSummary,
 };
 use std::path::PathBuf;
 
@@ -61,6 +62,13 @@ pub struct NavOpts {
     /// region (0 = soft weights: the fraction itself).
     #[arg(long, default_value_t = 0.5)]
     pub goal_threshold: f64,
+    /// Split the map's states by where the robot comes from: `off`, `state-turn` (previous state
+    /// and executed turn) or `state` (previous state).
+    #[arg(long, default_value = "off")]
+    pub history: String,
+    /// Pseudo-counts of a state's own row in each history-split row (κ).
+    #[arg(long, default_value_t = 5.0)]
+    pub history_backoff: f64,
 }
 
 impl NavOpts {
@@ -89,7 +97,29 @@ impl NavOpts {
             },
             action_temperature: self.action_temperature,
             seed: 0,
+            history: match self.history.as_str() {
+                "state-turn" => Some(HistoryParams {
+                    backoff: self.history_backoff,
+                    with_action: true,
+                }),
+                "state" => Some(HistoryParams {
+                    backoff: self.history_backoff,
+                    with_action: false,
+                }),
+                _ => None,
+            },
         }
+    }
+
+    /// Checks the option values that clap leaves as strings.
+    pub fn check(&self) -> Result<()> {
+        if !matches!(self.history.as_str(), "off" | "state-turn" | "state") {
+            bail!(
+                "--history: expected off, state-turn or state, found {:?}",
+                self.history
+            );
+        }
+        Ok(())
     }
 }
 
@@ -165,6 +195,7 @@ pub fn summary_json(s: &TrialSummary) -> Value {
 }
 
 pub fn run(a: NavigateArgs) -> Result<String> {
+    a.nav.check()?;
     let world = load_world(&a.world)?;
     let map = Map::from_json(&read_text(&a.map)?).with_context(|| a.map.display().to_string())?;
     let data_path = match &a.data {
@@ -315,6 +346,11 @@ pub fn run(a: NavigateArgs) -> Result<String> {
         obj.insert("budget".into(), json!(a.budget));
         obj.insert("min_start_cm".into(), json!(a.min_start_cm));
         obj.insert("states".into(), json!(map.states.len()));
+        if a.nav.history != "off" {
+            let nav = make_nav(chosen)?;
+            let split = nav.history().map_or(0, |h| h.n_split());
+            obj.insert("history_split_states".into(), json!(split));
+        }
     }
     Ok(out.to_string())
 }

@@ -326,3 +326,42 @@ fn navigation_on_a_tiny_world_reaches_the_goal_and_beats_random_turns() {
         assert!(o.start.x_cm <= 850.0 - 300.0 + 1e-9, "{:?}", o.start);
     }
 }
+
+#[test]
+fn history_split_navigator_api() {
+    use sonarmap_core::nav::HistoryParams;
+    let world = tiny_world();
+    let data = explore(&world, 600, 4, 3);
+    let learned = learn(&data, &LearnSettings::default()).expect("learn");
+    let map = &learned.map;
+    let n = map.states.len();
+    let region = RegionGoal::parse("goal").expect("spec");
+    let goal = Goal::region(&world, &region, data.meta(), &learned.assignments, n as u32)
+        .expect("goal")
+        .hardened(0.5);
+    let settings = NavSettings {
+        history: Some(HistoryParams::default()),
+        ..NavSettings::default()
+    };
+    // A history split needs the training data.
+    assert!(Navigator::new(map, goal.clone(), settings.clone()).is_err());
+    let mut nav = Navigator::from_training(map, data.meta(), &learned.assignments, goal, settings)
+        .expect("navigator");
+    let split = nav.history().expect("history").n_split();
+    assert!(split > n, "{split} split states for {n} states");
+    assert_eq!(nav.plan().values().len(), split);
+    // Before any sequence the belief is the state frequencies; after two it is a distribution
+    // over the map's states (the split states summed).
+    assert_eq!(nav.belief().len(), n);
+    let a = nav.step(data.sequence(10)).expect("step");
+    assert!(a < 7);
+    nav.executed(a, false).expect("executed");
+    nav.step(data.sequence(11)).expect("step");
+    assert_eq!(nav.belief().len(), n);
+    assert!((nav.belief().iter().sum::<f64>() - 1.0).abs() < 1e-9);
+    assert!((nav.most_likely_state() as usize) < n);
+    assert!(nav.expected_sequences_to_goal().is_finite());
+    nav.reset();
+    assert_eq!(nav.steps(), 0);
+    assert_eq!(nav.belief().len(), n);
+}

@@ -35,6 +35,9 @@
 //!   `Q(s, a) = 1 + c(a) + Σ_s' P(s' | s, a) V(s') + P(unexplored | s, a) · L` (value iteration),
 //!   where `c(a)` is a cost per degree of requested turn ([`NavSettings::turn_cost_per_90_deg`],
 //!   default 6 sequences per 90°; see `docs/experiments.md` for why aliased states need it).
+//! - **History split** (opt-in, [`NavSettings::history`]): plan and localise on the map's states
+//!   split by the previous state and turn, backed off to the map's own rows
+//!   ([`history`]; against perceptual aliasing).
 //! - **Acting.** QMDP: the action minimising `Σ_s b(s) (1 − g(s)) Q(s, a)` for the belief `b`;
 //!   or, for comparison, the policy of the most likely or the single nearest state.
 //!
@@ -43,6 +46,7 @@
 pub mod belief;
 pub mod experiment;
 pub mod goal;
+pub mod history;
 pub mod hmm;
 pub mod model;
 pub mod navigator;
@@ -51,6 +55,7 @@ pub mod trial;
 
 pub use belief::{Belief, BeliefParams};
 pub use goal::{Goal, RegionGoal};
+pub use history::{HistoryModel, HistoryParams};
 pub use model::{ObservationModel, TransitionModel};
 pub use navigator::{NavSettings, Navigator, Planner, PolicyKind};
 pub use plan::{plan, plan_from_returns, Plan, PlanParams, PlannedPath, TrainingRun};

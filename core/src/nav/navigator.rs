@@ -14,6 +14,7 @@
 
 use super::belief::{Belief, BeliefParams};
 use super::goal::Goal;
+use super::history::{HistoryData, HistoryModel, HistoryParams};
 use super::model::{ObservationModel, TransitionModel};
 use super::plan::{plan, plan_from_returns, Plan, PlanParams, PlannedPath, TrainingRun};
 use super::NavError;
@@ -124,6 +125,10 @@ pub struct NavSettings {
     pub action_temperature: f64,
     /// Seed of the softmax draws.
     pub seed: u64,
+    /// Plan and localise on the map's states split by where the robot comes from
+    /// ([`HistoryModel`]); needs the training data ([`Navigator::from_training`]) and value
+    /// iteration. Default `None` (the map's own states).
+    pub history: Option<HistoryParams>,
 }
 
 impl Default for NavSettings {
@@ -136,6 +141,7 @@ impl Default for NavSettings {
             turn_cost_per_90_deg: 6.0,
             action_temperature: 0.0,
             seed: 0,
+            history: None,
         }
     }
 }
@@ -172,6 +178,10 @@ pub struct Navigator {
     last_nearest: Option<u32>,
     steps: u32,
     rng: SimRng,
+    /// With [`NavSettings::history`]: the split states (the plan and the belief are over them).
+    history: Option<HistoryModel>,
+    /// With a history split, the belief summed over each map state's split states.
+    marginal: Vec<f64>,
 }
 
 impl Navigator {
@@ -196,8 +206,45 @@ impl Navigator {
         let executed = TransitionModel::from_map(map)?;
         let (planning, clear) = requested_model(map, meta, assignments, &settings.plan.actions)?;
         let Planner::Returns { horizon } = settings.planner else {
-            return Self::with_models(map, executed, planning, Some(clear), goal, settings);
+            let Some(history) = settings.history else {
+                return Self::with_models(map, executed, planning, Some(clear), goal, settings);
+            };
+            let actions: Vec<u32> = meta.iter().map(|m| m.action).collect();
+            let avoided: Vec<bool> = meta.iter().map(|m| m.avoid).collect();
+            let episodes: Vec<u32> = meta.iter().map(|m| m.episode).collect();
+            let data = HistoryData {
+                states: assignments,
+                actions: &actions,
+                avoided: &avoided,
+                episodes: &episodes,
+            };
+            let model = HistoryModel::from_training(
+                &data,
+                map.states.len(),
+                planning.n_actions(),
+                &settings.plan.actions,
+                &clear,
+                history,
+            )?;
+            let first_order = NavSettings {
+                history: None,
+                ..settings.clone()
+            };
+            let mut nav =
+                Self::with_models(map, executed, planning, Some(clear), goal, first_order)?;
+            nav.plan = model.plan(&nav.goal, &nav.settings.plan)?;
+            nav.settings.history = Some(history);
+            nav.history = Some(model);
+            nav.reset();
+            return Ok(nav);
         };
+        if settings.history.is_some() {
+            return Err(NavError::Invalid {
+                field: "history",
+                expected: "value iteration (the returns planner has no history split)",
+                found: "a history split".into(),
+            });
+        }
         let derived: Vec<bool>;
         let in_goal = match goal.training_inside() {
             Some(flags) if flags.len() == meta.len() => flags,
@@ -243,6 +290,13 @@ impl Navigator {
         settings: NavSettings,
     ) -> Result<Navigator, NavError> {
         let settings = with_turn_costs(map, settings)?;
+        if settings.history.is_some() {
+            return Err(NavError::Invalid {
+                field: "history",
+                expected: "none here (a history split needs Navigator::from_training)",
+                found: "a history split".into(),
+            });
+        }
         settings.belief.check()?;
         super::check_range(
             "action_temperature",
@@ -327,13 +381,21 @@ impl Navigator {
             last_scores: Vec::new(),
             last_nearest: None,
             steps: 0,
+            history: None,
+            marginal: Vec::new(),
         })
     }
 
     /// Forget the belief and the last action (a new trial, or the robot was carried away). The
     /// softmax stream goes on (reseed with [`reseed`](Self::reseed) for a fixed stream per trial).
     pub fn reset(&mut self) {
-        self.belief = Belief::new(self.executed_model.prior());
+        self.belief = match &self.history {
+            Some(h) => h.initial_belief(self.executed_model.prior()),
+            None => Belief::new(self.executed_model.prior()),
+        };
+        if let Some(h) = &self.history {
+            self.marginal = h.marginal(self.belief.probabilities());
+        }
         self.pending = None;
         self.last_scores.clear();
         self.last_nearest = None;
@@ -364,13 +426,32 @@ impl Navigator {
                         }
                     })
                     .collect();
-                self.belief.weigh(&likelihood);
+                match &self.history {
+                    Some(h) => self.belief.weigh(&h.expand(&likelihood)),
+                    None => self.belief.weigh(&likelihood),
+                }
             }
-            self.belief
-                .predict(&self.executed_model, p.executed, &self.settings.belief);
+            match &self.history {
+                Some(h) => h.predict(
+                    &mut self.belief,
+                    &self.executed_model,
+                    p.executed,
+                    &self.settings.belief,
+                ),
+                None => {
+                    self.belief
+                        .predict(&self.executed_model, p.executed, &self.settings.belief)
+                }
+            }
         }
-        let ll = self.obs.log_likelihoods(&x);
+        let mut ll = self.obs.log_likelihoods(&x);
+        if let Some(h) = &self.history {
+            ll = h.expand(&ll);
+        }
         self.belief.correct(&ll, self.settings.belief.temperature);
+        if let Some(h) = &self.history {
+            self.marginal = h.marginal(self.belief.probabilities());
+        }
         self.last_nearest = Some(self.obs.nearest(&x) as u32);
         self.last_scores = x;
         self.steps += 1;
@@ -460,14 +541,28 @@ impl Navigator {
             .map(|d| libm::round(d) as i32)
     }
 
-    /// The current belief over states.
+    /// The current belief over states (with a history split: summed over each state's split
+    /// states).
     pub fn belief(&self) -> &[f64] {
-        self.belief.probabilities()
+        if self.history.is_some() {
+            &self.marginal
+        } else {
+            self.belief.probabilities()
+        }
     }
 
-    /// The most probable state of the belief.
+    /// The most probable state of the belief (of [`belief`](Self::belief)).
     pub fn most_likely_state(&self) -> u32 {
-        self.belief.most_likely()
+        if self.history.is_some() {
+            Belief::new(&self.marginal).most_likely()
+        } else {
+            self.belief.most_likely()
+        }
+    }
+
+    /// With a history split, the split states the plan and the belief are over.
+    pub fn history(&self) -> Option<&HistoryModel> {
+        self.history.as_ref()
     }
 
     /// The state nearest the latest sequence, if any was observed.
@@ -475,7 +570,8 @@ impl Navigator {
         self.last_nearest
     }
 
-    /// The belief-weighted expected sequences to the goal, `Σ_s b(s) V(s)`.
+    /// The belief-weighted expected sequences to the goal, `Σ_s b(s) V(s)` (over split states
+    /// with a history split).
     pub fn expected_sequences_to_goal(&self) -> f64 {
         self.belief
             .probabilities()
@@ -486,11 +582,12 @@ impl Navigator {
     }
 
     /// The most probable path from the most probable state to a state of goal weight at least
-    /// half the largest.
+    /// half the largest (with a history split, under the policy of the states' roots, i.e. with
+    /// an unknown history).
     pub fn planned_path(&self) -> Option<PlannedPath> {
         self.plan.most_probable_path(
             &self.planning_model,
-            self.belief.most_likely(),
+            self.most_likely_state(),
             0.5 * self.goal.max_weight(),
         )
     }

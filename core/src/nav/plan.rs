@@ -391,6 +391,30 @@ pub struct PlannedPath {
 }
 
 impl Plan {
+    /// A plan from its values and action values over any set of states (`q` as
+    /// `[s · actions.len() + j]`); the policy is the cheapest action of each state.
+    pub(crate) fn from_parts(
+        actions: Vec<u32>,
+        goal: Vec<f64>,
+        value: Vec<f64>,
+        q: Vec<f64>,
+        (iterations, converged): (u32, bool),
+    ) -> Plan {
+        let na = actions.len();
+        let policy = (0..value.len())
+            .map(|s| actions[argmin(&q[s * na..(s + 1) * na])])
+            .collect();
+        Plan {
+            actions,
+            goal,
+            value,
+            q,
+            policy,
+            iterations,
+            converged,
+        }
+    }
+
     /// The action ids the plan chooses among.
     pub fn actions(&self) -> &[u32] {
         &self.actions
