@@ -328,27 +328,7 @@ impl HistoryModel {
                 found: format!("{:?}", params.actions),
             });
         }
-        super::check_range(
-            "unexplored_pseudocount",
-            params.unexplored_pseudocount,
-            0.0,
-            f64::MAX,
-            "a finite number >= 0",
-        )?;
-        super::check_range(
-            "give_up_cost",
-            params.give_up_cost,
-            1.0,
-            f64::MAX,
-            "a finite number >= 1",
-        )?;
-        if !params.action_costs.is_empty() && params.action_costs.len() != params.actions.len() {
-            return Err(NavError::LengthMismatch {
-                what: "action costs",
-                expected: params.actions.len() as u64,
-                found: params.action_costs.len() as u64,
-            });
-        }
+        super::plan::check_costs(params)?;
         let extra = |j: usize| params.action_costs.get(j).copied().unwrap_or(0.0);
         let (big_l, beta, kappa) = (
             params.give_up_cost,

@@ -80,33 +80,9 @@ pub struct Plan {
     converged: bool,
 }
 
-/// Value iteration on `model` towards `goal`.
-pub fn plan(model: &TransitionModel, goal: &Goal, params: &PlanParams) -> Result<Plan, NavError> {
-    let n = model.n_states();
-    if goal.n_states() != n {
-        return Err(NavError::LengthMismatch {
-            what: "goal weights",
-            expected: n as u64,
-            found: goal.n_states() as u64,
-        });
-    }
-    if params.actions.is_empty() {
-        return Err(NavError::Invalid {
-            field: "plan actions",
-            expected: "at least one action",
-            found: "none".into(),
-        });
-    }
-    if let Some(&a) = params
-        .actions
-        .iter()
-        .find(|&&a| a as usize >= model.n_actions())
-    {
-        return Err(NavError::ActionOutOfRange {
-            action: a,
-            n_actions: model.n_actions() as u32,
-        });
-    }
+/// Checks the cost parameters of `params`: the unexplored pseudo-count, the give-up cost and
+/// the per-action costs (one per action, finite and at least 0, or none).
+pub(crate) fn check_costs(params: &PlanParams) -> Result<(), NavError> {
     super::check_range(
         "unexplored_pseudocount",
         params.unexplored_pseudocount,
@@ -139,6 +115,37 @@ pub fn plan(model: &TransitionModel, goal: &Goal, params: &PlanParams) -> Result
             found: c.to_string(),
         });
     }
+    Ok(())
+}
+
+/// Value iteration on `model` towards `goal`.
+pub fn plan(model: &TransitionModel, goal: &Goal, params: &PlanParams) -> Result<Plan, NavError> {
+    let n = model.n_states();
+    if goal.n_states() != n {
+        return Err(NavError::LengthMismatch {
+            what: "goal weights",
+            expected: n as u64,
+            found: goal.n_states() as u64,
+        });
+    }
+    if params.actions.is_empty() {
+        return Err(NavError::Invalid {
+            field: "plan actions",
+            expected: "at least one action",
+            found: "none".into(),
+        });
+    }
+    if let Some(&a) = params
+        .actions
+        .iter()
+        .find(|&&a| a as usize >= model.n_actions())
+    {
+        return Err(NavError::ActionOutOfRange {
+            action: a,
+            n_actions: model.n_actions() as u32,
+        });
+    }
+    check_costs(params)?;
     let extra = |j: usize| params.action_costs.get(j).copied().unwrap_or(0.0);
     let big_l = params.give_up_cost;
     let beta = params.unexplored_pseudocount;

@@ -147,3 +147,28 @@ fn the_belief_remembers_where_it_came_from_by_hand() {
     assert_eq!(m2.n_split(), 9);
     assert_eq!(m2.triple(2, 1, 3), m2.triple(2, 0, 3));
 }
+
+#[test]
+fn the_split_plan_refuses_bad_costs_like_the_plain_plan() {
+    let m = model(1.0);
+    let goal = Goal::state(5, 3).expect("goal");
+    for costs in [vec![1.0], vec![0.0, f64::NAN], vec![-1.0, 0.0]] {
+        let params = PlanParams {
+            action_costs: costs.clone(),
+            ..plan_params()
+        };
+        let err = m.plan(&goal, &params).expect_err("bad action costs");
+        assert!(
+            matches!(
+                err,
+                NavError::LengthMismatch { .. } | NavError::Invalid { .. }
+            ),
+            "{costs:?}: {err:?}"
+        );
+    }
+    let params = PlanParams {
+        give_up_cost: 0.5,
+        ..plan_params()
+    };
+    assert!(m.plan(&goal, &params).is_err());
+}
