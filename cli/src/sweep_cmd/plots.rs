@@ -1,0 +1,397 @@
+//! The sweep's PNG plots: line panels, grouped bars, and one figure per experiment.
+
+use anyhow::Result;
+use serde_json::Value;
+use sonarmap_core::nav::experiment::NavComparison;
+use sonarmap_core::render::draw::{self, Marker, Pen};
+use sonarmap_core::render::plot::{Axes, Axis, Canvas, Corner, LegendEntry, LegendSymbol, Ticks};
+use sonarmap_core::render::{encode_png, PxRect, Rgba};
+
+use super::{ci, rate};
+
+const W: u32 = 1200;
+
+fn finite_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values.filter(|v| v.is_finite()) {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if lo > hi {
+        (0.0, 1.0)
+    } else if lo == hi {
+        (lo - 1.0, hi + 1.0)
+    } else {
+        (lo, hi)
+    }
+}
+
+struct Line<'a> {
+    label: String,
+    points: &'a [(f64, f64)],
+    color: Rgba,
+    dashed: bool,
+}
+
+fn line_panel(
+    c: &mut Canvas,
+    area: PxRect,
+    title: &str,
+    x: Axis,
+    y_label: &str,
+    lines: &[Line<'_>],
+    y_fixed: Option<(f64, f64)>,
+) {
+    let inner = c.panel(area, title);
+    let (lo, hi) = y_fixed
+        .unwrap_or_else(|| finite_range(lines.iter().flat_map(|l| l.points.iter().map(|p| p.1))));
+    let y = if y_fixed.is_some() {
+        Axis::new(lo, hi, y_label)
+    } else {
+        Axis::nice(lo, hi, y_label)
+    };
+    let ax = Axes::new(c, inner, x, y);
+    let mut legend = Vec::new();
+    for l in lines {
+        let pen = if l.dashed {
+            Pen::dashed(l.color, 2.0)
+        } else {
+            Pen::solid(l.color, 2.0)
+        };
+        ax.line(c, l.points, pen);
+        ax.scatter(c, l.points, Marker::circle(l.color, 7.0));
+        legend.push(LegendEntry::new(
+            &l.label,
+            LegendSymbol::LineMarker(pen, Marker::circle(l.color, 7.0)),
+        ));
+    }
+    ax.legend(c, Corner::TopRight, &legend);
+}
+
+pub(super) fn plot_steps(series: &[(&str, Vec<Value>)]) -> Result<Vec<u8>> {
+    let mut c = Canvas::new(W, 820)?;
+    let area = c.title(
+        c.area().shrink(10.0),
+        "Steps per sequence m (held-out episodes)",
+    );
+    let cells = sonarmap_core::render::plot::grid_cells(area, 4, 2, 12.0);
+    let get = |rows: &[Value], key: &str| -> Vec<(f64, f64)> {
+        rows.iter()
+            .filter_map(|r| Some((r["steps"].as_f64()?, r[key].as_f64()?)))
+            .collect()
+    };
+    let nav = |rows: &[Value], who: &str| -> Vec<(f64, f64)> {
+        rows.iter()
+            .filter_map(|r| {
+                Some((
+                    r["steps"].as_f64()?,
+                    r["navigation"][who]["success_rate"].as_f64()? * 100.0,
+                ))
+            })
+            .collect()
+    };
+    let x = || {
+        Axis::new(0.5, 8.5, "snapshots per sequence m")
+            .with_ticks(Ticks::Step(1.0))
+            .with_grid(false)
+    };
+    let colors = draw::SERIES;
+    // One entry per panel: (title, y label, lines (label, points, colour, dashed), fixed range).
+    type PanelLines = Vec<(String, Vec<(f64, f64)>, Rgba, bool)>;
+    type Panel<'a> = (&'a str, &'a str, PanelLines, Option<(f64, f64)>);
+    let mut panels: Vec<Panel<'_>> = vec![
+        ("States (ISODATA defaults)", "states", Vec::new(), None),
+        ("Components at 80 %", "components", Vec::new(), None),
+        (
+            "Held-out next-state log-likelihood",
+            "nats per transition",
+            Vec::new(),
+            None,
+        ),
+        (
+            "Navigation success (same 60 m of travel)",
+            "success (%)",
+            Vec::new(),
+            Some((0.0, 100.0)),
+        ),
+    ];
+    for (i, (name, rows)) in series.iter().enumerate() {
+        let color = colors[i % colors.len()];
+        panels[0]
+            .2
+            .push((name.to_string(), get(rows, "states"), color, false));
+        panels[1]
+            .2
+            .push((name.to_string(), get(rows, "components"), color, false));
+        panels[2].2.push((
+            name.to_string(),
+            get(rows, "heldout_next_state_ln"),
+            color,
+            false,
+        ));
+        panels[3]
+            .2
+            .push((format!("{name} map"), nav(rows, "map"), color, false));
+        panels[3]
+            .2
+            .push((format!("{name} random"), nav(rows, "random"), color, true));
+    }
+    for (cell, (title, ylabel, ls, fixed)) in cells.iter().zip(panels.iter()) {
+        let l: Vec<Line<'_>> = ls
+            .iter()
+            .map(|(label, p, color, dashed)| Line {
+                label: label.clone(),
+                points: p,
+                color: *color,
+                dashed: *dashed,
+            })
+            .collect();
+        line_panel(&mut c, *cell, title, x(), ylabel, &l, *fixed);
+    }
+    Ok(encode_png(&c.into_pixmap())?)
+}
+
+/// Grouped bars with optional 95 % whiskers.
+#[allow(clippy::too_many_arguments)]
+fn bar_panel(
+    c: &mut Canvas,
+    area: PxRect,
+    title: &str,
+    y_label: &str,
+    groups: &[String],
+    series: &[&str],
+    values: &[Vec<f64>],
+    whiskers: Option<&[Vec<(f64, f64)>]>,
+    y_fixed: Option<(f64, f64)>,
+) {
+    let inner = c.panel(area, title);
+    let (lo, hi) = y_fixed.unwrap_or_else(|| {
+        let (lo, hi) = finite_range(values.iter().flatten().copied());
+        (lo.min(0.0), hi.max(0.0))
+    });
+    let ticks = Ticks::Custom(
+        groups
+            .iter()
+            .enumerate()
+            .map(|(i, g)| (i as f64, g.clone()))
+            .collect(),
+    );
+    let x = Axis::new(-0.6, groups.len() as f64 - 0.4, "")
+        .with_ticks(ticks)
+        .with_grid(false);
+    let y = if y_fixed.is_some() {
+        Axis::new(lo, hi, y_label)
+    } else {
+        Axis::nice(lo, hi, y_label)
+    };
+    let ax = Axes::new(c, inner, x, y);
+    let centers: Vec<f64> = (0..groups.len()).map(|i| i as f64).collect();
+    let colors: Vec<Rgba> = draw::SERIES.to_vec();
+    let width = 0.8;
+    ax.bars(c, &centers, values, width, &colors);
+    if let Some(w) = whiskers {
+        for (g, group) in w.iter().enumerate() {
+            let n = group.len().max(1) as f64;
+            for (s, &(lo, hi)) in group.iter().enumerate() {
+                let xm = g as f64 - 0.5 * width + (s as f64 + 0.5) * width / n;
+                ax.line(c, &[(xm, lo), (xm, hi)], Pen::solid(draw::BLACK, 1.2));
+            }
+        }
+    }
+    let legend: Vec<LegendEntry> = series
+        .iter()
+        .enumerate()
+        .map(|(i, s)| LegendEntry::new(s, LegendSymbol::Swatch(colors[i % colors.len()])))
+        .collect();
+    ax.legend(c, Corner::TopRight, &legend);
+}
+
+/// A world's validation points (states, criterion) and the winner's state count.
+type Candidates<'a> = (&'a str, Vec<(f64, f64)>, Option<f64>);
+
+type IsoBars<'a> = [(&'a str, Vec<(f64, f64, f64)>)];
+
+pub(super) fn plot_isodata(candidates: &[Candidates<'_>], bars: &IsoBars<'_>) -> Result<Vec<u8>> {
+    let mut c = Canvas::new(W, 820)?;
+    let area = c.title(
+        c.area().shrink(10.0),
+        "ISODATA parameters chosen by held-out predictive likelihood",
+    );
+    let cells = sonarmap_core::render::plot::grid_cells(area, 4, 2, 12.0);
+    // Validation criterion against the number of states, one colour per world.
+    {
+        let inner = c.panel(
+            cells[0],
+            "Validation: one-step log-density of the next sequence",
+        );
+        let (x0, x1) = finite_range(candidates.iter().flat_map(|p| p.1.iter().map(|q| q.0)));
+        let (y0, y1) = finite_range(candidates.iter().flat_map(|p| p.1.iter().map(|q| q.1)));
+        let ax = Axes::new(
+            &mut c,
+            inner,
+            Axis::nice(0.0, x1.max(x0), "states"),
+            Axis::nice(y0, y1, "nats per transition"),
+        );
+        let mut legend = Vec::new();
+        for (i, (name, pts, winner)) in candidates.iter().enumerate() {
+            let color = draw::SERIES[i % 10];
+            ax.scatter(&mut c, pts, Marker::circle(color, 6.0));
+            if let Some(wx) = winner {
+                if let Some(p) = pts.iter().find(|p| p.0 == *wx) {
+                    ax.scatter(
+                        &mut c,
+                        &[*p],
+                        Marker {
+                            shape: draw::MarkerShape::Diamond,
+                            size_px: 13.0,
+                            fill: color,
+                            outline: draw::BLACK,
+                        },
+                    );
+                }
+            }
+            legend.push(LegendEntry::new(
+                name,
+                LegendSymbol::Marker(Marker::circle(color, 7.0)),
+            ));
+        }
+        ax.legend(&mut c, Corner::BottomRight, &legend);
+    }
+    let groups: Vec<String> = bars.iter().map(|b| b.0.to_string()).collect();
+    let pick = |f: &dyn Fn(&(f64, f64, f64)) -> f64| -> Vec<Vec<f64>> {
+        bars.iter().map(|b| b.1.iter().map(f).collect()).collect()
+    };
+    bar_panel(
+        &mut c,
+        cells[1],
+        "Test episodes: one-step log-density",
+        "nats per transition",
+        &groups,
+        &["defaults", "auto"],
+        &pick(&|m| m.0),
+        None,
+        None,
+    );
+    bar_panel(
+        &mut c,
+        cells[2],
+        "Test episodes: HMM forward log-likelihood",
+        "nats per sequence",
+        &groups,
+        &["defaults", "auto"],
+        &pick(&|m| m.1),
+        None,
+        None,
+    );
+    bar_panel(
+        &mut c,
+        cells[3],
+        "Navigation success",
+        "success (%)",
+        &groups,
+        &["defaults", "auto"],
+        &pick(&|m| m.2 * 100.0),
+        None,
+        Some((0.0, 100.0)),
+    );
+    Ok(encode_png(&c.into_pixmap())?)
+}
+
+type AliasBars<'a> = [(&'a str, [f64; 2], [f64; 2], [f64; 3])];
+
+pub(super) fn plot_aliasing(bars: &AliasBars<'_>) -> Result<Vec<u8>> {
+    let mut c = Canvas::new(W, 440)?;
+    let area = c.title(
+        c.area().shrink(10.0),
+        "Perceptual aliasing: plain map vs Baum-Welch refined transitions",
+    );
+    let cells = sonarmap_core::render::plot::grid_cells(area, 3, 3, 12.0);
+    let groups: Vec<String> = bars.iter().map(|b| b.0.to_string()).collect();
+    let multi: Vec<Vec<f64>> = bars
+        .iter()
+        .map(|b| b.1.iter().map(|v| v * 100.0).collect())
+        .collect();
+    let fwd: Vec<Vec<f64>> = bars.iter().map(|b| b.2.to_vec()).collect();
+    let nav: Vec<Vec<f64>> = bars
+        .iter()
+        .map(|b| b.3.iter().map(|v| v * 100.0).collect())
+        .collect();
+    bar_panel(
+        &mut c,
+        cells[0],
+        "Multi-peaked (s, a) rows",
+        "rows (%)",
+        &groups,
+        &["plain", "Baum-Welch"],
+        &multi,
+        None,
+        None,
+    );
+    bar_panel(
+        &mut c,
+        cells[1],
+        "Test HMM log-likelihood",
+        "nats per sequence",
+        &groups,
+        &["plain", "Baum-Welch"],
+        &fwd,
+        None,
+        None,
+    );
+    bar_panel(
+        &mut c,
+        cells[2],
+        "Navigation success",
+        "success (%)",
+        &groups,
+        &["plain", "Baum-Welch", "random"],
+        &nav,
+        None,
+        Some((0.0, 100.0)),
+    );
+    Ok(encode_png(&c.into_pixmap())?)
+}
+
+pub(super) fn plot_navigation(bars: &[(String, NavComparison)]) -> Result<Vec<u8>> {
+    let names = ["qmdp", "nearest", "straight", "oracle_1m", "random"];
+    let mut c = Canvas::new(W, 520)?;
+    let area = c.title(
+        c.area().shrink(10.0),
+        "Navigation success with 95 % intervals (Wilson)",
+    );
+    let groups: Vec<String> = bars.iter().map(|b| b.0.clone()).collect();
+    let values: Vec<Vec<f64>> = bars
+        .iter()
+        .map(|b| names.iter().map(|n| rate(&b.1, n) * 100.0).collect())
+        .collect();
+    let whiskers: Vec<Vec<(f64, f64)>> = bars
+        .iter()
+        .map(|b| {
+            names
+                .iter()
+                .map(|n| {
+                    let (lo, hi) = ci(&b.1, n);
+                    (lo * 100.0, hi * 100.0)
+                })
+                .collect()
+        })
+        .collect();
+    bar_panel(
+        &mut c,
+        area,
+        "",
+        "success (%)",
+        &groups,
+        &[
+            "map (QMDP)",
+            "map (nearest state)",
+            "straight ahead",
+            "oracle (true 1 m cell)",
+            "random turns",
+        ],
+        &values,
+        Some(&whiskers),
+        Some((0.0, 125.0)),
+    );
+    Ok(encode_png(&c.into_pixmap())?)
+}

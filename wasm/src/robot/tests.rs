@@ -1,0 +1,318 @@
+//! The host session against core's virtual robot in a bundled world, on a simulated clock:
+//! handshake, teleoperation, exploration with the simulator's controller, reproducibility by
+//! seed, timeouts, keepalives and garbage on the line.
+use super::*;
+use sonarmap_core::protocol::{SimBody, VirtualRobot, VirtualRobotConfig};
+use sonarmap_core::world::World;
+
+const TICK: f64 = 10.0;
+
+fn robot(speed: f64, seed: u64) -> VirtualRobot<SimBody> {
+    let world = World::from_json(include_str!("../../../worlds/corridors.json")).expect("world");
+    let d = VirtualRobotConfig::default();
+    VirtualRobot::new(
+        SimBody::new(world, RobotConfig::default(), seed),
+        VirtualRobotConfig {
+            step_speed_cm_s: d.step_speed_cm_s * speed,
+            turn_speed_deg_s: d.turn_speed_deg_s * speed,
+            ..d
+        },
+    )
+}
+
+/// Runs host and robot together until `done` or `limit_ms`; returns the time reached.
+fn run(
+    s: &mut HostSession,
+    r: &mut VirtualRobot<SimBody>,
+    t: &mut f64,
+    limit_ms: f64,
+    mut done: impl FnMut(&HostSession) -> bool,
+    mut line: impl FnMut(Vec<u8>) -> Vec<u8>,
+) -> bool {
+    let end = *t + limit_ms;
+    while *t < end {
+        *t += TICK;
+        r.tick(*t as u64);
+        let bytes = line(r.take_output());
+        s.receive(*t, &bytes);
+        s.poll(*t);
+        r.receive(*t as u64, &s.take_output());
+        if done(s) {
+            return true;
+        }
+    }
+    false
+}
+
+fn connected(speed: f64, seed: u64) -> (HostSession, VirtualRobot<SimBody>, f64) {
+    let mut s = HostSession::new();
+    let mut r = robot(speed, seed);
+    r.open(0);
+    s.opened(0.0);
+    s.odometry_is_world = true;
+    let mut t = 0.0;
+    assert!(run(
+        &mut s,
+        &mut r,
+        &mut t,
+        1000.0,
+        |s| s.hello().is_some(),
+        |b| b
+    ));
+    (s, r, t)
+}
+
+#[test]
+fn handshake_and_teleop_step_then_scan() {
+    let (mut s, mut r, mut t) = connected(1.0, 1);
+    let h = s.hello().expect("hello").clone();
+    assert_eq!(h.bearings_deg.len(), 12);
+    assert_eq!(HostSession::robot_config(&h).ring.bearings_deg()[11], 330.0);
+    s.step(t, 20.0).expect("ready");
+    assert!(s.step(t, 20.0).is_err(), "one command at a time");
+    assert!(run(
+        &mut s,
+        &mut r,
+        &mut t,
+        5000.0,
+        |s| s.scans() > 0,
+        |b| b
+    ));
+    let done = s.last_done().expect("done").clone();
+    assert!((done.distance_cm - 20.0).abs() < 1.0, "{done:?}");
+    assert_eq!(done.end, MotionEnd::Completed);
+    assert_eq!(s.last_scan().len(), 12);
+    assert!(s.busy_with().is_none());
+    let c = s.counters();
+    assert_eq!(
+        (c.lines_dropped, c.commands_timed_out, c.robot_errors),
+        (0, 0, 0)
+    );
+    assert!(c.lines_received >= 4, "{c:?}");
+}
+
+#[test]
+fn keepalives_carry_a_slow_step_past_the_watchdog() {
+    let (mut s, mut r, mut t) = connected(0.1, 1); // 2 cm/s: a 20 cm step takes 10 s
+    s.scan_after_motion = false;
+    s.step(t, 20.0).expect("ready");
+    let mut gap = 0.0f64;
+    let mut last;
+    let ok = run(
+        &mut s,
+        &mut r,
+        &mut t,
+        15_000.0,
+        |s| s.last_done().is_some(),
+        |b| b,
+    );
+    assert!(ok);
+    // A second step, measuring the longest silence of the host.
+    s.step(t, 4.0).expect("ready");
+    last = t;
+    let end = t + 4000.0;
+    while t < end {
+        t += TICK;
+        r.tick(t as u64);
+        s.receive(t, &r.take_output());
+        s.poll(t);
+        let out = s.take_output();
+        if !out.is_empty() {
+            gap = gap.max(t - last);
+            last = t;
+        }
+        r.receive(t as u64, &out);
+    }
+    assert!(
+        gap <= KEEPALIVE_INTERVAL_MS as f64,
+        "longest silence {gap} ms"
+    );
+    assert_eq!(r.watchdog_trips(), 0);
+    assert_eq!(s.last_done().map(|d| d.end), Some(MotionEnd::Completed));
+}
+
+fn explore(seed: u64, n: u32) -> (Dataset, HostSession) {
+    let (mut s, mut r, mut t) = connected(20.0, 5);
+    s.start_explore(
+        t,
+        RobotExploreSettings {
+            sequences: n,
+            seed,
+            ..RobotExploreSettings::default()
+        },
+    )
+    .expect("explore");
+    assert!(run(
+        &mut s,
+        &mut r,
+        &mut t,
+        600_000.0,
+        |s| !s.exploring(),
+        |b| b
+    ));
+    let mut d = s.new_dataset("test").expect("layout");
+    let seqs = s.take_sequences();
+    let (k, err) = append_sequences(&mut d, &seqs, 0, |_| None);
+    assert_eq!((k, err), (n, None));
+    (d, s)
+}
+
+#[test]
+fn explore_records_sequences_with_the_simulators_behaviour_reproducibly() {
+    let (a, s) = explore(7, 30);
+    assert_eq!(a.len(), 30);
+    assert_eq!(a.dims(), 48);
+    assert!(a.meta().iter().all(|m| m.start_pose.is_some()));
+    assert_eq!(s.counters().commands_timed_out, 0);
+    assert!(s
+        .take_events_clone()
+        .iter()
+        .any(|e| matches!(e, SessionEvent::ExploreEnded { error: false, .. })));
+    // The same seeds on the same clock give the same dataset; another seed other turns.
+    let (b, _) = explore(7, 30);
+    assert_eq!(a.to_csv(), b.to_csv());
+    let (c, _) = explore(8, 30);
+    let turns = |d: &Dataset| d.meta().iter().map(|m| m.action).collect::<Vec<_>>();
+    assert_ne!(turns(&a), turns(&c));
+    // The simulator's ring: the dataset fits one the simulator made.
+    let world = World::from_json(include_str!("../../../worlds/corridors.json")).expect("world");
+    let sim = sonarmap_core::explore::Explorer::new(
+        &world,
+        RobotConfig::default(),
+        ExploreParams {
+            sequences: 1,
+            ..ExploreParams::default()
+        },
+        1,
+    )
+    .expect("explorer");
+    assert!(s.fits(sim.dataset()));
+}
+
+#[test]
+fn a_robot_that_stops_answering_times_out_and_keeps_what_was_recorded() {
+    let (mut s, mut r, mut t) = connected(20.0, 5);
+    s.start_explore(t, RobotExploreSettings::default())
+        .expect("explore");
+    assert!(run(
+        &mut s,
+        &mut r,
+        &mut t,
+        60_000.0,
+        |s| s.sequences_waiting() >= 3,
+        |b| b
+    ));
+    // The cable is cut for the robot's answers: nothing comes back.
+    let ok = run(
+        &mut s,
+        &mut r,
+        &mut t,
+        60_000.0,
+        |s| !s.exploring(),
+        |_| Vec::new(),
+    );
+    assert!(ok, "the run must end on a timeout");
+    assert_eq!(s.counters().commands_timed_out, 1);
+    let events = s.take_events();
+    let ended = events
+        .iter()
+        .find_map(|e| match e {
+            SessionEvent::ExploreEnded { text, error: true } => Some(text.clone()),
+            _ => None,
+        })
+        .expect("an explore-ended error");
+    assert!(ended.contains("did not answer"), "{ended}");
+    assert!(s.sequences_waiting() >= 3);
+}
+
+#[test]
+fn garbage_on_the_line_is_counted_and_never_stops_the_session() {
+    let (mut s, mut r, mut t) = connected(20.0, 5);
+    let mut rng = SimRng::seed_from_u64(99);
+    let mut junk = |mut b: Vec<u8>| {
+        // Random bytes, a bad checksum and an overlong line between the robot's own lines.
+        for _ in 0..(rng.below(40)) {
+            b.push(rng.below(256) as u8);
+        }
+        b.extend_from_slice(b"\n$SONAR,1,2,3*00\n$");
+        b.extend(std::iter::repeat_n(b'A', 300));
+        b.push(b'\n');
+        b
+    };
+    s.start_explore(
+        t,
+        RobotExploreSettings {
+            sequences: 5,
+            ..RobotExploreSettings::default()
+        },
+    )
+    .expect("explore");
+    // Robot lines cut by garbage are lost too, so commands may time out; the session goes
+    // on and counts.
+    run(
+        &mut s,
+        &mut r,
+        &mut t,
+        20_000.0,
+        |s| !s.exploring(),
+        &mut junk,
+    );
+    let c = s.counters();
+    assert!(c.bad_checksum > 0 && c.overlong > 0, "{c:?}");
+    assert_eq!(c.lines_dropped, c.bad_checksum + c.malformed + c.overlong);
+    assert!(c.lines_received > 0);
+    // And with a clean line again, it still works.
+    s.stop(t);
+    run(
+        &mut s,
+        &mut r,
+        &mut t,
+        4000.0,
+        |s| s.busy_with().is_none() && !s.exploring(),
+        |b| b,
+    );
+    let scans = s.scans();
+    s.scan(t).expect("ready");
+    assert!(run(
+        &mut s,
+        &mut r,
+        &mut t,
+        4000.0,
+        |s| s.scans() > scans,
+        |b| b
+    ));
+}
+
+#[test]
+fn a_robot_of_another_version_is_refused() {
+    let mut s = HostSession::new();
+    s.opened(0.0);
+    let line = sonarmap_core::protocol::frame("HELLO,2,2,0,180,250,30,future,fw-9");
+    s.receive(1.0, line.as_bytes());
+    assert!(s.hello().is_none());
+    assert!(s
+        .take_events()
+        .contains(&SessionEvent::WrongVersion { version: 2 }));
+}
+
+#[test]
+fn silence_after_open_asks_info_then_warns() {
+    let mut s = HostSession::new();
+    s.opened(0.0);
+    s.poll(HELLO_WAIT_MS + 1.0);
+    assert!(String::from_utf8(s.take_output())
+        .expect("ascii")
+        .starts_with("$INFO,"));
+    s.poll(HELLO_WAIT_MS + ANSWER_TIMEOUT_MS + 2.0);
+    assert!(s.take_events().iter().any(
+        |e| matches!(e, SessionEvent::Message { text, error: true } if text.contains("No HELLO"))
+    ));
+}
+
+#[test]
+fn bearings_wrap_like_the_simulators_ring() {
+    assert_eq!(clean_bearing_deg(-30.0), 330.0);
+    assert_eq!(clean_bearing_deg(180.0), 180.0);
+    assert_eq!(clean_bearing_deg(-0.0), 0.0);
+    assert_eq!(clean_bearing_deg(360.0), 0.0);
+}
