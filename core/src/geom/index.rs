@@ -5,9 +5,9 @@
 //! 1. **Sector lists** (module `sectors`): a unit ray of at most 256 cm (the sonar's 250 cm
 //!    range) from inside the segments' bounding box tests the candidates listed for its 40 cm
 //!    cell and octant of direction, nearest first, and stops at the first one whose distance
-//!    bound lies beyond its best hit. The lists are built on the first such cast; lists longer
-//!    than 8 entries (clutter, where a miss would test them all) are left out, and so is the
-//!    whole structure where it would exceed 2^23 entries.
+//!    bound lies beyond its best hit. The lists are built on the first such cast; a list longer
+//!    than 8 entries (clutter, where a miss would test them all) is a stop entry that hands the
+//!    ray to the walk, and the whole structure is left out where it would exceed 2^23 entries.
 //! 2. **Short walk** ([`SegmentIndex::walk_short`]): a ray of at most 400 cm from the segments'
 //!    cells walks the grid (Amanatides-Woo) with no exit test, since the grid is padded with
 //!    enough empty cells that it cannot leave.
