@@ -169,7 +169,7 @@ pub(crate) struct SectorLists {
     cell_meta: Vec<u64>,
     /// The entries, `[bound bits, segment]`, cell by cell and within a cell octant by octant.
     slots: Vec<[u32; 2]>,
-    /// How many (cell, octant, segment) entries there were before the long lists were dropped.
+    /// How many (cell, octant, segment) entries there were before the long lists were replaced.
     candidates: usize,
 }
 
@@ -267,8 +267,7 @@ impl SectorLists {
             let n = rest.iter().take_while(|p| p.0 as usize / 8 == cell).count();
             let (mine, after) = rest.split_at(n);
             rest = after;
-            let start = slots.len();
-            let Ok(start) = u32::try_from(start) else {
+            let Ok(start) = u32::try_from(slots.len()) else {
                 return None;
             };
             let mut lengths = 0u64;
