@@ -155,23 +155,7 @@ impl HistoryModel {
                 });
             }
         }
-        if let Some(&s) = data.states.iter().find(|&&s| s as usize >= n_states) {
-            return Err(NavError::StateOutOfRange {
-                state: s,
-                n_states: n_states as u32,
-            });
-        }
-        if let Some(&a) = data
-            .actions
-            .iter()
-            .chain(requests)
-            .find(|&&a| a as usize >= n_actions)
-        {
-            return Err(NavError::ActionOutOfRange {
-                action: a,
-                n_actions: n_actions as u32,
-            });
-        }
+        super::check_ids(data.states, n_states, data.actions, requests, n_actions)?;
         if requests.is_empty() || clear.len() != n_states * n_actions {
             return Err(NavError::LengthMismatch {
                 what: "requests and request success probabilities",

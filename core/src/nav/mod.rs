@@ -143,3 +143,56 @@ pub(crate) fn check_range(
         })
     }
 }
+
+/// Checks that every state id is below `n_states` and every action id (of `actions`, then of
+/// `requests`) below `n_actions`: the first one out of range is the error.
+pub(crate) fn check_ids(
+    states: &[u32],
+    n_states: usize,
+    actions: &[u32],
+    requests: &[u32],
+    n_actions: usize,
+) -> Result<(), NavError> {
+    if let Some(&s) = states.iter().find(|&&s| s as usize >= n_states) {
+        return Err(NavError::StateOutOfRange {
+            state: s,
+            n_states: n_states as u32,
+        });
+    }
+    if let Some(&a) = actions
+        .iter()
+        .chain(requests)
+        .find(|&&a| a as usize >= n_actions)
+    {
+        return Err(NavError::ActionOutOfRange {
+            action: a,
+            n_actions: n_actions as u32,
+        });
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ids_out_of_range_are_named() {
+        assert!(check_ids(&[0, 2], 3, &[1], &[0, 6], 7).is_ok());
+        assert!(matches!(
+            check_ids(&[0, 3, 4], 3, &[1], &[0], 7),
+            Err(NavError::StateOutOfRange {
+                state: 3,
+                n_states: 3
+            })
+        ));
+        // Executed actions first, then the requests.
+        assert!(matches!(
+            check_ids(&[0], 3, &[1, 2], &[0, 7], 7),
+            Err(NavError::ActionOutOfRange {
+                action: 7,
+                n_actions: 7
+            })
+        ));
+    }
+}

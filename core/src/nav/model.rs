@@ -128,22 +128,7 @@ impl TransitionModel {
                 });
             }
         }
-        if let Some(&s) = states.iter().find(|&&s| s as usize >= n_states) {
-            return Err(NavError::StateOutOfRange {
-                state: s,
-                n_states: n_states as u32,
-            });
-        }
-        if let Some(&a) = actions
-            .iter()
-            .chain(requests)
-            .find(|&&a| a as usize >= n_actions)
-        {
-            return Err(NavError::ActionOutOfRange {
-                action: a,
-                n_actions: n_actions as u32,
-            });
-        }
+        super::check_ids(states, n_states, actions, requests, n_actions)?;
         if requests.is_empty() {
             return Err(NavError::Invalid {
                 field: "requests",

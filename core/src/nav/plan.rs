@@ -270,23 +270,7 @@ pub fn plan_from_returns(
             found: clear.len() as u64,
         });
     }
-    if let Some(&s) = run.states.iter().find(|&&s| s as usize >= n_states) {
-        return Err(NavError::StateOutOfRange {
-            state: s,
-            n_states: n_states as u32,
-        });
-    }
-    if let Some(&a) = run
-        .actions
-        .iter()
-        .chain(requests)
-        .find(|&&a| a as usize >= n_actions)
-    {
-        return Err(NavError::ActionOutOfRange {
-            action: a,
-            n_actions: n_actions as u32,
-        });
-    }
+    super::check_ids(run.states, n_states, run.actions, requests, n_actions)?;
     super::check_range("horizon", horizon, 1.0, f64::MAX, "a finite number >= 1")?;
     let extra = |j: usize| params.action_costs.get(j).copied().unwrap_or(0.0);
     // Returns, backwards through each episode: steps to the next goal start.
