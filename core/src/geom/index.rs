@@ -62,7 +62,7 @@ use std::sync::OnceLock;
 
 use glam::DVec2;
 
-use super::sectors::SectorLists;
+use super::sectors::{self, SectorLists};
 use super::segment::{ray_data, ray_t, RayHit, Segment, END_SLACK};
 pub(crate) use fan::FanCandidates;
 
@@ -469,8 +469,8 @@ impl SegmentIndex {
         if let Some(lists) = self.sectors() {
             let unit = (dir_unit.length_squared() - 1.0).abs() < 1e-9;
             if unit & (max_dist_cm >= 0.0) & (max_dist_cm <= lists.range_cm()) {
-                if let Some(list) = lists.list(origin, dir_unit) {
-                    return self.cast_list(list, origin, dir_unit, max_dist_cm);
+                if let Some(group) = lists.list(origin, dir_unit) {
+                    return self.cast_list(lists, group, origin, dir_unit, max_dist_cm);
                 }
             }
         }
@@ -661,11 +661,13 @@ impl SegmentIndex {
 
     /// The cast through one sector list: its candidates nearest first, up to the first whose
     /// distance bound lies beyond the best hit (every segment the ray can hit is listed, and its
-    /// hit is at least `1e-6` cm beyond its bound; see the `sectors` module docs).
+    /// hit is at least `1e-6` cm beyond its bound; see the `sectors` module docs). The list
+    /// starts in `group` and may go on in the lists' overflow.
     #[inline(always)]
     fn cast_list(
         &self,
-        list: &[[u32; 2]],
+        lists: &SectorLists,
+        group: &[[u32; 2]; sectors::GROUP],
         origin: DVec2,
         dir: DVec2,
         max_dist_cm: f64,
@@ -673,14 +675,23 @@ impl SegmentIndex {
         let mut best_t = max_dist_cm;
         let mut best_id = u32::MAX;
         let ray = &self.ray[..];
-        for &[bound, id] in list {
+        let mut entries: &[[u32; 2]] = group;
+        let mut i = 0;
+        while let Some(&[bound, id]) = entries.get(i) {
             if f32::from_bits(bound) as f64 > best_t {
                 break;
             }
-            // A stop entry (no segment, `sectors::STOP`) that the best hit has not stopped at:
-            // segments left out of the list might be nearer; the walk decides.
+            i += 1;
             let Some(s) = ray.get(id as usize) else {
-                return self.cast_walk(origin, dir, max_dist_cm);
+                // A mark the best hit has not stopped at. A stop entry: segments left out of
+                // the list might be nearer, so the walk decides. A continuation: the list goes
+                // on in the overflow, up to its end entry (bound +inf).
+                if id == sectors::STOP {
+                    return self.cast_walk(origin, dir, max_dist_cm);
+                }
+                entries = lists.overflow(id - sectors::CONT);
+                i = 0;
+                continue;
             };
             let t = ray_t(origin, dir, s.a, s.d);
             if t <= best_t && (t < best_t || id < best_id) {

@@ -11,16 +11,26 @@
 //! in direction. Where a list would be long (clutter: a ray that misses would test every entry)
 //! it is replaced by a stop entry and such rays walk the grid, which stops at the first hit.
 //!
+//! ## Layout
+//! Every (cell, octant) has a group of [`GROUP`] entries (32 bytes) at a place computed from the
+//! cell and the octant alone, so a cast's first load is its list, not a word that says where the
+//! list is: in a large world, where a random ray's data is not in the cache, that is one
+//! dependent miss less. A list of up to four entries fills its group (padded with end entries,
+//! bound +inf); a longer one keeps its first three there and continues in an overflow array, up
+//! to an end entry; one longer than [`MAX_LIST`] is a single stop entry. The groups cost memory
+//! where lists are short or empty: `cells × 256` bytes.
+//!
 //! Sizes on the benchmark worlds (`cargo bench -p sonarmap-core --bench sonar_scan` prints
-//! them: entries in 8-byte slots, with the candidate entries found before long lists are
-//! replaced; plus one 8-byte word per cell): `worlds/corridors.json` 13,893 slots over 31 × 28
-//! cells (about 116 KiB); the cluttered `boxes5000` (5,000 walls over 50 m) 280,987 slots for
-//! 1,566,887 candidates; `tiled5000` (5,000 walls over 224 m × 156 m) 3.5 million slots (30 MB
-//! with the cell words). Built on the first short cast:
-//! under 2 ms for `corridors.json`, about 0.13 s and 0.24 s natively for the two 5,000-wall
-//! worlds (`SONARMAP_BENCH_PASSES=1 SONARMAP_BENCH_RANGE=0 SONARMAP_BENCH_WORLD=W perf stat` on
-//! the bench binary, less the same with `W=none`; upper bounds, as they include drawing the
-//! rays).
+//! them: groups, overflow entries, and the candidate entries found before long lists are
+//! replaced): `worlds/corridors.json` 6,944 groups over 31 × 28 cells and 403 overflow entries
+//! (about 220 KiB); the cluttered `boxes5000` (5,000 walls over 50 m) 127,008 groups and 111,708
+//! overflow entries for 1,566,887 candidates (about 5 MB); `tiled5000` (5,000 walls over
+//! 224 m × 156 m) 1.75 million groups and 87,095 overflow entries (57 MB). Built on the first
+//! short cast: under 2 ms for `corridors.json`, about 0.16 s and 0.28 s natively for the two
+//! 5,000-wall worlds (`SONARMAP_BENCH_PASSES=1 SONARMAP_BENCH_RANGE=0 SONARMAP_BENCH_WORLD=W perf
+//! stat` on the bench binary, less the same with `W=none`; upper bounds, as they include drawing
+//! the rays). Worlds that would need more than 2^23 entries in groups (64 MB; about 4 ha in
+//! 40 cm cells) keep the grid walk.
 //!
 //! ## Octants
 //! Octant `k` holds the directions whose pseudo-angle ([`pseudo_angle`], a monotone stand-in
@@ -47,10 +57,20 @@ const MARGIN_CM: f64 = 1e-6;
 const MAX_LIST: usize = 8;
 const _: () = assert!(MAX_LIST < 16);
 
-/// The segment of a stop entry (see [`SectorLists`]): no segment.
+/// The segment of a stop entry (see [`SectorLists`]): no segment; the walk answers.
 pub(crate) const STOP: u32 = u32::MAX;
 
-/// Most entries the lists may hold (8 bytes each); a denser world keeps the grid walk.
+/// Segment ids at or above this are marks: [`STOP`], or `CONT + i`, a continuation whose list
+/// goes on at `overflow[i]`.
+pub(crate) const CONT: u32 = 1 << 31;
+
+/// Entries per (cell, octant) group: 32 bytes, two groups to a cache line.
+pub(crate) const GROUP: usize = 4;
+
+/// The end of a list (bound +inf: every cast stops there).
+const END: [u32; 2] = [0x7f80_0000, STOP];
+
+/// Most entries the groups may hold (8 bytes each); a larger world keeps the grid walk.
 const MAX_ENTRIES: usize = 1 << 23;
 
 /// The pseudo-angle of `v` in `[0, 4)`: 0 along +x, 1 along +y, 2 along -x, 3 along -y,
@@ -151,10 +171,8 @@ fn octants_towards(a: DVec2, d: DVec2, lo: DVec2, hi: DVec2, eps: f64) -> u8 {
 
 /// The lists (see the module docs), built for the segments given in the ray test's form.
 ///
-/// Laid out so that a cast reads one word and then its list: per cell, one word holding where
-/// the cell's entries start and the eight lists' lengths; the entries of octants 0 to 7 follow
-/// each other, each the distance bound (`f32` bits, rounded down) and the segment's index. A
-/// list that would be longer than [`MAX_LIST`] is one stop entry instead, `[0, STOP]`.
+/// Laid out in groups (see the module docs): entries are the distance bound (`f32` bits, rounded
+/// down) and the segment's index, or a mark: [`STOP`] or a continuation ([`CONT`]).
 #[derive(Clone)]
 pub(crate) struct SectorLists {
     lo: DVec2,
@@ -163,12 +181,12 @@ pub(crate) struct SectorLists {
     ny: usize,
     n_f: DVec2,
     range_cm: f64,
-    /// Per cell, where its entries start in `slots` (low 32 bits) and the lists' lengths (4 bits
-    /// each from bit 32, octant by octant): one word, so a cast reads one word and then only the
-    /// entries of its list.
-    cell_meta: Vec<u64>,
-    /// The entries, `[bound bits, segment]`, cell by cell and within a cell octant by octant.
-    slots: Vec<[u32; 2]>,
+    /// One group of [`GROUP`] entries per cell and octant (`cell * 8 + octant`): the list if it
+    /// is that short (padded with end entries, bound +inf), else its first `GROUP - 1` entries
+    /// and a continuation into `overflow`, or a stop entry for a long list.
+    groups: Vec<[[u32; 2]; GROUP]>,
+    /// The rest of the lists that do not fit their group, each ended by an end entry.
+    overflow: Vec<[u32; 2]>,
     /// How many (cell, octant, segment) entries there were before the long lists were replaced.
     candidates: usize,
 }
@@ -179,7 +197,8 @@ impl std::fmt::Debug for SectorLists {
             .field("cells", &(self.nx, self.ny))
             .field("cell_cm", &(1.0 / self.inv_cell))
             .field("range_cm", &self.range_cm)
-            .field("slots", &self.slots.len())
+            .field("groups", &self.groups.len())
+            .field("overflow", &self.overflow.len())
             .field("candidates", &self.candidates)
             .finish()
     }
@@ -203,7 +222,7 @@ impl SectorLists {
         let size = bmax - lo + DVec2::splat(cell_cm * 1e-3);
         let nx = ((size.x / cell_cm).ceil() as usize).max(1);
         let ny = ((size.y / cell_cm).ceil() as usize).max(1);
-        if nx.saturating_mul(ny) > MAX_ENTRIES / 8 {
+        if nx.saturating_mul(ny) > MAX_ENTRIES / (8 * GROUP) || segs.len() >= CONT as usize {
             return None;
         }
         let reach = range_cm * (1.0 + 1e-9) + MARGIN_CM;
@@ -259,38 +278,39 @@ impl SectorLists {
         }
         pairs.sort_unstable_by(|p, q| p.0.cmp(&q.0).then(p.1.total_cmp(&q.1)));
         let cells = nx * ny;
-        let mut cell_meta = vec![0u64; cells];
-        let mut slots: Vec<[u32; 2]> = Vec::new();
+        let mut groups = vec![[END; GROUP]; cells * 8];
+        let mut overflow: Vec<[u32; 2]> = Vec::new();
         let mut rest = &pairs[..];
-        for (cell, meta) in cell_meta.iter_mut().enumerate() {
-            // This cell's pairs, octant by octant (they are sorted by list index).
-            let n = rest.iter().take_while(|p| p.0 as usize / 8 == cell).count();
-            let (mine, after) = rest.split_at(n);
+        for (slot, group) in groups.iter_mut().enumerate() {
+            // This list's pairs (they are sorted by list index).
+            let n = rest.iter().take_while(|p| p.0 as usize == slot).count();
+            let (list, after) = rest.split_at(n);
             rest = after;
-            let Ok(start) = u32::try_from(slots.len()) else {
-                return None;
-            };
-            let mut lengths = 0u64;
-            let mut next = 0;
-            for k in 0..8 {
-                let m = mine[next..]
-                    .iter()
-                    .take_while(|p| p.0 as usize % 8 == k)
-                    .count();
-                let list = &mine[next..next + m];
-                next += m;
-                // A long list (clutter) is replaced by a stop entry (bound 0, no segment:
-                // [`STOP`]), which sends the cast to the grid walk: the walk stops at the first
-                // hit, where a missing ray would test every entry of the list.
-                if list.len() > MAX_LIST {
-                    slots.push([0, STOP]);
-                    lengths |= 1 << (4 * k);
-                } else {
-                    slots.extend(list.iter().map(|p| [p.1.to_bits(), p.2]));
-                    lengths |= (list.len() as u64) << (4 * k);
+            let entry = |p: &(u32, f32, u32)| [p.1.to_bits(), p.2];
+            if list.len() > MAX_LIST {
+                // A long list (clutter) is a stop entry (bound 0, no segment: [`STOP`]), which
+                // sends the cast to the grid walk: the walk stops at the first hit, where a
+                // missing ray would test every entry of the list.
+                group[0] = [0, STOP];
+            } else if list.len() <= GROUP {
+                for (g, p) in group.iter_mut().zip(list) {
+                    *g = entry(p);
                 }
+            } else {
+                for (g, p) in group.iter_mut().zip(&list[..GROUP - 1]) {
+                    *g = entry(p);
+                }
+                let Ok(at) = u32::try_from(overflow.len()) else {
+                    return None;
+                };
+                if at >= CONT {
+                    return None;
+                }
+                // The continuation carries the bound of the first entry it leads to.
+                group[GROUP - 1] = [list[GROUP - 1].1.to_bits(), CONT + at];
+                overflow.extend(list[GROUP - 1..].iter().map(entry));
+                overflow.push(END);
             }
-            *meta = start as u64 | lengths << 32;
         }
         Some(Self {
             lo,
@@ -299,10 +319,15 @@ impl SectorLists {
             ny,
             n_f: DVec2::new(nx as f64, ny as f64),
             range_cm,
-            cell_meta,
-            slots,
+            groups,
+            overflow,
             candidates: pairs.len(),
         })
+    }
+
+    /// The entries from `overflow[at]` to the end of that list (see [`CONT`]).
+    pub(crate) fn overflow(&self, at: u32) -> &[[u32; 2]] {
+        &self.overflow[at as usize..]
     }
 
     /// The longest ray (cm) the lists answer.
@@ -314,7 +339,7 @@ impl SectorLists {
     /// segment]` entries, nearest first), or `None` if the origin lies outside the cells or the
     /// list is left to the walk.
     #[inline(always)]
-    pub(crate) fn list(&self, origin: DVec2, dir: DVec2) -> Option<&[[u32; 2]]> {
+    pub(crate) fn list(&self, origin: DVec2, dir: DVec2) -> Option<&[[u32; 2]; GROUP]> {
         let g = (origin - self.lo) * self.inv_cell;
         let inside = (g.x >= 0.0) & (g.y >= 0.0) & (g.x < self.n_f.x) & (g.y < self.n_f.y);
         if !inside {
@@ -323,17 +348,7 @@ impl SectorLists {
         // In range (checked above), so the cheap conversion through `u32` is exact.
         let cell = g.y as u32 as usize * self.nx + g.x as u32 as usize;
         let k = octant(dir);
-        let meta = self.cell_meta[cell];
-        let lengths = (meta >> 32) as u32;
-        let n = (lengths >> (4 * k)) as usize & 0xf;
-        // The entries of the octants before `k`: the sum of the nibbles below nibble `k`, added
-        // pairwise into bytes (at most 16 each) and then across by a multiplication (at most
-        // 7 × (MAX_LIST + 1) in all: no carries).
-        let below = lengths & ((1u64 << (4 * k)) - 1) as u32;
-        let pairs = (below & 0x0f0f_0f0f) + (below >> 4 & 0x0f0f_0f0f);
-        let before = (pairs.wrapping_mul(0x0101_0101) >> 24) as usize;
-        let start = meta as u32 as usize + before;
-        Some(&self.slots[start..start + n])
+        Some(&self.groups[cell * 8 + k])
     }
 }
 

@@ -179,7 +179,7 @@ fn long_lists_hand_over_to_the_walk() {
     let idx = SegmentIndex::new(segs);
     let lists = idx.sectors().expect("sector lists");
     let list = lists.list(base, v(1.0, 0.1).normalize()).expect("a list");
-    assert_eq!(list, &[[0, super::super::sectors::STOP]]);
+    assert_eq!(list[0], [0, super::super::sectors::STOP]);
     let (mut walls, mut room) = (0, 0);
     for i in 0..=90 {
         let a = (i as f64 - 45.0).to_radians() * 0.5;
@@ -194,6 +194,40 @@ fn long_lists_hand_over_to_the_walk() {
     assert!(
         walls > 0 && room > 0,
         "{walls} rays hit the short walls, {room} passed them"
+    );
+}
+
+#[test]
+fn lists_longer_than_a_group_go_on_in_the_overflow() {
+    // Six short walls north-east of the origin, 30 cm apart: the list of the origin's cell for
+    // the first octant holds more of them than its group, so the group ends in a continuation.
+    // Rays onto the far walls are answered from the overflow, and equal the brute force.
+    use super::super::sectors::{CONT, GROUP, STOP};
+    let mut segs = square_room(600.0);
+    let base = v(100.0, 300.0);
+    for i in 0..6 {
+        let x = base.x + 40.0 + 30.0 * i as f64;
+        segs.push(Segment::from_coords(x, base.y + 20.0, x, base.y + 30.0));
+    }
+    let idx = SegmentIndex::new(segs);
+    let lists = idx.sectors().expect("sector lists");
+    let group = lists.list(base, v(1.0, 0.1).normalize()).expect("a list");
+    let [_, mark] = group[GROUP - 1];
+    assert!(mark >= CONT && mark != STOP, "{group:?}");
+    let far: Vec<u32> = lists.overflow(mark - CONT).iter().map(|e| e[1]).collect();
+    let mut from_overflow = 0;
+    for i in 0..=200 {
+        let a = (i as f64 * 0.2).to_radians();
+        let d = v(libm::cos(a), libm::sin(a));
+        let want = idx.cast_brute(base, d, 250.0);
+        assert_eq!(idx.cast(base, d, 250.0), want, "angle {a}");
+        if want.is_some_and(|h| far.contains(&h.segment)) {
+            from_overflow += 1;
+        }
+    }
+    assert!(
+        from_overflow > 0,
+        "no ray hit a wall listed in the overflow: {far:?}"
     );
 }
 
