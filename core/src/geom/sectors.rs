@@ -53,9 +53,8 @@ use super::segment::distance_ad;
 /// How far the cell is grown (cm) before bounds and directions are taken.
 const MARGIN_CM: f64 = 1e-6;
 
-/// Longest list kept (a longer one is replaced by a stop entry). A length is stored in 4 bits.
+/// Longest list kept (a longer one is replaced by a stop entry).
 const MAX_LIST: usize = 8;
-const _: () = assert!(MAX_LIST < 16);
 
 /// The segment of a stop entry (see [`SectorLists`]): no segment; the walk answers.
 pub(crate) const STOP: u32 = u32::MAX;
@@ -72,6 +71,9 @@ const END: [u32; 2] = [0x7f80_0000, STOP];
 
 /// Most entries the groups may hold (8 bytes each); a larger world keeps the grid walk.
 const MAX_ENTRIES: usize = 1 << 23;
+// The overflow holds fewer entries than there are pairs (at most MAX_ENTRIES), so its
+// positions always fit below the continuation mark.
+const _: () = assert!(2 * MAX_ENTRIES < CONT as usize);
 
 /// The pseudo-angle of `v` in `[0, 4)`: 0 along +x, 1 along +y, 2 along -x, 3 along -y,
 /// piecewise `y / (|x| + |y|)` in between (monotone in the angle). NaN for a zero vector.
@@ -292,24 +294,23 @@ impl SectorLists {
                 // sends the cast to the grid walk: the walk stops at the first hit, where a
                 // missing ray would test every entry of the list.
                 group[0] = [0, STOP];
-            } else if list.len() <= GROUP {
-                for (g, p) in group.iter_mut().zip(list) {
-                    *g = entry(p);
-                }
             } else {
-                for (g, p) in group.iter_mut().zip(&list[..GROUP - 1]) {
+                // The whole list if it fits, else all but the last slot and a continuation
+                // there, which carries the bound of the first entry it leads to.
+                let inline = if list.len() <= GROUP {
+                    list.len()
+                } else {
+                    GROUP - 1
+                };
+                for (g, p) in group.iter_mut().zip(&list[..inline]) {
                     *g = entry(p);
                 }
-                let Ok(at) = u32::try_from(overflow.len()) else {
-                    return None;
-                };
-                if at >= CONT {
-                    return None;
+                if inline < list.len() {
+                    let at = overflow.len() as u32; // below CONT: see MAX_ENTRIES
+                    group[GROUP - 1] = [list[inline].1.to_bits(), CONT + at];
+                    overflow.extend(list[inline..].iter().map(entry));
+                    overflow.push(END);
                 }
-                // The continuation carries the bound of the first entry it leads to.
-                group[GROUP - 1] = [list[GROUP - 1].1.to_bits(), CONT + at];
-                overflow.extend(list[GROUP - 1..].iter().map(entry));
-                overflow.push(END);
             }
         }
         Some(Self {
@@ -335,9 +336,9 @@ impl SectorLists {
         self.range_cm
     }
 
-    /// The list for a ray from `origin` along the (unit) direction `dir` (`[bound bits,
-    /// segment]` entries, nearest first), or `None` if the origin lies outside the cells or the
-    /// list is left to the walk.
+    /// The group that starts the list for a ray from `origin` along the (unit) direction `dir`
+    /// (`[bound bits, segment]` entries, nearest first, or marks: see [`SectorLists`]), or
+    /// `None` if the origin lies outside the cells.
     #[inline(always)]
     pub(crate) fn list(&self, origin: DVec2, dir: DVec2) -> Option<&[[u32; 2]; GROUP]> {
         let g = (origin - self.lo) * self.inv_cell;
