@@ -419,8 +419,9 @@ criterion_group!(benches, bench_cast, bench_scan);
 
 /// `SONARMAP_BENCH_PASSES=N [SONARMAP_BENCH_WORLD=name] [SONARMAP_BENCH_WHAT=cast|scan|brute]
 /// [SONARMAP_BENCH_RANGE=cm]`:
-/// run N passes of one workload and exit, for counting instructions under
-/// `valgrind --tool=cachegrind` (run with two values of N and take the difference).
+/// run N passes of one workload, print their rate in thread CPU time, and exit; for counting
+/// instructions under `valgrind --tool=cachegrind` (run with two values of N and take the
+/// difference), or for comparing two builds quickly.
 fn fixed_passes() -> bool {
     let Some(passes) = std::env::var("SONARMAP_BENCH_PASSES")
         .ok()
@@ -447,6 +448,9 @@ fn fixed_passes() -> bool {
         let mut sum = 0.0;
         let mut out = [0.0; 12];
         let mut rng = SimRng::seed_from_u64(1);
+        // The first cast builds the lists: not timed.
+        sum += index.cast(rays[0].0, rays[0].1, range).map_or(0.0, |h| h.distance_cm);
+        let start = thread_cpu_ns();
         for _ in 0..passes {
             if scan {
                 for &(o, d) in rays.iter().take(256) {
@@ -467,6 +471,12 @@ fn fixed_passes() -> bool {
                     }
                 }
             }
+        }
+        // Thread CPU time of the passes (not of building the world and the rays).
+        if let (Some(t0), Some(t1)) = (start, thread_cpu_ns()) {
+            let per_pass = if scan { 256.0 * 84.0 } else { 4096.0 };
+            let rate = f64::from(passes) * per_pass / ((t1 - t0) as f64 * 1e-9);
+            eprintln!("{name}: {:.2} M rays/s (thread CPU time)", rate * 1e-6);
         }
         eprintln!("{name}: {passes} passes, checksum {sum}");
     }
