@@ -149,19 +149,20 @@ pub(crate) fn ray_t(origin: DVec2, dir: DVec2, a: DVec2, d: DVec2) -> f64 {
     let t_num = ax * d.y - ay * d.x;
     let u_num = ax * dir.y - ay * dir.x;
     // t = t_num / denom and u = u_num / denom; the range tests are done on the numerators after
-    // normalising the sign (exact), so a miss costs no division and no branch on the (random)
-    // sign, and the parallel case shares the one branch. NaN fails every test.
+    // normalising the sign (exact), with no branch on the (random) sign. NaN fails every test.
     let sign = 1.0f64.copysign(denom);
     let (tn, un, den) = (t_num * sign, u_num * sign, denom * sign);
     let inside = (tn >= 0.0) & (un >= 0.0) & (un <= den);
-    let parallel = den == 0.0;
-    if !(inside | parallel) {
-        return f64::INFINITY;
-    }
-    if parallel {
+    if den == 0.0 {
         return ray_t_parallel(dir, DVec2::new(ax, ay), d, u_num);
     }
-    tn / den
+    // The quotient is taken for a miss too and dropped by a mask, not a branch: whether a
+    // candidate is hit is a coin toss, which a branch would mispredict (a division costs less:
+    // this made casts 3-12 % faster; see `docs/reproduce.md`). The one branch left, the
+    // parallel case, is rare.
+    let q = tn / den;
+    let keep = (inside as u64).wrapping_neg();
+    f64::from_bits((q.to_bits() & keep) | (f64::INFINITY.to_bits() & !keep))
 }
 
 /// The parallel case of [`ray_t`] (inlined: a call would make the hot loop spill registers).
