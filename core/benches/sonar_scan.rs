@@ -449,7 +449,9 @@ fn fixed_passes() -> bool {
         let mut out = [0.0; 12];
         let mut rng = SimRng::seed_from_u64(1);
         // The first cast builds the lists: not timed.
-        sum += index.cast(rays[0].0, rays[0].1, range).map_or(0.0, |h| h.distance_cm);
+        sum += index
+            .cast(rays[0].0, rays[0].1, range)
+            .map_or(0.0, |h| h.distance_cm);
         let start = thread_cpu_ns();
         for _ in 0..passes {
             if scan {
