@@ -10,12 +10,15 @@
 //!    ray to the walk, and the whole structure is left out where it would exceed 2^23 entries.
 //! 2. **Short walk** ([`SegmentIndex::walk_short`]): a ray of at most 400 cm from the segments'
 //!    cells walks the grid (Amanatides-Woo) with no exit test, since the grid is padded with
-//!    enough empty cells that it cannot leave.
+//!    enough empty cells that it cannot leave. A ray handed over by a stop entry goes there
+//!    straight away, without the tests that choose the walk ([`SegmentIndex::cast_stop`]).
 //! 3. **Walk** ([`SegmentIndex::walk`]): any other ray is clipped to the grid and walks to the
 //!    exit.
 //!
-//! Both walks share one loop ([`SegmentIndex::walk_cells`]), whose steps and best-hit update
-//! are selects, not branches (for random directions both are coin tosses).
+//! Both walks share one loop ([`SegmentIndex::walk_cells`], module `walk`), whose steps are
+//! arithmetic and whose best-hit update is selects, not branches (for random directions both
+//! are coin tosses); an empty cell costs one load of its two offsets and the step, and a
+//! segment the ray misses costs only the ray test.
 //!
 //! ## Layout
 //! The grid covers the segments' bounding box (padded slightly), plus rings of empty cells all
@@ -127,20 +130,6 @@ fn pad_rings(cell_cm: f64, inner_cells: usize) -> usize {
     want.min(cap).max(2.0) as usize
 }
 
-/// Where a grid walk starts: the cell (flat index), the distances along the ray to its next
-/// boundary on each axis, and per axis the distance per cell (finite: `f64::MAX` for a zero
-/// component) and the flat-index step.
-#[derive(Debug, Clone, Copy)]
-struct WalkStart {
-    cell: usize,
-    tx: f64,
-    ty: f64,
-    dtx: f64,
-    dty: f64,
-    sx: usize,
-    sy: usize,
-}
-
 /// Hard cap on the number of grid cells (16 MiB of cell offsets).
 const MAX_CELLS: usize = 1 << 22;
 
@@ -174,11 +163,20 @@ pub struct SegmentIndex {
     short_reach: f64,
     cell_start: Vec<u32>,
     cell_items: Vec<CellItem>,
-    /// The segment index of each entry of `cell_items` (apart, so an entry is 32 bytes).
+    /// The segment index of each entry of `cell_items`, apart too, for the queries that need
+    /// only the indices.
     cell_ids: Vec<u32>,
     /// The sector lists for short rays, built on the first cast that can use them (`None`
     /// where they would be too large).
-    sectors: OnceLock<Option<SectorLists>>,
+    sectors: OnceLock<Option<Sectors>>,
+}
+
+/// The sector lists and whether a cast they hand to the walk (a stop entry) may take the short
+/// walk straight away (see [`SegmentIndex::cast_stop`]).
+#[derive(Debug, Clone)]
+struct Sectors {
+    lists: SectorLists,
+    stop_short: bool,
 }
 
 impl fmt::Debug for SegmentIndex {
@@ -406,19 +404,32 @@ impl SegmentIndex {
 
     /// The sector lists (built on first use; see the module docs).
     fn sectors(&self) -> Option<&SectorLists> {
+        self.sector_data().map(|s| &s.lists)
+    }
+
+    /// The sector lists and what the casts need to know about them (built on first use).
+    fn sector_data(&self) -> Option<&Sectors> {
         self.sectors
             .get_or_init(|| {
                 if self.cell_items.is_empty() {
                     return None;
                 }
                 let segs: Vec<(DVec2, DVec2)> = self.ray.iter().map(|s| (s.a, s.d)).collect();
-                SectorLists::build(
+                let lists = SectorLists::build(
                     &segs,
                     self.bounds_min,
                     self.bounds_max,
                     SECTOR_RANGE_CM,
                     SECTOR_CELL_CM,
-                )
+                )?;
+                // A ray of the lists' range from anywhere in their cells stays more than two
+                // cells inside the grid: the short walk needs one more cell than the ray's
+                // reach, plus one for rounding.
+                let (lo, hi) = lists.extent();
+                let room = lists.range_cm() + 2.0 * self.cell_cm;
+                let stop_short =
+                    (lo - self.lo).min_element() > room && (self.hi - hi).min_element() > room;
+                Some(Sectors { lists, stop_short })
             })
             .as_ref()
     }
@@ -466,197 +477,19 @@ impl SegmentIndex {
     pub fn cast(&self, origin: DVec2, dir_unit: DVec2, max_dist_cm: f64) -> Option<RayHit> {
         // The common case, a short unit ray from a cell with a short list, takes the list; the
         // walks are apart (not inlined), so that this path saves and restores few registers.
-        if let Some(lists) = self.sectors() {
+        if let Some(sectors) = self.sector_data() {
+            let lists = &sectors.lists;
             let unit = (dir_unit.length_squared() - 1.0).abs() < 1e-9;
             if unit & (max_dist_cm >= 0.0) & (max_dist_cm <= lists.range_cm()) {
                 if let Some(group) = lists.list(origin, dir_unit) {
+                    if group[0][1] == sectors::STOP {
+                        return self.cast_stop(sectors.stop_short, origin, dir_unit, max_dist_cm);
+                    }
                     return self.cast_list(lists, group, origin, dir_unit, max_dist_cm);
                 }
             }
         }
-        self.cast_walk(origin, dir_unit, max_dist_cm)
-    }
-
-    /// [`SegmentIndex::cast`] by a grid walk. The origin in cell units: the common case, a
-    /// valid ray starting inside the grid, goes straight to the walk; everything else (outside,
-    /// NaN, bad limits) takes the slow path.
-    #[inline(never)]
-    fn cast_walk(&self, origin: DVec2, dir_unit: DVec2, max_dist_cm: f64) -> Option<RayHit> {
-        let g = (origin - self.lo) * self.inv_cell;
-        // Short rays among the segments' cells (the sonar's) cannot leave the padded grid.
-        let reach = DVec2::splat(max_dist_cm) * dir_unit.abs();
-        let short = (max_dist_cm >= 0.0)
-            & (reach.x <= self.short_reach)
-            & (reach.y <= self.short_reach)
-            & (g.x >= self.inner_lo)
-            & (g.y >= self.inner_lo)
-            & (g.x < self.inner_hi.x)
-            & (g.y < self.inner_hi.y);
-        if short {
-            return self.walk_short(origin, dir_unit, g, max_dist_cm);
-        }
-        let inside = (g.x >= 0.0) & (g.y >= 0.0) & (g.x < self.n_f.x) & (g.y < self.n_f.y);
-        if inside & (max_dist_cm >= 0.0) & dir_unit.is_finite() {
-            self.walk(origin, dir_unit, g, 0.0, max_dist_cm, max_dist_cm)
-        } else {
-            self.cast_from_outside(origin, dir_unit, max_dist_cm)
-        }
-    }
-
-    /// [`SegmentIndex::cast`] for rays starting outside the grid (and invalid input): clip the
-    /// ray to the grid box, then walk from where it enters.
-    #[inline(never)]
-    fn cast_from_outside(
-        &self,
-        origin: DVec2,
-        dir_unit: DVec2,
-        max_dist_cm: f64,
-    ) -> Option<RayHit> {
-        if (max_dist_cm.is_nan() || max_dist_cm < 0.0)
-            || !origin.is_finite()
-            || !dir_unit.is_finite()
-            || self.cell_items.is_empty()
-        {
-            return None;
-        }
-        let (mut t0, mut t1) = (0.0f64, max_dist_cm);
-        for k in 0..2 {
-            let (o, d, lo, hi) = (origin[k], dir_unit[k], self.lo[k], self.hi[k]);
-            if d == 0.0 {
-                if o < lo || o > hi {
-                    return None;
-                }
-            } else {
-                let (ta, tb) = ((lo - o) / d, (hi - o) / d);
-                t0 = t0.max(ta.min(tb));
-                t1 = t1.min(ta.max(tb));
-            }
-        }
-        if t0 > t1 {
-            return None;
-        }
-        // The entry point in cell units (on the grid's edge up to rounding; `walk` clamps).
-        let g = (origin + dir_unit * t0 - self.lo) * self.inv_cell;
-        self.walk(origin, dir_unit, g, t0, t1, max_dist_cm)
-    }
-
-    /// The grid walk (Amanatides-Woo) for the ray `origin + t dir`, entering the grid at
-    /// distance `t0` at `g` (cell units, inside the grid), up to `t1` (`<= max_dist_cm`).
-    #[inline(always)]
-    fn walk(
-        &self,
-        origin: DVec2,
-        dir: DVec2,
-        g: DVec2,
-        t0: f64,
-        t1: f64,
-        max_dist_cm: f64,
-    ) -> Option<RayHit> {
-        // Per axis: the distance along the ray to the next cell boundary (`tx`, `ty`), its
-        // increment per cell, the flat-index step and the steps left before leaving the grid.
-        // A zero direction component never steps (infinite distance).
-        // (`as` saturates: negative to 0; `frac` may then be slightly below 0 or, on the top
-        // edge, up to 1, which only moves the first boundary by rounding.)
-        let (nx, ny) = (self.nx, self.ny);
-        let cx = (g.x as u32 as usize).min(nx - 1);
-        let cy = (g.y as u32 as usize).min(ny - 1);
-        let h = self.cell_cm;
-        let (fx, fy) = (g.x - cx as f64, g.y - cy as f64);
-        // A zero component never steps: its first boundary is at infinity. The steps are kept
-        // finite (`f64::MAX` at most) so the exit distance below is never `inf - inf`.
-        let (dtx, dty) = (
-            fmin(h / dir.x.abs(), f64::MAX),
-            fmin(h / dir.y.abs(), f64::MAX),
-        );
-        let (tx, sx, lx) = if dir.x > 0.0 {
-            (t0 + (1.0 - fx) * dtx, 1usize, nx - 1 - cx)
-        } else if dir.x < 0.0 {
-            (t0 + fx * dtx, 1usize.wrapping_neg(), cx)
-        } else {
-            (f64::INFINITY, 0, 0)
-        };
-        let (ty, sy, ly) = if dir.y > 0.0 {
-            (t0 + (1.0 - fy) * dty, nx, ny - 1 - cy)
-        } else if dir.y < 0.0 {
-            (t0 + fy * dty, nx.wrapping_neg(), cy)
-        } else {
-            (f64::INFINITY, 0, 0)
-        };
-        // Where the ray would step into the ring of empty cells around the grid (`l - 1` more
-        // boundaries on each axis; negative when it starts in the ring heading out). Nothing can
-        // be hit beyond, so the walk needs no per-axis step counters: rounding may take it one
-        // step into the ring, which is empty and still inside the array.
-        let exit = fmin(tx + (lx as f64 - 1.0) * dtx, ty + (ly as f64 - 1.0) * dty);
-        let end = fmin(t1, exit);
-        let cell = cy * nx + cx;
-        let start = WalkStart {
-            cell,
-            tx,
-            ty,
-            dtx,
-            dty,
-            sx,
-            sy,
-        };
-        self.walk_cells(origin, dir, start, end, max_dist_cm)
-    }
-
-    /// The loop of [`SegmentIndex::walk`] and [`SegmentIndex::walk_short`]: from the start
-    /// cell, test each cell's segments and step to the next until the next boundary lies
-    /// beyond the best hit or `end`.
-    #[inline(always)]
-    fn walk_cells(
-        &self,
-        origin: DVec2,
-        dir: DVec2,
-        start: WalkStart,
-        end: f64,
-        max_dist_cm: f64,
-    ) -> Option<RayHit> {
-        let WalkStart {
-            mut cell,
-            mut tx,
-            mut ty,
-            dtx,
-            dty,
-            sx,
-            sy,
-        } = start;
-        // Hits beyond `max_dist_cm` are refused by starting from it (an id of u32::MAX means
-        // none yet; a hit at exactly `max_dist_cm` is accepted through the tie rule; a miss is
-        // +inf, never below `f64::MAX`).
-        let mut best_t = fmin(max_dist_cm, f64::MAX);
-        let mut best_id = u32::MAX;
-        let starts = &self.cell_start[..];
-        let items = &self.cell_items[..];
-        loop {
-            let (s, e) = (starts[cell] as usize, starts[cell + 1] as usize);
-            for it in &items[s..e] {
-                let t = ray_t(origin, dir, it.a, it.d);
-                // Nearest, then the lower index (selects: a hit is a coin toss too).
-                let better = (t < best_t) | ((t == best_t) & (it.id < best_id));
-                best_id = if better { it.id } else { best_id };
-                best_t = fmin(t, best_t);
-            }
-            // Step along the axis whose boundary comes first (selected, not branched on: for
-            // most directions the choice alternates irregularly), until that boundary is
-            // beyond the best hit or the end of the ray.
-            let along_x = tx < ty;
-            if fmin(tx, ty) >= fmin(best_t, end) {
-                break;
-            }
-            cell = cell.wrapping_add(if along_x { sx } else { sy });
-            // Arithmetic, not a select (which the compiler would turn back into a branch):
-            // adding 0 * a finite step leaves the other boundary exactly as it was.
-            let kx = along_x as u8 as f64;
-            tx += kx * dtx;
-            ty += (1.0 - kx) * dty;
-        }
-        if best_id == u32::MAX {
-            None
-        } else {
-            Some(self.hit(origin, dir, best_t, best_id))
-        }
+        self.cast_stop(false, origin, dir_unit, max_dist_cm)
     }
 
     /// The cast through one sector list: its candidates nearest first, up to the first whose
@@ -700,53 +533,6 @@ impl SegmentIndex {
             }
         }
         (best_id != u32::MAX).then(|| self.hit(origin, dir, best_t, best_id))
-    }
-
-    /// [`SegmentIndex::walk`] for a ray that cannot leave the grid (see [`SHORT_RAY_CM`]): no
-    /// exit distance, so the walk ends at the best hit or at `max_dist_cm`. `g` is the origin
-    /// in cell units, among the inner cells; `dir` is finite (else the caller's reach test
-    /// fails), and may be zero (no step on either axis).
-    #[inline(always)]
-    fn walk_short(&self, origin: DVec2, dir: DVec2, g: DVec2, max_dist_cm: f64) -> Option<RayHit> {
-        let nx = self.nx;
-        // `g` is positive and below the grid's size, so `as` is the floor (through `u32`: one
-        // instruction, where a conversion to `usize` takes several).
-        let (cx, cy) = (g.x as u32 as usize, g.y as u32 as usize);
-        let f = g - DVec2::new(cx as f64, cy as f64);
-        // Distance per cell along each axis (`f64::MAX` for a zero component, so that a step
-        // times 0 is 0).
-        let dt = (DVec2::splat(self.cell_cm) / dir.abs()).min(DVec2::splat(f64::MAX));
-        let (px, py) = (dir.x > 0.0, dir.y > 0.0);
-        let (fx, fy) = (
-            if px { 1.0 - f.x } else { f.x },
-            if py { 1.0 - f.y } else { f.y },
-        );
-        let (dtx, dty) = (dt.x, dt.y);
-        // A zero component never steps (its first boundary at infinity).
-        let tx = if dir.x == 0.0 {
-            f64::INFINITY
-        } else {
-            fx * dtx
-        };
-        let ty = if dir.y == 0.0 {
-            f64::INFINITY
-        } else {
-            fy * dty
-        };
-        let sx = if px { 1usize } else { 1usize.wrapping_neg() };
-        let sy = if py { nx } else { nx.wrapping_neg() };
-
-        let start = WalkStart {
-            cell: cy * nx + cx,
-            tx,
-            ty,
-            dtx,
-            dty,
-            sx,
-            sy,
-        };
-        // The best hit never exceeds `max_dist_cm`, so it is also where the walk ends.
-        self.walk_cells(origin, dir, start, f64::INFINITY, max_dist_cm)
     }
 
     /// The reference for [`SegmentIndex::cast`]: every segment tested in index order.
@@ -850,3 +636,4 @@ mod fan;
 mod near;
 #[cfg(test)]
 mod tests;
+mod walk;

@@ -59,21 +59,30 @@ const MAX_LIST: usize = 8;
 /// The segment of a stop entry (see [`SectorLists`]): no segment; the walk answers.
 pub(crate) const STOP: u32 = u32::MAX;
 
-/// Segment ids at or above this are marks: [`STOP`], or `CONT + i`, a continuation whose list
-/// goes on at `overflow[i]`.
+/// A stop entry, the whole of a long list's group (bound 0: every cast reaches it). No other
+/// entry has the segment [`STOP`], so a cast can tell a stop entry by its segment alone.
+pub(crate) const STOP_ENTRY: [u32; 2] = [0, STOP];
+
+/// Segment ids at or above this are marks: [`STOP`], [`END_MARK`], or `CONT + i`, a
+/// continuation whose list goes on at `overflow[i]`.
 pub(crate) const CONT: u32 = 1 << 31;
+
+/// The segment of an end entry: never read, since its bound (+inf) stops every cast first.
+const END_MARK: u32 = STOP - 1;
 
 /// Entries per (cell, octant) group: 32 bytes, two groups to a cache line.
 pub(crate) const GROUP: usize = 4;
 
 /// The end of a list (bound +inf: every cast stops there).
-const END: [u32; 2] = [0x7f80_0000, STOP];
+const END: [u32; 2] = [0x7f80_0000, END_MARK];
 
 /// Most entries the groups may hold (8 bytes each); a larger world keeps the grid walk.
 const MAX_ENTRIES: usize = 1 << 23;
 // The overflow holds fewer entries than there are pairs (at most MAX_ENTRIES), so its
 // positions always fit below the continuation mark.
 const _: () = assert!(2 * MAX_ENTRIES < CONT as usize);
+// ... and below the end mark.
+const _: () = assert!(CONT as usize + 2 * MAX_ENTRIES < END_MARK as usize);
 
 /// The pseudo-angle of `v` in `[0, 4)`: 0 along +x, 1 along +y, 2 along -x, 3 along -y,
 /// piecewise `y / (|x| + |y|)` in between (monotone in the angle). NaN for a zero vector.
@@ -174,7 +183,8 @@ fn octants_towards(a: DVec2, d: DVec2, lo: DVec2, hi: DVec2, eps: f64) -> u8 {
 /// The lists (see the module docs), built for the segments given in the ray test's form.
 ///
 /// Laid out in groups (see the module docs): entries are the distance bound (`f32` bits, rounded
-/// down) and the segment's index, or a mark: [`STOP`] or a continuation ([`CONT`]).
+/// down) and the segment's index, or a mark: [`STOP`], a continuation ([`CONT`]) or an end
+/// ([`END_MARK`]).
 #[derive(Clone)]
 pub(crate) struct SectorLists {
     lo: DVec2,
@@ -293,7 +303,7 @@ impl SectorLists {
                 // A long list (clutter) is a stop entry (bound 0, no segment: [`STOP`]), which
                 // sends the cast to the grid walk: the walk stops at the first hit, where a
                 // missing ray would test every entry of the list.
-                group[0] = [0, STOP];
+                group[0] = STOP_ENTRY;
             } else {
                 // The whole list if it fits, else all but the last slot and a continuation
                 // there, which carries the bound of the first entry it leads to.
@@ -329,6 +339,11 @@ impl SectorLists {
     /// The entries from `overflow[at]` to the end of that list (see [`CONT`]).
     pub(crate) fn overflow(&self, at: u32) -> &[[u32; 2]] {
         &self.overflow[at as usize..]
+    }
+
+    /// The box the cells cover (`origin` of [`SectorLists::list`] inside it, else `None`).
+    pub(crate) fn extent(&self) -> (DVec2, DVec2) {
+        (self.lo, self.lo + self.n_f / self.inv_cell)
     }
 
     /// The longest ray (cm) the lists answer.

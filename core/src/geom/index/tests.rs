@@ -198,6 +198,75 @@ fn long_lists_hand_over_to_the_walk() {
 }
 
 #[test]
+fn cluttered_casts_take_the_short_walk_and_equal_brute_force() {
+    // 400 random short walls in a 10 m room: most sector lists are long (stop entries), and
+    // the grid's padding is deep enough for those casts to take the short walk at once. Random
+    // rays, and rays from the walk grid's corners along the axes and diagonals (ties between
+    // the boundaries of both axes), must agree with the brute force.
+    let mut state = 0x5eed_u64;
+    let mut rnd = move || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut segs = square_room(1000.0);
+    for _ in 0..400 {
+        let a = v(rnd() * 1000.0, rnd() * 1000.0);
+        let angle = rnd() * std::f64::consts::TAU;
+        let len = 10.0 + 60.0 * rnd();
+        segs.push(Segment::new(
+            a,
+            a + v(libm::cos(angle), libm::sin(angle)) * len,
+        ));
+    }
+    let idx = SegmentIndex::new(segs);
+    let sectors = idx.sector_data().expect("sector lists");
+    assert!(sectors.stop_short, "{idx:?}");
+    let mut stops = 0;
+    for _ in 0..4000 {
+        let o = v(rnd() * 1000.0, rnd() * 1000.0);
+        let a = rnd() * std::f64::consts::TAU;
+        let d = v(libm::cos(a), libm::sin(a));
+        if sectors
+            .lists
+            .list(o, d)
+            .is_some_and(|g| g[0][1] == super::super::sectors::STOP)
+        {
+            stops += 1;
+        }
+        for m in [250.0, SECTOR_RANGE_CM * rnd()] {
+            assert_eq!(
+                idx.cast(o, d, m),
+                idx.cast_brute(o, d, m),
+                "{o:?} {d:?} {m}"
+            );
+        }
+    }
+    assert!(stops > 2000, "{stops} of 4000 casts hit a stop entry");
+    let dirs = [
+        v(1.0, 0.0),
+        v(-1.0, 0.0),
+        v(0.0, 1.0),
+        v(0.0, -1.0),
+        v(1.0, 1.0).normalize(),
+        v(-1.0, 1.0).normalize(),
+        v(1.0, -1.0).normalize(),
+        v(-1.0, -1.0).normalize(),
+    ];
+    let n = (1000.0 / idx.cell_cm) as usize;
+    for i in 0..n {
+        for j in 0..n {
+            let o = idx.lo + v(i as f64, j as f64) * idx.cell_cm;
+            for d in dirs {
+                let m = 250.0;
+                assert_eq!(idx.cast(o, d, m), idx.cast_brute(o, d, m), "{o:?} {d:?}");
+            }
+        }
+    }
+}
+
+#[test]
 fn lists_longer_than_a_group_go_on_in_the_overflow() {
     // Six short walls north-east of the origin, 30 cm apart: the list of the origin's cell for
     // the first octant holds more of them than its group, so the group ends in a continuation.
