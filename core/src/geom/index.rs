@@ -516,9 +516,11 @@ impl SegmentIndex {
             }
             i += 1;
             let Some(s) = ray.get(id as usize) else {
-                // A mark the best hit has not stopped at. A stop entry: segments left out of
-                // the list might be nearer, so the walk decides. A continuation: the list goes
-                // on in the overflow, up to its end entry (bound +inf).
+                // A mark the best hit has not stopped at: a continuation, as the list goes on
+                // in the overflow, up to its end entry (bound +inf). `cast` sends stop entries
+                // to the walk before this loop; the fallback for one stays, as a guard, and
+                // because without it the compiler lays the loop out worse (corridors.json
+                // 34 -> 27 M rays/s in alternated runs of the fixed-passes bench).
                 if id == sectors::STOP {
                     return self.cast_walk(origin, dir, max_dist_cm);
                 }
