@@ -505,11 +505,23 @@ fn assign_impl(data: &[f64], table: &CentreTable, out: AssignOutput<'_>) -> Assi
             None => screened_nearest(x, table, &mut x32, &mut dist32).unwrap_or_else(|| {
                 let mut start = 0;
                 while start < whole_blocks {
-                    block_distances::<CENTRE_BLOCK>(x, &table.coords, padded, start, &mut dist);
+                    block_distances::<f64, CENTRE_BLOCK>(
+                        x,
+                        &table.coords,
+                        padded,
+                        start,
+                        &mut dist,
+                    );
                     start += CENTRE_BLOCK;
                 }
                 while start < padded {
-                    block_distances::<CENTRE_LANES>(x, &table.coords, padded, start, &mut dist);
+                    block_distances::<f64, CENTRE_LANES>(
+                        x,
+                        &table.coords,
+                        padded,
+                        start,
+                        &mut dist,
+                    );
                     start += CENTRE_LANES;
                 }
                 for d in &mut dist[count..] {
@@ -574,11 +586,11 @@ fn screened_nearest(
     let mut start = 0;
     let whole_blocks = padded / SCREEN_BLOCK * SCREEN_BLOCK;
     while start < whole_blocks {
-        block_distances_f32::<SCREEN_BLOCK>(x32, &table.coords32, padded, start, dist32);
+        block_distances::<f32, SCREEN_BLOCK>(x32, &table.coords32, padded, start, dist32);
         start += SCREEN_BLOCK;
     }
     while start < padded {
-        block_distances_f32::<SCREEN_TAIL>(x32, &table.coords32, padded, start, dist32);
+        block_distances::<f32, SCREEN_TAIL>(x32, &table.coords32, padded, start, dist32);
         start += SCREEN_TAIL;
     }
     // The padding lanes must not win the minimum nor pass the threshold.
@@ -650,37 +662,19 @@ fn squared_norm(x: &[f64]) -> f64 {
     acc
 }
 
-/// [`block_distances`] in f32 (the screen).
-#[inline(always)]
-fn block_distances_f32<const B: usize>(
-    x: &[f32],
-    coords: &[f32],
-    padded: usize,
-    start: usize,
-    out: &mut [f32],
-) {
-    let mut acc = [0.0f32; B];
-    for (d, &xd) in x.iter().enumerate() {
-        let row = &coords[d * padded + start..d * padded + start + B];
-        for (a, &c) in acc.iter_mut().zip(row) {
-            let t = xd - c;
-            *a += t * t;
-        }
-    }
-    out[start..start + B].copy_from_slice(&acc);
-}
-
 /// Squared distances from `x` to centres `start..start + B`, written to `out[start..start + B]`;
-/// dimensions are added in order.
+/// dimensions are added in order. In `f64` for the exact distances, in `f32` for the screen.
 #[inline(always)]
-fn block_distances<const B: usize>(
-    x: &[f64],
-    coords: &[f64],
+fn block_distances<T, const B: usize>(
+    x: &[T],
+    coords: &[T],
     padded: usize,
     start: usize,
-    out: &mut [f64],
-) {
-    let mut acc = [0.0f64; B];
+    out: &mut [T],
+) where
+    T: Copy + Default + std::ops::Sub<Output = T> + std::ops::Mul<Output = T> + std::ops::AddAssign,
+{
+    let mut acc = [T::default(); B];
     for (d, &xd) in x.iter().enumerate() {
         let row = &coords[d * padded + start..d * padded + start + B];
         for (a, &c) in acc.iter_mut().zip(row) {
