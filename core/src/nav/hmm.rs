@@ -119,6 +119,15 @@ fn scaled_emissions(obs: &ObservationModel, ep: &Episode) -> (Vec<f64>, Vec<f64>
     (e, shifts)
 }
 
+/// `ln p`, and `-inf` for a probability that is not positive.
+fn ln_or_neg_inf(p: f64) -> f64 {
+    if p > 0.0 {
+        libm::log(p)
+    } else {
+        f64::NEG_INFINITY
+    }
+}
+
 fn check_episode(
     model: &TransitionModel,
     obs: &ObservationModel,
@@ -138,16 +147,7 @@ fn check_episode(
             found: ep.scores.len() as u64,
         });
     }
-    if let Some(&a) = ep
-        .actions
-        .iter()
-        .find(|&&a| a as usize >= model.n_actions())
-    {
-        return Err(NavError::ActionOutOfRange {
-            action: a,
-            n_actions: model.n_actions() as u32,
-        });
-    }
+    super::check_actions(&ep.actions, model.n_actions())?;
     Ok(())
 }
 
@@ -249,11 +249,7 @@ pub fn one_step_log_density(
             model.predictive_row_into(s, ep.actions[t] as usize, alpha, &mut row);
             obs.log_likelihoods_into(&ep.scores[(t + 1) * k..(t + 2) * k], &mut ll);
             for (l, p) in ll.iter_mut().zip(&row) {
-                *l += if *p > 0.0 {
-                    libm::log(*p)
-                } else {
-                    f64::NEG_INFINITY
-                };
+                *l += ln_or_neg_inf(*p);
             }
             score.total_ln += log_sum_exp(&ll);
             score.terms += 1;
@@ -272,17 +268,7 @@ pub fn marginal_log_density(
 ) -> Result<LogScore, NavError> {
     let k = obs.dims();
     let n = model.n_states();
-    let ln_prior: Vec<f64> = model
-        .prior()
-        .iter()
-        .map(|p| {
-            if *p > 0.0 {
-                libm::log(*p)
-            } else {
-                f64::NEG_INFINITY
-            }
-        })
-        .collect();
+    let ln_prior: Vec<f64> = model.prior().iter().map(|p| ln_or_neg_inf(*p)).collect();
     let mut ll = vec![0.0; n];
     let mut score = LogScore {
         total_ln: 0.0,

@@ -159,17 +159,21 @@ pub(crate) fn check_ids(
             n_states: n_states as u32,
         });
     }
-    if let Some(&a) = actions
-        .iter()
-        .chain(requests)
-        .find(|&&a| a as usize >= n_actions)
-    {
-        return Err(NavError::ActionOutOfRange {
+    check_actions(actions.iter().chain(requests), n_actions)
+}
+
+/// Checks that every action id is below `n_actions`: the first one out of range is the error.
+pub(crate) fn check_actions<'a>(
+    actions: impl IntoIterator<Item = &'a u32>,
+    n_actions: usize,
+) -> Result<(), NavError> {
+    match actions.into_iter().find(|&&a| a as usize >= n_actions) {
+        Some(&a) => Err(NavError::ActionOutOfRange {
             action: a,
             n_actions: n_actions as u32,
-        });
+        }),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 #[cfg(test)]

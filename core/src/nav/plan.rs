@@ -135,16 +135,7 @@ pub fn plan(model: &TransitionModel, goal: &Goal, params: &PlanParams) -> Result
             found: "none".into(),
         });
     }
-    if let Some(&a) = params
-        .actions
-        .iter()
-        .find(|&&a| a as usize >= model.n_actions())
-    {
-        return Err(NavError::ActionOutOfRange {
-            action: a,
-            n_actions: model.n_actions() as u32,
-        });
-    }
+    super::check_actions(&params.actions, model.n_actions())?;
     check_costs(params)?;
     let extra = |j: usize| params.action_costs.get(j).copied().unwrap_or(0.0);
     let big_l = params.give_up_cost;
