@@ -481,8 +481,8 @@ impl SegmentIndex {
             let lists = &sectors.lists;
             let unit = (dir_unit.length_squared() - 1.0).abs() < 1e-9;
             if unit & (max_dist_cm >= 0.0) & (max_dist_cm <= lists.range_cm()) {
-                if let Some(group) = lists.list(origin, dir_unit) {
-                    if group[0][1] == sectors::STOP {
+                if let Some((stop, group)) = lists.lookup(origin, dir_unit) {
+                    if stop {
                         return self.cast_stop(sectors.stop_short, origin, dir_unit, max_dist_cm);
                     }
                     return self.cast_list(lists, group, origin, dir_unit, max_dist_cm);

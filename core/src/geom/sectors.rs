@@ -18,7 +18,10 @@
 //! dependent miss less. A list of up to four entries fills its group (padded with end entries,
 //! bound +inf); a longer one keeps its first three there and continues in an overflow array, up
 //! to an end entry; one longer than [`MAX_LIST`] is a single stop entry. The groups cost memory
-//! where lists are short or empty: `cells × 256` bytes.
+//! where lists are short or empty: `cells × 256` bytes. A bit per group says whether it is a
+//! stop entry (`cells` bytes, small enough to stay in the cache): a cast reads the bit before the
+//! group, so a cast that walks never waits for its group (in `boxes5000`, where two casts in
+//! three walk, this made casts 6-11 % faster; `docs/reproduce.md`).
 //!
 //! Sizes on the benchmark worlds (`cargo bench -p sonarmap-core --bench sonar_scan` prints
 //! them: groups, overflow entries, and the candidate entries found before long lists are
@@ -201,6 +204,9 @@ pub(crate) struct SectorLists {
     overflow: Vec<[u32; 2]>,
     /// How many (cell, octant, segment) entries there were before the long lists were replaced.
     candidates: usize,
+    /// One bit per group, set for a stop entry: a cast reads it (a small array, in the cache)
+    /// instead of the group itself to learn that it must walk.
+    stops: Vec<u64>,
 }
 
 impl std::fmt::Debug for SectorLists {
@@ -323,7 +329,14 @@ impl SectorLists {
                 }
             }
         }
+        let mut stops = vec![0u64; groups.len().div_ceil(64)];
+        for (slot, group) in groups.iter().enumerate() {
+            if group[0] == STOP_ENTRY {
+                stops[slot / 64] |= 1 << (slot % 64);
+            }
+        }
         Some(Self {
+            stops,
             lo,
             inv_cell: 1.0 / cell_cm,
             nx,
@@ -351,11 +364,19 @@ impl SectorLists {
         self.range_cm
     }
 
-    /// The group that starts the list for a ray from `origin` along the (unit) direction `dir`
-    /// (`[bound bits, segment]` entries, nearest first, or marks: see [`SectorLists`]), or
-    /// `None` if the origin lies outside the cells.
-    #[inline(always)]
+    /// The group of [`SectorLists::lookup`] alone (for the tests).
+    #[cfg(test)]
     pub(crate) fn list(&self, origin: DVec2, dir: DVec2) -> Option<&[[u32; 2]; GROUP]> {
+        self.lookup(origin, dir).map(|(_, group)| group)
+    }
+
+    /// The group that starts the list for a ray from `origin` along the (unit) direction `dir`
+    /// (`[bound bits, segment]` entries, nearest first, or marks: see [`SectorLists`]), and
+    /// whether it is a stop entry, or `None` if the origin lies outside the cells. Whether it is
+    /// a stop entry is read from a bit per group, not from the group, so a cast that walks never
+    /// loads its group (in a cluttered world most casts walk, and the groups are megabytes).
+    #[inline(always)]
+    pub(crate) fn lookup(&self, origin: DVec2, dir: DVec2) -> Option<(bool, &[[u32; 2]; GROUP])> {
         let g = (origin - self.lo) * self.inv_cell;
         let inside = (g.x >= 0.0) & (g.y >= 0.0) & (g.x < self.n_f.x) & (g.y < self.n_f.y);
         if !inside {
@@ -363,8 +384,9 @@ impl SectorLists {
         }
         // In range (checked above), so the cheap conversion through `u32` is exact.
         let cell = g.y as u32 as usize * self.nx + g.x as u32 as usize;
-        let k = octant(dir);
-        Some(&self.groups[cell * 8 + k])
+        let slot = cell * 8 + octant(dir);
+        let stop = (self.stops[slot / 64] >> (slot % 64)) & 1 != 0;
+        Some((stop, &self.groups[slot]))
     }
 }
 

@@ -180,6 +180,8 @@ fn long_lists_hand_over_to_the_walk() {
     let lists = idx.sectors().expect("sector lists");
     let list = lists.list(base, v(1.0, 0.1).normalize()).expect("a list");
     assert_eq!(list[0], [0, super::super::sectors::STOP]);
+    let (stop, _) = lists.lookup(base, v(1.0, 0.1).normalize()).expect("a list");
+    assert!(stop, "the stop bit of a stop entry");
     let (mut walls, mut room) = (0, 0);
     for i in 0..=90 {
         let a = (i as f64 - 45.0).to_radians() * 0.5;
@@ -228,12 +230,10 @@ fn cluttered_casts_take_the_short_walk_and_equal_brute_force() {
         let o = v(rnd() * 1000.0, rnd() * 1000.0);
         let a = rnd() * std::f64::consts::TAU;
         let d = v(libm::cos(a), libm::sin(a));
-        if sectors
-            .lists
-            .list(o, d)
-            .is_some_and(|g| g[0][1] == super::super::sectors::STOP)
-        {
-            stops += 1;
+        if let Some((stop, g)) = sectors.lists.lookup(o, d) {
+            // The stop bit a cast reads says what the group says.
+            assert_eq!(stop, g[0][1] == super::super::sectors::STOP, "{o:?} {d:?}");
+            stops += u32::from(stop);
         }
         for m in [250.0, SECTOR_RANGE_CM * rnd()] {
             assert_eq!(
