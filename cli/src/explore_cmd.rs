@@ -4,7 +4,8 @@ use crate::common::{load_world, write_atomic, Progress};
 use anyhow::Result;
 use clap::Args;
 use serde_json::json;
-use sonarmap_core::explore::{ExploreParams, Explorer, RobotConfig};
+use sonarmap_core::explore::metrics::{reference_cells, Coverage, ReferenceSpec, TurnStats};
+use sonarmap_core::explore::{AvoidParams, Avoidance, ExploreParams, Explorer, RobotConfig};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -72,8 +73,38 @@ pub struct ExploreOpts {
     /// Episodes (each after the first starts at a random free pose).
     #[arg(long, default_value_t = 1)]
     pub episodes: u32,
+    /// What collision avoidance tests paths against: `sonar` (what the robot heard) or `exact`
+    /// (the true walls; a simulator-only yardstick).
+    #[arg(long, default_value = "sonar", value_parser = parse_avoidance)]
+    pub avoidance: Avoidance,
+    /// Collision avoidance: clearance kept between the body and any surface, cm.
+    #[arg(long, default_value_t = AvoidParams::default().margin_cm)]
+    pub avoid_margin_cm: f64,
+    /// Collision avoidance: how far a heard surface is assumed to go on beyond the echo's cone,
+    /// at each end, cm.
+    #[arg(long, default_value_t = AvoidParams::default().extension_cm)]
+    pub avoid_extension_cm: f64,
     #[command(flatten)]
     pub sonar: SonarArgs,
+}
+
+impl ExploreOpts {
+    /// The collision avoidance settings of these options.
+    pub fn avoid_params(&self) -> AvoidParams {
+        AvoidParams {
+            margin_cm: self.avoid_margin_cm,
+            extension_cm: self.avoid_extension_cm,
+            ..AvoidParams::default()
+        }
+    }
+}
+
+fn parse_avoidance(s: &str) -> Result<Avoidance, String> {
+    match s {
+        "sonar" => Ok(Avoidance::Sonar),
+        "exact" => Ok(Avoidance::Exact),
+        other => Err(format!("expected `sonar` or `exact`, found `{other}`")),
+    }
 }
 
 #[derive(Args, Debug)]
@@ -83,6 +114,11 @@ pub struct ExploreArgs {
     /// Output dataset (CSV, see docs/formats.md).
     #[arg(long)]
     pub out: PathBuf,
+    /// Also report coverage: the share of the world's reference cells (50 cm cells with at
+    /// least 5 sequence starts in a 200-episode, 20,000-sequence random-start run, seed 7, same
+    /// steps and sonar, sonar avoidance) holding a sequence start. Runs that reference exploration too.
+    #[arg(long)]
+    pub coverage: bool,
 }
 
 /// Explore and return the dataset with the summary JSON.
@@ -95,6 +131,8 @@ pub fn explore(opts: &ExploreOpts) -> Result<(sonarmap_core::dataset::Dataset, s
         steps: opts.steps,
         step_cm: opts.step_cm,
         episodes: opts.episodes,
+        avoidance: opts.avoidance,
+        avoid: opts.avoid_params(),
         ..ExploreParams::default()
     };
     let start = Instant::now();
@@ -103,18 +141,38 @@ pub fn explore(opts: &ExploreOpts) -> Result<(sonarmap_core::dataset::Dataset, s
     explorer.run(|done, total| progress.update(done as u64, total as u64));
     let seconds = start.elapsed().as_secs_f64();
     let stats = explorer.stats();
+    let turns = TurnStats::of(explorer.dataset());
     let summary = json!({
         "sequences": stats.sequences,
         "snapshots": stats.snapshots,
         "avoidances": stats.avoidances,
         "bumps": stats.bumps,
+        "ended_early": stats.ended_early,
+        "avoidance": opts.avoidance.name(),
+        "override_share": turns.override_share,
+        "reversal_share": turns.reversal_share,
+        "outside_paper_share": turns.outside_paper_share,
+        "action_counts": turns.action_counts,
         "seconds": seconds,
     });
     Ok((explorer.into_dataset(), summary))
 }
 
 pub fn run(args: ExploreArgs) -> Result<String> {
-    let (dataset, summary) = explore(&args.opts)?;
+    let (dataset, mut summary) = explore(&args.opts)?;
+    if args.coverage {
+        let world = load_world(&args.opts.world)?;
+        let mut config = RobotConfig::default();
+        args.opts.sonar.apply(&mut config);
+        let params = ExploreParams {
+            steps: args.opts.steps,
+            step_cm: args.opts.step_cm,
+            avoid: args.opts.avoid_params(),
+            ..ExploreParams::default()
+        };
+        let reference = reference_cells(&world, &config, &params, &ReferenceSpec::default())?;
+        summary["coverage"] = serde_json::to_value(Coverage::of(&dataset, &reference))?;
+    }
     write_atomic(&args.out, dataset.to_csv().as_bytes())?;
     Ok(summary.to_string())
 }

@@ -21,8 +21,12 @@ from make_worlds import walls_of  # noqa: E402
 GRID = 50
 
 
-def snap(v):
-    return int(round(v / GRID)) * GRID
+def snap_rect(r):
+    """Grow a rectangle outwards to the 50 cm grid (never narrower than asked)."""
+    x0, y0, x1, y1 = r
+    lo = lambda v: (v // GRID) * GRID  # noqa: E731
+    hi = lambda v: -((-v) // GRID) * GRID  # noqa: E731
+    return (lo(x0), lo(y0), hi(x1), hi(y1))
 
 
 def make(name, seed, cols, rows, spacing, extra_edges, room_share):
@@ -95,7 +99,7 @@ def make(name, seed, cols, rows, spacing, extra_edges, room_share):
         regions.append((label, (x - h, y - h, x + h, y + h)))
         if start is None and d >= 2:
             start = (x, y, 0)
-    rects = [tuple(snap(v) for v in r) for r in rects]
+    rects = [snap_rect(r) for r in rects]
     xs = [v for r in rects for v in (r[0], r[2])]
     ys = [v for r in rects for v in (r[1], r[3])]
     regions.append(("corridor", (min(xs), min(ys), max(xs), max(ys))))

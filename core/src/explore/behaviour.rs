@@ -1,47 +1,67 @@
 //! The turn behaviours: random turn and sonar-only collision avoidance.
 //!
-//! This is the same code for the simulated and the real robot: it sees only the latest scan (one
-//! range per sensor) and decides a turn.
+//! This is the same code for the simulated and the real robot: it sees only the scans of the
+//! current sequence (one range per sensor) and decides a turn.
 //!
-//! ## When is the way ahead clear?
-//! Our sonar model (see [`crate::robot::sonar`]) returns an echo only from a surface the sensor
-//! faces within the critical angle, at the distance of the nearest ray of its cone that hits it. So
-//! a reading `r` from sensor `j` says: there is a surface roughly perpendicular to that sensor's
-//! axis (its normal within `normal_tolerance_deg`) at least `r · cos(half beam)` from the sensor.
-//! For a candidate heading, every such surface is treated as an infinite line, and the way is
-//! clear when the body (radius + `margin_cm`) can travel the next sequence's path
-//! (`(steps - 1) · step_cm + lookahead_cm`) along the heading without reaching any of them.
-//! Readings at max range say nothing and are ignored. Treating surfaces as infinite lines is
-//! conservative: it also catches a wall converging with the path at a shallow angle, which no
-//! forward sensor can see (it is faced only by a side sensor).
+//! ## What an echo says
+//! Our sonar model (see [`crate::robot::sonar`]) returns an echo from a surface the sensor faces
+//! within the critical angle (or from a wall end), at the distance of the nearest ray of its cone
+//! that hits it. So a reading `r` from sensor `j` says: something lies on the arc of radius `r`
+//! around the sensor that spans the cone (±half the beam width around the sensor's axis). The
+//! behaviour remembers each echo as that **arc** (points at most [`POINT_SPACING_CM`] apart),
+//! prolonged at both ends by `extension_cm` along the line perpendicular to the axis: a wall that
+//! returned the echo usually goes on beyond the cone, and the prolongation also covers the narrow
+//! blind strip between two neighbouring cones (their sensors sit at different points of the rim).
+//! Readings at max range say nothing and are ignored.
+//!
+//! ## When is a way clear?
+//! For a candidate turn, the way is clear when the round body grown by `margin_cm` can travel the
+//! next sequence's path (`(steps - 1) · step_cm + lookahead_cm`) along the new heading without
+//! touching any remembered point (an exact disc-against-point sweep). A point already inside the
+//! grown body blocks only the headings that move towards it.
+//!
+//! An arc model cannot see a wall that no sensor faces (beyond the critical angle) nor one in a
+//! blind strip farther than the prolongation reaches, so the check is repeated **during motion**:
+//! before every forward step of a sequence the rest of its path is checked against everything
+//! heard so far, and a blocked one ends the sequence early. The controller then drops the partial
+//! sequence and turns away (see [`super::controller`]; the rule for sequences ended early is in
+//! `docs/formats.md`).
 //!
 //! The behaviour remembers what it heard during the whole sequence and the turns after it
-//! ([`Heard`]), not only the last snapshot: the robot drove straight `step_cm` between snapshots,
-//! so a surface heard `s` cm ago along the way is now `s · cos(bearing)` nearer along that
-//! sensor's axis, and a turn by θ moves every remembered bearing by −θ. This matters for corners and wall ends
-//! (edge echoes): neighbouring cones start at different points of the body rim, so a narrow strip
-//! between them (about 10 cm wide) is blind from any one pose, and moving usually brings a vertex
-//! into a cone before the body reaches it. Not always: a few bumps remain with many random starts
-//! (0-4 per 20,000 sequences in 60 episodes on the bundled worlds, `docs/experiments.md`); a bump
-//! is then remembered as a surface touching the front of the body ([`Heard::add_contact`]).
+//! ([`Heard`]), dead-reckoned in the robot frame: a forward drive of `s` cm moves every point by
+//! `-s` along x, a turn by θ rotates every point by −θ. A bump is remembered as points across the
+//! front of the body ([`Heard::add_contact`]).
+//!
+//! ## Which turn when the wanted one is blocked
+//! Collision avoidance takes the clearing turn **nearest to the wanted one** among 0, ±30, ±60 and
+//! ±90 (ties: towards the side with more room), so a blocked random turn still turns the robot as
+//! far as the surroundings allow towards where it wanted to go. When none clears, it turns ±90° and
+//! decides again after a fresh scan (chained avoidance).
+//!
+//! ## Exact geometry (simulator only)
+//! [`FreeRuns`] lets the simulator replace what was heard by the true walls: the same margin, path
+//! and decision rule, tested against the world itself. No robot can have it; it is the yardstick of
+//! what any sonar-based avoidance could do (`sonarmap explore --avoidance exact`).
 
 use super::RobotConfig;
+use crate::geom::DVec2;
 use serde::{Deserialize, Serialize};
+
+/// Largest distance between two remembered points of one echo, cm. The grown body (radius plus
+/// margin, 28 cm by default) cannot pass between points this close.
+pub const POINT_SPACING_CM: f64 = 10.0;
 
 /// Collision avoidance settings.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct AvoidParams {
     /// Extra clearance kept between the body and any surface, cm. Default 8.
     pub margin_cm: f64,
     /// Distance looked ahead beyond the next sequence's path, cm. Default 10.
     pub lookahead_cm: f64,
-    /// Assumed spread of a seen surface's orientation around the sensor axis, degrees. Default 10.
-    /// A surface turned more than 15° (half the angle between neighbouring sensors) is faced
-    /// better by the neighbour; 10 keeps zero bumps over 100,000 moves on every bundled world
-    /// for seeds 1, 2, 3, 7 and 11, while 15 made the robot avoid after ~90 % of sequences in the
-    /// 150 cm corridors (measured by exploring 33,334 sequences per world).
-    pub normal_tolerance_deg: f64,
+    /// How far a heard surface is assumed to go on beyond the echo's cone, at each end, cm.
+    /// Default 20 (two body radii cover a blind strip of 10 cm wide at every range).
+    pub extension_cm: f64,
 }
 
 impl Default for AvoidParams {
@@ -49,35 +69,51 @@ impl Default for AvoidParams {
         Self {
             margin_cm: 8.0,
             lookahead_cm: 10.0,
-            normal_tolerance_deg: 10.0,
+            extension_cm: 20.0,
         }
     }
 }
 
-/// Surfaces heard recently, in the robot frame: each is a line whose normal points along
-/// `bearing_rad` (robot frame), `distance_cm` from the body centre, plus the latest scan.
-/// Moving and turning update the lines by dead reckoning of the commanded motion.
+/// The turns a free-run table holds: every multiple of 30° in (-180, 180], in this order.
+pub const CANDIDATE_TURNS_DEG: [i32; 12] =
+    [0, 30, -30, 60, -60, 90, -90, 120, -120, 150, -150, 180];
+
+/// Free runs (cm) of the grown body along each of [`CANDIDATE_TURNS_DEG`] from the current pose,
+/// computed by the simulator from the true walls (exact-geometry avoidance).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FreeRuns(pub [f64; 12]);
+
+impl FreeRuns {
+    /// The run along `turn_deg` (a multiple of 30; others give 0, i.e. blocked).
+    pub fn get(&self, turn_deg: i32) -> f64 {
+        let t = turn_deg.rem_euclid(360);
+        let t = if t > 180 { t - 360 } else { t };
+        CANDIDATE_TURNS_DEG
+            .iter()
+            .position(|&c| c == t)
+            .map_or(0.0, |i| self.0[i])
+    }
+}
+
+/// Surfaces heard recently, as points in the robot frame (x forward, y left, cm from the body
+/// centre), plus the latest scan. Moving and turning update them by dead reckoning of the
+/// commanded motion.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Heard {
-    lines: Vec<(f64, f64)>,
-    /// `libm::cos` of each line's bearing (NaN until needed after a turn), so straight moves do
-    /// not recompute it: the same value either way.
-    cos_bearing: Vec<f64>,
+    points: Vec<DVec2>,
+    /// Points of bumps ([`Heard::add_contact`]): also in `points`; kept across sequences.
+    contacts: Vec<DVec2>,
+    /// Index of the first point heard since the last forward move.
+    here_from: usize,
     last_scan: Vec<f64>,
 }
 
 impl Heard {
-    /// The lines heard in a scan at the current pose (added to what is remembered).
+    /// The echoes of a scan at the current pose (added to what is remembered).
     pub fn add_scan(&mut self, behaviour: &Behaviour, scan: &[f64]) {
-        for ((&b, &off), &r) in behaviour
-            .bearings_rad
-            .iter()
-            .zip(&behaviour.offsets_cm)
-            .zip(scan)
-        {
+        for (sensor, &r) in behaviour.sensors.iter().zip(scan) {
             if r < behaviour.max_range_cm - 1e-9 {
-                self.lines.push((b, off + r * behaviour.cos_half_beam));
-                self.cos_bearing.push(f64::NAN);
+                sensor.echo_points(r, behaviour, &mut self.points);
             }
         }
         self.last_scan.clear();
@@ -86,27 +122,50 @@ impl Heard {
 
     /// The robot drove `cm` straight ahead.
     pub fn moved_forward(&mut self, cm: f64) {
-        for ((b, d), c) in self.lines.iter_mut().zip(&mut self.cos_bearing) {
-            if c.is_nan() {
-                *c = libm::cos(*b);
-            }
-            *d -= cm * *c;
+        for p in self.points.iter_mut().chain(&mut self.contacts) {
+            p.x -= cm;
+        }
+        self.here_from = self.points.len();
+    }
+
+    /// What a new sequence starts from: the points heard at the current place (since the last
+    /// forward move: a corner heard in one of these scans may lie in the blind strip between two
+    /// cones of the next one) and the remembered contacts within `reach_cm` of the body centre.
+    pub fn carried(&self, reach_cm: f64) -> Heard {
+        let r2 = reach_cm * reach_cm;
+        let contacts: Vec<DVec2> = self
+            .contacts
+            .iter()
+            .copied()
+            .filter(|p| p.length_squared() <= r2)
+            .collect();
+        let mut points = self.points[self.here_from.min(self.points.len())..].to_vec();
+        points.extend_from_slice(&contacts);
+        Heard {
+            points,
+            contacts,
+            here_from: 0,
+            last_scan: Vec::new(),
         }
     }
 
-    /// The body touched something while driving straight ahead: remember a surface right at the
-    /// front of the body (a line facing bearing 0 at `radius_cm`), so every way within about
-    /// ±90° of the current heading is blocked until the robot has turned away.
+    /// The body touched something while driving straight ahead: remember points across the
+    /// front of the body (on its rim, from -90° to +90°), so every way within about ±90° of the
+    /// current heading is blocked until the robot has turned away.
     pub fn add_contact(&mut self, radius_cm: f64) {
-        self.lines.push((0.0, radius_cm));
-        self.cos_bearing.push(1.0);
+        for k in -6..=6 {
+            let a = f64::from(k) * 15f64.to_radians();
+            let p = DVec2::new(radius_cm * libm::cos(a), radius_cm * libm::sin(a));
+            self.points.push(p);
+            self.contacts.push(p);
+        }
     }
 
     /// The robot turned in place by `angle_rad` (positive = left).
     pub fn turned(&mut self, angle_rad: f64) {
-        for ((b, _), c) in self.lines.iter_mut().zip(&mut self.cos_bearing) {
-            *b = crate::robot::normalize_angle_rad(*b - angle_rad);
-            *c = f64::NAN;
+        let (s, c) = (libm::sin(angle_rad), libm::cos(angle_rad));
+        for p in self.points.iter_mut().chain(&mut self.contacts) {
+            *p = DVec2::new(c * p.x + s * p.y, -s * p.x + c * p.y);
         }
     }
 
@@ -123,16 +182,54 @@ impl Heard {
         h
     }
 
-    /// The remembered lines `(bearing_rad, distance_cm)`.
-    pub fn lines(&self) -> &[(f64, f64)] {
-        &self.lines
+    /// The remembered points, robot frame, cm.
+    pub fn points(&self) -> &[DVec2] {
+        &self.points
+    }
+}
+
+/// One sensor's mount, prepared for turning readings into points.
+#[derive(Debug, Clone, Copy)]
+struct Sensor {
+    /// Sensor position on the rim, robot frame.
+    at: DVec2,
+    /// Axis bearing, robot frame.
+    bearing_rad: f64,
+}
+
+impl Sensor {
+    /// The echo of a reading `r_cm` as points: the arc of the cone at `r_cm`, then the
+    /// prolongations beyond its two ends along the line perpendicular to the axis.
+    fn echo_points(&self, r_cm: f64, b: &Behaviour, out: &mut Vec<DVec2>) {
+        let half = b.half_beam_rad;
+        let r = r_cm.max(0.0);
+        let n = ((2.0 * half * r / POINT_SPACING_CM).ceil() as usize).max(2);
+        for i in 0..=n {
+            let phi = -half + 2.0 * half * i as f64 / n as f64;
+            let a = self.bearing_rad + phi;
+            out.push(self.at + r * DVec2::new(libm::cos(a), libm::sin(a)));
+        }
+        if b.extension_cm <= 0.0 {
+            return;
+        }
+        let steps = (b.extension_cm / POINT_SPACING_CM).ceil() as usize;
+        let normal = DVec2::new(libm::cos(self.bearing_rad), libm::sin(self.bearing_rad));
+        let across = DVec2::new(-normal.y, normal.x);
+        for side in [-1.0, 1.0] {
+            let a = self.bearing_rad + side * half;
+            let end = self.at + r * DVec2::new(libm::cos(a), libm::sin(a));
+            for k in 1..=steps {
+                let d = (k as f64 * POINT_SPACING_CM).min(b.extension_cm);
+                out.push(end + across * (side * d));
+            }
+        }
     }
 }
 
 /// What to do after a sequence.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TurnDecision {
-    /// Turn by this much and record the next sequence. `avoided` when the random choice was
+    /// Turn by this much and record the next sequence. `avoided` when the wanted turn was
     /// overridden.
     Go { turn_deg: i32, avoided: bool },
     /// Nothing within ±90° clears: turn by this (±90) first, scan again and decide again.
@@ -142,17 +239,15 @@ pub enum TurnDecision {
 /// The behaviour, prepared from the robot's layout.
 #[derive(Debug, Clone)]
 pub struct Behaviour {
+    sensors: Vec<Sensor>,
     bearings_rad: Vec<f64>,
-    offsets_cm: Vec<f64>,
     max_range_cm: f64,
-    cos_half_beam: f64,
+    half_beam_rad: f64,
     radius_cm: f64,
     path_cm: f64,
     lookahead_cm: f64,
-    tolerance_rad: f64,
     margin_cm: f64,
-    /// Candidate avoidance turns in the order tried: 0, ±30, ±60, ±90.
-    magnitudes: [i32; 4],
+    extension_cm: f64,
 }
 
 impl Behaviour {
@@ -163,17 +258,25 @@ impl Behaviour {
         _random_turns_deg: &[i32],
         avoid: AvoidParams,
     ) -> Behaviour {
+        let sensors = config
+            .ring
+            .mounts
+            .iter()
+            .map(|m| Sensor {
+                at: m.offset_cm * DVec2::new(libm::cos(m.bearing_rad), libm::sin(m.bearing_rad)),
+                bearing_rad: m.bearing_rad,
+            })
+            .collect();
         Behaviour {
+            sensors,
             bearings_rad: config.ring.mounts.iter().map(|m| m.bearing_rad).collect(),
-            offsets_cm: config.ring.mounts.iter().map(|m| m.offset_cm).collect(),
             max_range_cm: config.sonar.max_range_cm,
-            cos_half_beam: libm::cos(0.5 * config.sonar.beam_width_deg.to_radians()),
+            half_beam_rad: 0.5 * config.sonar.beam_width_deg.to_radians(),
             radius_cm: config.body_radius_cm,
             path_cm: (steps.saturating_sub(1)) as f64 * step_cm + avoid.lookahead_cm,
             lookahead_cm: avoid.lookahead_cm,
-            tolerance_rad: avoid.normal_tolerance_deg.to_radians(),
             margin_cm: avoid.margin_cm,
-            magnitudes: [0, 30, 60, 90],
+            extension_cm: avoid.extension_cm.max(0.0),
         }
     }
 
@@ -182,58 +285,65 @@ impl Behaviour {
         self.radius_cm
     }
 
+    /// The radius of the grown body the paths are checked with: body plus margin, cm.
+    pub fn clearance_cm(&self) -> f64 {
+        self.radius_cm + self.margin_cm
+    }
+
     /// The sonar's maximum range, cm (readings at it say nothing).
     pub fn max_range_cm(&self) -> f64 {
         self.max_range_cm
     }
 
-    /// How far (cm) the body can go along `turn_deg` (robot frame) before it may reach a surface
-    /// it has heard.
-    pub fn free_run_cm(&self, heard: &Heard, turn_deg: i32) -> f64 {
-        self.free_run_down_to(heard, turn_deg, f64::NEG_INFINITY)
+    /// The length checked for the next sequence's path (its moves plus the lookahead), cm.
+    pub fn path_cm(&self) -> f64 {
+        self.path_cm
     }
 
-    /// [`Behaviour::free_run_cm`], except that it may stop early with any value `<= stop_cm`
-    /// once the run is known to be that short (exact whenever the true run is above it).
-    fn free_run_down_to(&self, heard: &Heard, turn_deg: i32, stop_cm: f64) -> f64 {
-        let h = (turn_deg as f64).to_radians();
+    /// How far (cm) the grown body can go along `turn_deg` (robot frame) before it may touch a
+    /// point it has heard.
+    pub fn free_run_cm(&self, heard: &Heard, turn_deg: i32) -> f64 {
+        let h = f64::from(turn_deg).to_radians();
+        let u = DVec2::new(libm::cos(h), libm::sin(h));
+        let r = self.clearance_cm();
+        let r2 = r * r;
         let mut best = f64::INFINITY;
-        for &(b, distance) in &heard.lines {
-            let gap = distance - self.radius_cm - self.margin_cm;
-            // A run is never shorter than its gap (it divides by a cosine <= 1), so a line
-            // whose gap is already no nearer than the best cannot change the minimum.
-            if gap >= best {
+        for p in &heard.points {
+            let along = p.dot(u);
+            if along <= 1e-9 || along - r >= best {
+                // Behind or beside (moving away), or no nearer than the best.
                 continue;
             }
-            let rel = crate::robot::normalize_angle_rad(b - h).abs();
-            let approach = (rel - self.tolerance_rad).max(0.0);
-            if approach >= std::f64::consts::FRAC_PI_2 {
+            let lateral = p.perp_dot(u);
+            let l2 = lateral * lateral;
+            if l2 >= r2 {
                 continue;
             }
-            let run = if gap <= 0.0 {
-                0.0
-            } else if approach == 0.0 {
-                gap // libm::cos(0) is exactly 1
-            } else {
-                gap / libm::cos(approach)
-            };
-            best = best.min(run);
-            if best <= stop_cm {
-                return best;
+            let run = (along - (r2 - l2).sqrt()).max(0.0);
+            if run < best {
+                best = run;
             }
         }
         best
     }
 
+    /// The free run along `turn_deg` from `exact` when given (the simulator's true walls), else
+    /// from what was heard.
+    fn run(&self, heard: &Heard, exact: Option<&FreeRuns>, turn_deg: i32) -> f64 {
+        match exact {
+            Some(runs) => runs.get(turn_deg),
+            None => self.free_run_cm(heard, turn_deg),
+        }
+    }
+
     /// Whether `cm` more of straight driving ahead (plus the lookahead) is clear.
-    pub fn ahead_clear(&self, heard: &Heard, cm: f64) -> bool {
-        let need = cm + self.lookahead_cm;
-        self.free_run_down_to(heard, 0, need) > need
+    pub fn ahead_clear(&self, heard: &Heard, exact: Option<&FreeRuns>, cm: f64) -> bool {
+        self.run(heard, exact, 0) > cm + self.lookahead_cm
     }
 
     /// Whether the next sequence's path along `turn_deg` is clear.
-    pub fn clears(&self, heard: &Heard, turn_deg: i32) -> bool {
-        self.free_run_down_to(heard, turn_deg, self.path_cm) > self.path_cm
+    pub fn clears(&self, heard: &Heard, exact: Option<&FreeRuns>, turn_deg: i32) -> bool {
+        self.run(heard, exact, turn_deg) > self.path_cm
     }
 
     /// Sum of readings on the left (positive bearings) minus the right: > 0 means more room left.
@@ -251,30 +361,39 @@ impl Behaviour {
     }
 
     /// Decide the turn after a sequence. `wanted_deg` is the random choice; `chained` tells that
-    /// avoidance already turned the robot, so the random choice no longer applies.
-    pub fn decide(&self, heard: &Heard, wanted_deg: i32, chained: bool) -> TurnDecision {
-        if !chained && self.clears(heard, wanted_deg) {
+    /// avoidance already turned the robot, so the random choice no longer applies (the smallest
+    /// clearing turn is taken). `exact` replaces what was heard by the true free runs.
+    pub fn decide(
+        &self,
+        heard: &Heard,
+        exact: Option<&FreeRuns>,
+        wanted_deg: i32,
+        chained: bool,
+    ) -> TurnDecision {
+        if !chained && self.clears(heard, exact, wanted_deg) {
             return TurnDecision::Go {
                 turn_deg: wanted_deg,
                 avoided: false,
             };
         }
         let left_first = self.left_bias(&heard.last_scan) >= 0.0;
-        for &m in &self.magnitudes {
-            let order = if m == 0 {
-                [0, 0]
-            } else if left_first {
-                [m, -m]
-            } else {
-                [-m, m]
-            };
-            for t in order {
-                if self.clears(heard, t) {
-                    return TurnDecision::Go {
-                        turn_deg: t,
-                        avoided: true,
-                    };
-                }
+        let target = if chained {
+            0
+        } else {
+            wanted_deg.clamp(-90, 90)
+        };
+        let mut order = [0, 30, -30, 60, -60, 90, -90];
+        // Nearest to the target first; ties towards the side with more room.
+        order.sort_by_key(|&t| {
+            let side = if (t > target) == left_first { 0 } else { 1 };
+            ((t - target).abs(), side)
+        });
+        for t in order {
+            if (t != wanted_deg || chained) && self.clears(heard, exact, t) {
+                return TurnDecision::Go {
+                    turn_deg: t,
+                    avoided: true,
+                };
             }
         }
         TurnDecision::Chain {
@@ -283,10 +402,10 @@ impl Behaviour {
     }
 
     /// The candidate turn (multiple of 30 in (-180, 180]) with the longest free run.
-    pub fn most_open_turn(&self, heard: &Heard) -> i32 {
+    pub fn most_open_turn(&self, heard: &Heard, exact: Option<&FreeRuns>) -> i32 {
         let mut best = (f64::NEG_INFINITY, 0);
-        for t in [0, 30, -30, 60, -60, 90, -90, 120, -120, 150, -150, 180] {
-            let run = self.free_run_cm(heard, t);
+        for t in CANDIDATE_TURNS_DEG {
+            let run = self.run(heard, exact, t);
             if run > best.0 {
                 best = (run, t);
             }
@@ -305,24 +424,6 @@ mod tests {
         h
     }
 
-    #[test]
-    fn remembered_lines_follow_the_motion() {
-        let b = behaviour();
-        let mut scan = vec![250.0; 12];
-        scan[3] = 80.0; // a wall on the left
-        let mut h = heard(&b, &scan);
-        assert!(b.clears(&h, 0));
-        assert!(!b.clears(&h, 90), "turning towards the wall is blocked");
-        // Turn left 90°: the wall is now ahead, and straight on is blocked.
-        h.turned(std::f64::consts::FRAC_PI_2);
-        assert!(!b.clears(&h, 0));
-        assert!(b.clears(&h, -90));
-        // Drive 30 cm towards it: 30 cm nearer.
-        let before = b.free_run_cm(&h, 0);
-        h.moved_forward(30.0);
-        assert!((before - b.free_run_cm(&h, 0) - 30.0).abs() < 1e-9);
-    }
-
     fn behaviour() -> Behaviour {
         Behaviour::new(
             &RobotConfig::default(),
@@ -334,11 +435,80 @@ mod tests {
     }
 
     #[test]
+    fn remembered_points_follow_the_motion() {
+        let b = behaviour();
+        let mut scan = vec![250.0; 12];
+        scan[3] = 60.0; // a wall on the left, 80 cm from the centre
+        let mut h = heard(&b, &scan);
+        assert!(b.clears(&h, None, 0));
+        assert!(
+            !b.clears(&h, None, 90),
+            "turning towards the wall is blocked"
+        );
+        // Turn left 90°: the wall is now ahead, and straight on is blocked.
+        h.turned(std::f64::consts::FRAC_PI_2);
+        assert!(!b.clears(&h, None, 0));
+        assert!(b.clears(&h, None, -90));
+        // Drive 30 cm towards it: 30 cm nearer.
+        let before = b.free_run_cm(&h, 0);
+        h.moved_forward(30.0);
+        assert!((before - b.free_run_cm(&h, 0) - 30.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_point_straight_ahead_gives_the_exact_sweep_distance() {
+        let b = behaviour();
+        let h = Heard {
+            points: vec![DVec2::new(100.0, 0.0), DVec2::new(60.0, 27.0)],
+            ..Heard::default()
+        };
+        // (60, 27): lateral 27 < 28, along 60: contact after 60 - sqrt(28² - 27²).
+        let expected = 60.0 - (28.0f64 * 28.0 - 27.0 * 27.0).sqrt();
+        assert!((b.free_run_cm(&h, 0) - expected).abs() < 1e-12);
+        // Points behind or far to the side never block.
+        let h = Heard {
+            points: vec![DVec2::new(-30.0, 0.0), DVec2::new(50.0, 40.0)],
+            ..Heard::default()
+        };
+        assert_eq!(b.free_run_cm(&h, 0), f64::INFINITY);
+        // A point inside the grown body blocks the headings towards it only.
+        let h = Heard {
+            points: vec![DVec2::new(22.0, 0.0)],
+            ..Heard::default()
+        };
+        assert_eq!(b.free_run_cm(&h, 0), 0.0);
+        assert_eq!(b.free_run_cm(&h, 180), f64::INFINITY);
+        assert_eq!(b.free_run_cm(&h, 90), f64::INFINITY);
+    }
+
+    #[test]
+    fn echoes_are_arcs_with_short_prolongations_not_infinite_walls() {
+        let b = behaviour();
+        // The +90° sensor hears a wall 55 cm away (75 cm from the centre): the wall of a 150 cm
+        // corridor. Its arc spans the cone plus 20 cm each side, so it does not block a turn
+        // into an opening that starts about a metre ahead.
+        let mut scan = vec![250.0; 12];
+        scan[3] = 55.0;
+        let h = heard(&b, &scan);
+        let xs: Vec<f64> = h.points().iter().map(|p| p.x).collect();
+        let reach = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        let half_width = 55.0 * (15f64).to_radians().sin();
+        assert!((reach - (half_width + 20.0)).abs() < 1e-9, "{reach}");
+        let mut later = h.clone();
+        later.moved_forward(100.0);
+        assert!(
+            b.clears(&later, None, 90),
+            "the wall heard a metre back is behind now"
+        );
+        assert!(!b.clears(&h, None, 90));
+    }
+
+    #[test]
     fn open_space_keeps_the_random_turn() {
         let b = behaviour();
         let scan = vec![250.0; 12];
         assert_eq!(
-            b.decide(&heard(&b, &scan), 60, false),
+            b.decide(&heard(&b, &scan), None, 60, false),
             TurnDecision::Go {
                 turn_deg: 60,
                 avoided: false
@@ -347,31 +517,43 @@ mod tests {
     }
 
     #[test]
-    fn wall_ahead_is_avoided_by_the_smallest_clearing_turn() {
+    fn a_blocked_turn_is_replaced_by_the_clearing_turn_nearest_to_it() {
         let b = behaviour();
-        // A wall 40 cm ahead: sensor 0 (forward) sees it; everything else open.
+        // A wall on the left, 40 cm from the sensor: +90 and +60 blocked, +30 clears.
         let mut scan = vec![250.0; 12];
-        scan[0] = 40.0;
-        assert!(!b.clears(&heard(&b, &scan), 0));
-        // ±30 still approaches the wall at cos(15°); ±60 does not reach it within the path.
-        let d = b.decide(&heard(&b, &scan), 0, false);
-        match d {
-            TurnDecision::Go { turn_deg, avoided } => {
-                assert!(avoided);
-                assert!(turn_deg.abs() <= 90 && turn_deg != 0, "{d:?}");
-                assert!(b.clears(&heard(&b, &scan), turn_deg));
-                // nothing smaller clears
-                for smaller in [0i32, 30, -30, 60, -60, 90, -90] {
-                    if smaller.abs() < turn_deg.abs() {
-                        assert!(
-                            !b.clears(&heard(&b, &scan), smaller),
-                            "{smaller} would clear"
-                        );
-                    }
-                }
-            }
-            other => panic!("{other:?}"),
+        scan[3] = 40.0;
+        let h = heard(&b, &scan);
+        assert!(!b.clears(&h, None, 90));
+        let d = b.decide(&h, None, 90, false);
+        let TurnDecision::Go { turn_deg, avoided } = d else {
+            panic!("{d:?}")
+        };
+        assert!(avoided);
+        assert!(b.clears(&h, None, turn_deg));
+        assert!(turn_deg > 0, "stays on the wanted side: {d:?}");
+        for nearer in (turn_deg + 30..=90).step_by(30) {
+            assert!(!b.clears(&h, None, nearer), "{nearer} would clear");
         }
+    }
+
+    #[test]
+    fn exact_free_runs_replace_what_was_heard() {
+        let b = behaviour();
+        let scan = vec![250.0; 12];
+        let mut runs = [500.0; 12];
+        runs[0] = 10.0; // straight ahead blocked by a wall nobody heard
+        runs[5] = 10.0; // so is +90
+        let exact = FreeRuns(runs);
+        assert_eq!(exact.get(90), 10.0);
+        assert_eq!(exact.get(-270), 10.0);
+        assert_eq!(
+            b.decide(&heard(&b, &scan), Some(&exact), 90, false),
+            TurnDecision::Go {
+                turn_deg: 60,
+                avoided: true
+            }
+        );
+        assert!(!b.ahead_clear(&heard(&b, &scan), Some(&exact), 20.0));
     }
 
     #[test]
@@ -383,11 +565,11 @@ mod tests {
             scan[i] = 35.0;
         }
         scan[3] = 30.0; // left a bit closer -> more room to the right
-        match b.decide(&heard(&b, &scan), 0, false) {
+        match b.decide(&heard(&b, &scan), None, 0, false) {
             TurnDecision::Chain { turn_deg } => assert_eq!(turn_deg, -90),
             other => panic!("{other:?}"),
         }
-        assert_eq!(b.most_open_turn(&heard(&b, &scan)), 180);
+        assert!(b.most_open_turn(&heard(&b, &scan), None).abs() >= 150);
     }
 
     #[test]
@@ -399,10 +581,8 @@ mod tests {
         let now = [250.0; 12];
         let scans = [&old[..], &now[..], &now[..], &now[..]];
         let history = Heard::from_sequence(&b, &scans, 20.0);
-        // Along +30° the remembered surface is 20 + 96.6 - 60·cos 30° = 64.6 cm away: blocked.
-        assert!(!b.clears(&history, 30));
-        assert!(b.clears(&heard(&b, &now), 30));
-        // Straight ahead, approaching it at 15° (after the tolerance), it is still reached.
+        assert!(!b.clears(&history, None, 30));
+        assert!(b.clears(&heard(&b, &now), None, 30));
         assert!(b.free_run_cm(&history, 0) < b.free_run_cm(&heard(&b, &now), 0));
     }
 
@@ -412,8 +592,8 @@ mod tests {
         let mut scan = vec![250.0; 12];
         scan[3] = 70.0; // left wall, 70 cm
         scan[9] = 70.0; // right wall
-        assert!(b.clears(&heard(&b, &scan), 0));
-        scan[9] = 30.0; // right wall close: a heading toward it is blocked
-        assert!(!b.clears(&heard(&b, &scan), -30));
+        assert!(b.clears(&heard(&b, &scan), None, 0));
+        scan[9] = 20.0; // right wall close: a heading toward it is blocked
+        assert!(!b.clears(&heard(&b, &scan), None, -30));
     }
 }

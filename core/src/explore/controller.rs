@@ -23,7 +23,7 @@
 //! the rest of its path is checked before every forward step; a blocked one is dropped and the
 //! orientation starts again (at most `MAX_REORIENTS` = 3 times).
 
-use super::behaviour::{Behaviour, Heard, TurnDecision};
+use super::behaviour::{Behaviour, FreeRuns, Heard, TurnDecision};
 use super::{ExploreError, ExploreParams, RobotConfig};
 use crate::dataset::turn_action_id;
 use crate::rng::SimRng;
@@ -75,6 +75,10 @@ pub struct RecordedSequence {
     pub avoided: bool,
     /// Whether any motion of the sequence or its turn reported a bump.
     pub bumped: bool,
+    /// Whether a sequence was ended early (and dropped) just before this one, in the same run:
+    /// the previous recorded sequence's turn does not lead to this one, so the caller starts a
+    /// new episode with it (the rule in `docs/formats.md`).
+    pub after_break: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -101,8 +105,9 @@ const MAX_ORIENT_TURNS: u32 = 6;
 /// narrow blind strips between neighbouring cones then fall inside a cone of the other scan.
 const LOOK_AROUND_DEG: i32 = 15;
 
-/// Most times the first sequence at a new place is dropped and the orientation started again.
-const MAX_REORIENTS: u32 = 3;
+/// Most times in a row a sequence is ended early and the orientation started again before the
+/// path check is skipped (the robot then drives on what it heard, and a bump stops it).
+const MAX_REORIENTS: u32 = 12;
 
 /// The exploration behaviour for one robot, sequence by sequence.
 #[derive(Debug, Clone)]
@@ -131,6 +136,13 @@ pub struct SequenceController {
     reorients: u32,
     /// A forward step of this sequence bumped: the rest of its snapshots are taken in place.
     contact: bool,
+    /// A sequence of this cycle was ended early and dropped (see [`RecordedSequence::after_break`]).
+    broke: bool,
+    /// Sequences ended early so far (counted over the controller's life).
+    ended_early: u64,
+    /// The simulator's exact free runs from the current pose, when exact-geometry avoidance is
+    /// on (see [`SequenceController::set_exact_runs`]).
+    exact: Option<FreeRuns>,
     done: Option<RecordedSequence>,
 }
 
@@ -207,6 +219,9 @@ impl SequenceController {
             first_at_place: false,
             reorients: 0,
             contact: false,
+            broke: false,
+            ended_early: 0,
+            exact: None,
             done: None,
         })
     }
@@ -215,7 +230,9 @@ impl SequenceController {
     pub fn begin(&mut self) {
         self.phase = Phase::Snapshot(0);
         self.readings.clear();
-        self.heard = Heard::default();
+        // What was heard here, and any touch, outlives its sequence: a corner heard before the
+        // turn can lie in the blind strip between two cones after it.
+        self.heard = self.heard.carried(self.behaviour.clearance_cm());
         self.wanted = 0;
         self.total_turn = 0;
         self.avoided = false;
@@ -226,6 +243,7 @@ impl SequenceController {
         self.first_at_place = false;
         self.reorients = 0;
         self.contact = false;
+        self.broke = false;
         self.done = None;
     }
 
@@ -323,18 +341,15 @@ impl SequenceController {
             self.readings.extend_from_slice(clamped);
             let rest_cm = (self.steps - 1 - k) as f64 * self.step_cm;
             if k + 1 < self.steps
-                && self.first_at_place
                 && !self.contact
                 && self.reorients < MAX_REORIENTS
-                && !self.behaviour.ahead_clear(&self.heard, rest_cm)
+                && !self
+                    .behaviour
+                    .ahead_clear(&self.heard, self.exact.as_ref(), rest_cm)
             {
-                // The first sequence at a new place would drive into something it has just
-                // heard: drop it and orient again (nothing of this place is recorded yet).
-                let (reorients, heard) = (self.reorients + 1, std::mem::take(&mut self.heard));
-                self.begin_at_new_place();
-                // What it heard (and any bump) stays remembered for the new decision.
-                self.heard = heard;
-                self.reorients = reorients;
+                // The rest of the path is blocked by something heard during the sequence: end
+                // it early, drop it, and turn away (nothing of it is recorded).
+                self.end_early();
                 return Ok(());
             }
             self.phase = if k + 1 < self.steps && self.contact {
@@ -389,6 +404,10 @@ impl SequenceController {
                 Ok(())
             }
             Phase::Turning { deg, last } => {
+                if last {
+                    // Only contacts outlive the sequence (see `begin`): turn them too.
+                    self.heard.turned((deg as f64).to_radians());
+                }
                 if last && self.orienting {
                     self.start_recording();
                 } else if last {
@@ -424,7 +443,9 @@ impl SequenceController {
         }
         if self.chains >= MAX_CHAINS {
             // Boxed in on every side: go the most open way and let bumps count.
-            let best = self.behaviour.most_open_turn(&self.heard);
+            let best = self
+                .behaviour
+                .most_open_turn(&self.heard, self.exact.as_ref());
             self.total_turn += best;
             self.phase = Phase::Turning {
                 deg: best,
@@ -432,10 +453,12 @@ impl SequenceController {
             };
             return;
         }
-        match self
-            .behaviour
-            .decide(&self.heard, self.wanted, self.chains > 0)
-        {
+        match self.behaviour.decide(
+            &self.heard,
+            self.exact.as_ref(),
+            self.wanted,
+            self.chains > 0,
+        ) {
             TurnDecision::Go { turn_deg, avoided } => {
                 self.avoided |= avoided;
                 self.total_turn += turn_deg;
@@ -475,13 +498,19 @@ impl SequenceController {
         }
         if self.chains >= MAX_ORIENT_TURNS {
             // Boxed in: take the most open way, then start recording whatever it is.
-            match self.behaviour.most_open_turn(&self.heard) {
+            match self
+                .behaviour
+                .most_open_turn(&self.heard, self.exact.as_ref())
+            {
                 0 => self.start_recording(),
                 deg => self.phase = Phase::Turning { deg, last: true },
             }
             return;
         }
-        let turn = match self.behaviour.decide(&self.heard, 0, false) {
+        let turn = match self
+            .behaviour
+            .decide(&self.heard, self.exact.as_ref(), 0, false)
+        {
             TurnDecision::Go { turn_deg: 0, .. } => None,
             TurnDecision::Go { turn_deg, .. } | TurnDecision::Chain { turn_deg } => Some(turn_deg),
         };
@@ -500,7 +529,7 @@ impl SequenceController {
         self.orienting = false;
         self.first_at_place = true;
         self.chains = 0;
-        self.heard = Heard::default();
+        self.heard = self.heard.carried(self.behaviour.clearance_cm());
         self.phase = Phase::Snapshot(0);
     }
 
@@ -511,8 +540,56 @@ impl SequenceController {
             action: turn_action_id(self.total_turn),
             avoided: self.avoided,
             bumped: self.bumped,
+            after_break: self.broke,
         });
         self.phase = Phase::Finished;
+    }
+
+    /// Drop the sequence being recorded and turn away before recording again: at a new place
+    /// (nothing recorded there yet) by looking around again, otherwise from what was heard. What
+    /// it heard (and any bump) stays remembered for the new decision.
+    fn end_early(&mut self) {
+        self.ended_early += 1;
+        // After a break, `first_at_place` is set again by the new orientation: the place is no
+        // longer new (sequences were recorded here).
+        let at_new_place = self.first_at_place && !self.broke;
+        let broke = self.broke || !at_new_place;
+        let (reorients, heard) = (self.reorients + 1, std::mem::take(&mut self.heard));
+        self.begin_at_new_place();
+        if !at_new_place {
+            // It has just heard its surroundings while moving: no look-around needed.
+            self.looks_left = 0;
+        }
+        self.heard = heard;
+        self.reorients = reorients;
+        self.broke = broke;
+    }
+
+    /// What the behaviour remembers of the current sequence (robot frame).
+    pub fn heard(&self) -> &Heard {
+        &self.heard
+    }
+
+    /// Sequences ended early (and dropped) so far.
+    pub fn ended_early(&self) -> u64 {
+        self.ended_early
+    }
+
+    /// Exact-geometry avoidance (simulator only): the free runs of the grown body along every
+    /// candidate turn from the current pose, computed from the true walls. Give them before
+    /// every [`scanned`](Self::scanned) and [`choose`](Self::choose) while exact avoidance is on;
+    /// `None` returns to the sonar-only behaviour.
+    pub fn set_exact_runs(&mut self, runs: Option<FreeRuns>) {
+        self.exact = runs;
+    }
+
+    /// Whether the behaviour is waiting on a report that may decide a turn or end the sequence
+    /// (a scan or a wanted turn), so that exact free runs must be fresh.
+    pub fn needs_free_runs(&self) -> bool {
+        matches!(
+            self.phase,
+            Phase::Snapshot(_) | Phase::ChainScan | Phase::ChooseTurn | Phase::Idle
+        )
     }
 
     fn out_of_order(&self, got: &'static str) -> ControllerError {

@@ -12,8 +12,9 @@
 
 pub mod behaviour;
 pub mod controller;
+pub mod metrics;
 
-pub use behaviour::{AvoidParams, Behaviour, Heard, TurnDecision};
+pub use behaviour::{AvoidParams, Behaviour, FreeRuns, Heard, TurnDecision, CANDIDATE_TURNS_DEG};
 pub use controller::{Action, ControllerError, RecordedSequence, SequenceController};
 
 use crate::dataset::{turn_action_table, Dataset, SequenceMeta};
@@ -68,6 +69,30 @@ pub struct ExploreParams {
     /// if blocked) before its first move. Default 1.
     pub episodes: u32,
     pub avoid: AvoidParams,
+    /// What collision avoidance tests paths against. Default [`Avoidance::Sonar`].
+    pub avoidance: Avoidance,
+}
+
+/// What collision avoidance tests the paths against.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Avoidance {
+    /// What the sonar heard during the sequence (the behaviour a robot has).
+    #[default]
+    Sonar,
+    /// The true walls (simulator only): the same margin, path and decision rule, as the
+    /// yardstick of what any sonar-based avoidance could do.
+    Exact,
+}
+
+impl Avoidance {
+    /// The name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Avoidance::Sonar => "sonar",
+            Avoidance::Exact => "exact",
+        }
+    }
 }
 
 impl Default for ExploreParams {
@@ -79,6 +104,7 @@ impl Default for ExploreParams {
             random_turns_deg: vec![0, 30, -30, 60, -60, 90, -90],
             episodes: 1,
             avoid: AvoidParams::default(),
+            avoidance: Avoidance::Sonar,
         }
     }
 }
@@ -91,6 +117,8 @@ pub struct ExploreStats {
     pub moves: u64,
     pub avoidances: u64,
     pub bumps: u64,
+    /// Sequences ended early (their path became blocked while recording) and dropped.
+    pub ended_early: u64,
 }
 
 /// Bad exploration settings.
@@ -118,7 +146,11 @@ pub struct Explorer<'w> {
     controller: SequenceController,
     rng: SimRng,
     pose: Pose,
+    /// The episode id written with each sequence: a new one at each put-down and after each
+    /// sequence ended early (see `docs/formats.md`).
     episode: u32,
+    /// Put-downs so far (the first episode at the start pose is put-down 0).
+    put_down: u32,
     /// Whether the robot was just put down somewhere (a random episode start or
     /// [`Explorer::set_pose`]): the next sequence first looks before it moves.
     at_new_place: bool,
@@ -167,6 +199,7 @@ impl<'w> Explorer<'w> {
             rng: SimRng::seed_from_u64(seed),
             pose: world.start,
             episode: 0,
+            put_down: 0,
             at_new_place: false,
             scan: vec![0.0; n],
             dataset,
@@ -211,8 +244,11 @@ impl<'w> Explorer<'w> {
     fn start_new_episode_if_due(&mut self) {
         let per = self.params.sequences.div_ceil(self.params.episodes).max(1);
         let next = self.dataset.len() as u32 / per;
-        if next > self.episode && next < self.params.episodes {
-            self.episode = next;
+        if next > self.put_down && next < self.params.episodes {
+            self.put_down = next;
+            if !self.dataset.is_empty() {
+                self.episode += 1;
+            }
             let clearance = self.config.body_radius_cm + self.params.avoid.margin_cm;
             if let Some(p) = sample_clear_point(self.world, &mut self.rng, clearance) {
                 let heading = self
@@ -268,6 +304,10 @@ impl<'w> Explorer<'w> {
         }
         let mut start_pose = self.pose;
         let sequence = loop {
+            if self.params.avoidance == Avoidance::Exact && self.controller.needs_free_runs() {
+                let runs = self.exact_free_runs();
+                self.controller.set_exact_runs(Some(runs));
+            }
             match self.controller.action() {
                 Action::Scan { in_sequence } => {
                     if in_sequence && self.controller.partial_readings().is_empty() {
@@ -310,8 +350,13 @@ impl<'w> Explorer<'w> {
         };
         // Counted here: a dropped first sequence at a new place records none.
         self.stats.snapshots += self.controller.steps() as u64;
+        self.stats.ended_early = self.controller.ended_early();
         if sequence.avoided {
             self.stats.avoidances += 1;
+        }
+        if sequence.after_break && !self.dataset.is_empty() {
+            // The previous sequence's turn does not lead here: a new episode.
+            self.episode += 1;
         }
         self.trail.push(self.pose.position());
         let region = self
@@ -331,6 +376,35 @@ impl<'w> Explorer<'w> {
         }
         self.stats.sequences += 1;
         Some(self.dataset.len() - 1)
+    }
+
+    /// The free runs of the grown body (radius plus margin) along every candidate turn from the
+    /// true pose, against the true walls (exact-geometry avoidance).
+    fn exact_free_runs(&self) -> FreeRuns {
+        let behaviour = self.controller.behaviour();
+        let reach = 2.0 * behaviour.path_cm() + 1.0;
+        // Already closer to a wall than the margin (drive noise): test the paths with the
+        // clearance the body has now, so only moving closer counts as blocked.
+        let clearance = match self
+            .world
+            .index()
+            .nearest_distance(self.pose.position(), behaviour.clearance_cm())
+        {
+            Some(d) if d < behaviour.clearance_cm() => (d - 1e-6).max(0.0),
+            _ => behaviour.clearance_cm(),
+        };
+        let mut runs = [0.0; 12];
+        for (run, &t) in runs.iter_mut().zip(CANDIDATE_TURNS_DEG.iter()) {
+            let h = self.pose.heading_rad + f64::from(t).to_radians();
+            let dir = DVec2::new(libm::cos(h), libm::sin(h));
+            let free = self
+                .world
+                .index()
+                .sweep_circle(self.pose.position(), dir, reach, clearance);
+            // Nothing within reach: the way is open as far as any check looks.
+            *run = if free >= reach { f64::INFINITY } else { free };
+        }
+        FreeRuns(runs)
     }
 
     /// Run to completion, calling `progress(done, total)` after every sequence.
