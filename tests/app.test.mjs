@@ -1,16 +1,17 @@
-//! The browser app end to end in Debian's headless Chromium: it loads cleanly and renders fast;
-//! Explore 3000 sequences + Learn map shows the same numbers as the native `sonarmap run` for the
-//! same world and seed (and the very same dataset, byte for byte); the page keeps animating while
-//! the worker learns; every main view is drawn (screenshots in target/screenshots/, checked
-//! non-blank); datasets survive a reload and a broken CSV changes nothing; the world editor round
-//! trips. Performance figures are printed, not asserted.
+//! The browser app end to end in Debian's headless Chromium: it loads with no console errors and
+//! draws the world; Explore 3000 sequences + Learn map shows the same numbers as the native
+//! `sonarmap run` for the same world and seed (and the very same dataset, byte for byte), again
+//! for the same seed; the page keeps animating while the worker learns; every main view is drawn
+//! (screenshots in target/screenshots/, checked non-blank); datasets survive a reload and a broken
+//! CSV changes nothing; the world editor round trips. Speed and size are not measured here (that
+//! is the bench's job).
 import { test, before, after } from 'node:test';
 import assert from 'node:assert/strict';
 import { execFileSync } from 'node:child_process';
-import { mkdtempSync, readFileSync, statSync, writeFileSync } from 'node:fs';
+import { mkdtempSync, readFileSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
-import { serve, launch, open, idle, shot, ROOT, WWW, SHOTS } from './helpers.mjs';
+import { serve, launch, open, idle, shot, ROOT, SHOTS } from './helpers.mjs';
 
 const WORLD = 'corridors.json';
 const SEED = 7;
@@ -24,17 +25,12 @@ after(async () => {
   await server.close();
 });
 
-function report(name, value) {
-  console.log(`# perf ${name}: ${value}`);
-}
-
-/** The native run for the same world and seed: numbers, dataset and wall times. */
+/** The native run for the same world and seed: its summary and dataset. */
 function nativeRun() {
   const out = mkdtempSync(join(tmpdir(), 'sonarmap-native-'));
   const world = join(ROOT, 'worlds', WORLD);
   const cli = process.env.SONARMAP_CLI;
   const run = (args) => {
-    const t = process.hrtime.bigint();
     let stdout;
     try {
       stdout = cli
@@ -45,34 +41,16 @@ function nativeRun() {
     } catch (e) {
       throw new Error(`the native reference \`sonarmap ${args[0]}\` failed (is the CLI built and does it have \`${args[0]}\`?): ${e.message}`);
     }
-    return { json: JSON.parse(stdout.trim().split('\n').pop()), ms: Number(process.hrtime.bigint() - t) / 1e6 };
+    return JSON.parse(stdout.trim().split('\n').pop());
   };
-  const common = ['--world', world, '--sequences', String(SEQUENCES), '--seed', String(SEED)];
-  const summary = run(['run', ...common, '--out', out]).json;
-  // Time exploration and learning alone (`run` also draws the report figures); the best of three,
-  // as the machine may be busy.
-  const csv = join(out, 'timed.csv');
-  let exploreMs = Infinity, learnMs = Infinity;
-  for (let i = 0; i < 3; i++) {
-    exploreMs = Math.min(exploreMs, run(['explore', ...common, '--out', csv]).ms);
-    learnMs = Math.min(learnMs, run(['learn', '--data', csv, '--out', join(out, 'timed-map.json')]).ms);
-  }
-  return { summary, csv: readFileSync(join(out, 'data.csv'), 'utf8'), ms: exploreMs + learnMs, exploreMs, learnMs };
+  const summary = run(['run', '--world', world, '--sequences', String(SEQUENCES), '--seed', String(SEED), '--out', out]);
+  return { summary, csv: readFileSync(join(out, 'data.csv'), 'utf8') };
 }
 
 test('loads with no console errors and draws the world at once', async () => {
   const { page, errors, close } = await launch();
   try {
-    const t = Date.now();
     await open(page, server.url);
-    const firstRender = await page.evaluate(() => {
-      const nav = performance.getEntriesByType('navigation')[0];
-      return window.sonarmap.metrics.firstRenderMs - (nav ? nav.startTime : 0);
-    });
-    report('first render after navigation start (ms)', firstRender.toFixed(0));
-    report('ready after goto (ms)', Date.now() - t);
-    const wasm = statSync(join(WWW, 'pkg', 'sonarmap_wasm_bg.wasm')).size;
-    report('wasm size (bytes)', `${wasm} (${(wasm / 1e6).toFixed(2)} MB, target < 1.5 MB)`);
     assert.equal(await page.locator('#world-select option').count() >= 4, true, 'bundled worlds listed');
     assert.equal(await page.isDisabled('#navigate'), true);
     assert.equal(await page.isDisabled('#connect'), false, 'Connect robot opens the robot panel');
@@ -107,11 +85,9 @@ test('Explore 3000 + Learn map equals the native run, and the page keeps animati
     await page.fill('#seed', String(SEED));
     await page.fill('#sequences', String(SEQUENCES));
     await page.check('#speed-instant');
-    const t0 = Date.now();
     await page.click('#explore');
     await page.waitForFunction(() => document.body.dataset.busy === 'explore' || window.sonarmap.state.dataset, null, { timeout: 10000 });
     await idle(page);
-    const exploreWall = Date.now() - t0;
     assert.equal(await page.getAttribute('#summary-dataset', 'data-sequences'), String(SEQUENCES));
     await shot(page.locator('#world-canvas'), '02-world-explored');
 
@@ -125,11 +101,9 @@ test('Explore 3000 + Learn map equals the native run, and the page keeps animati
       };
       requestAnimationFrame(tick);
     });
-    const t1 = Date.now();
     await page.click('#learn');
     await page.waitForFunction(() => document.body.dataset.busy === 'learn' || window.sonarmap.state.map, null, { timeout: 10000 });
     await idle(page);
-    const learnWall = Date.now() - t1;
     const frames = await page.evaluate(() => {
       window.__counting = false;
       const f = window.__frames;
@@ -138,7 +112,6 @@ test('Explore 3000 + Learn map equals the native run, and the page keeps animati
       return { n: f.length, maxGapMs: gap, spanMs: f.length > 1 ? f[f.length - 1] - f[0] : 0 };
     });
     const m = await page.evaluate(() => window.sonarmap.metrics);
-    report('frames during Learn map', `${frames.n} in ${learnWall} ms (longest gap ${frames.maxGapMs.toFixed(0)} ms)`);
     assert.ok(frames.n >= Math.max(5, (m.learnMs / 1000) * 10), `the page froze while learning: ${JSON.stringify(frames)} over ${m.learnMs} ms`);
     assert.ok(frames.maxGapMs < 1000, `a frame took ${frames.maxGapMs} ms`);
 
@@ -146,21 +119,14 @@ test('Explore 3000 + Learn map equals the native run, and the page keeps animati
     const states = Number(await page.textContent('#summary-states'));
     const browserCsv = await page.evaluate(() => window.sonarmap.state.datasetCsv);
 
-    // Once more for the timing (the best of two, as the machine may be busy); same seed, same map.
-    const first = { explore: m.exploreMs, learn: m.learnMs };
+    // Once more: the same seed gives the same map.
     await page.click('#explore');
     await page.waitForFunction(() => window.sonarmap.state.dataset && !window.sonarmap.state.map && !document.body.dataset.busy, null, { timeout: 300000, polling: 100 });
     await page.click('#learn');
     await page.waitForFunction(() => window.sonarmap.state.map && !document.body.dataset.busy, null, { timeout: 300000, polling: 100 });
-    const m2 = await page.evaluate(() => window.sonarmap.metrics);
     assert.equal(Number(await page.textContent('#summary-states')), states, 'the same seed gives the same map again');
-    const exploreMs = Math.min(first.explore, m2.exploreMs);
-    const learnMs = Math.min(first.learn, m2.learnMs);
 
     const native = nativeRun();
-    report('browser explore + learn in the worker (ms)', `${(exploreMs + learnMs).toFixed(0)} (explore ${exploreMs.toFixed(0)}, learn ${learnMs.toFixed(0)}; first run wall ${exploreWall} + ${learnWall})`);
-    report('native explore + learn, CLI wall (ms)', `${native.ms.toFixed(0)} (explore ${native.exploreMs.toFixed(0)}, learn ${native.learnMs.toFixed(0)})`);
-    report('browser / native ratio', `${((exploreMs + learnMs) / native.ms).toFixed(2)} (explore ${(exploreMs / native.exploreMs).toFixed(2)}, learn ${(learnMs / native.learnMs).toFixed(2)}; target within 2)`);
     console.log(`# browser: components ${components}, states ${states}; native: components ${native.summary.components}, states ${native.summary.states}`);
     assert.equal(browserCsv === native.csv, true, 'the browser dataset differs from the native one for the same world and seed');
     assert.equal(components, native.summary.components, 'components');

@@ -143,8 +143,15 @@ fn explore_learn_report_and_run() {
 fn the_documented_import_command_works_on_the_real_log() {
     let log = root().join("../shared/data/wall-following/sensor_readings_24.csv");
     if !log.exists() {
-        // The log lives beside the project on these machines; say so loudly elsewhere.
-        eprintln!("skipping: {} not found", log.display());
+        // The log lives beside the project on these machines; elsewhere the test says it skipped,
+        // straight to stderr (the harness hides `eprintln!` of a passing test).
+        use std::io::Write as _;
+        let _ = writeln!(
+            std::io::stderr(),
+            "SKIPPED: the_documented_import_command_works_on_the_real_log: {} not found, put the \
+             UCI wall-following robot log (sensor_readings_24.csv) there",
+            log.display()
+        );
         return;
     }
     let d = tmp("import");

@@ -599,10 +599,44 @@ mod protocol {
     // ---------------------------------------------------------------------------------------------
     // The reference firmware, as captured from simavr
 
+    /// The two capture variables `firmware/check.sh` produces and `cargo xtask test` sets.
+    const FIRMWARE_VARS: [&str; 2] = ["SONARMAP_FIRMWARE_UART", "SONARMAP_FIRMWARE_SESSION"];
+
+    /// The capture named by `var`, or `None` (after a `SKIPPED:` line on stderr) when no firmware
+    /// capture was given at all. When either variable is set this is a firmware run, and a missing
+    /// one fails the test instead of skipping it, so a firmware step that lost a capture cannot
+    /// pass.
+    fn firmware_capture(var: &str, test: &str, why: &str) -> Option<std::path::PathBuf> {
+        if let Some(path) = capture_path(var) {
+            return Some(path);
+        }
+        let set: Vec<&str> = FIRMWARE_VARS
+            .into_iter()
+            .filter(|v| std::env::var_os(v).is_some())
+            .collect();
+        assert!(
+            set.is_empty(),
+            "{test}: {} is set (a firmware run) but {var} is not: firmware/check.sh writes \
+             uart0.txt and session.txt side by side; set both",
+            set.join(" and ")
+        );
+        // Straight to stderr, not through `eprintln!`, which the test harness captures and hides
+        // for a passing test: a skip must show in every run.
+        use std::io::Write as _;
+        let _ = writeln!(
+            std::io::stderr(),
+            "SKIPPED: {test}: {why}, set {var} (firmware/check.sh writes one; it \
+             needs simavr and the Arduino tool chain: install arduino-mk gcc-avr avr-libc \
+             arduino-core-avr simavr libsimavr-dev)"
+        );
+        None
+    }
+
     #[test]
     fn firmware_first_line_is_a_valid_hello() {
-        let Some(path) = capture_path("SONARMAP_FIRMWARE_UART") else {
-            eprintln!("SONARMAP_FIRMWARE_UART not set: checking the firmware source instead");
+        let test = "firmware_first_line_is_a_valid_hello";
+        let why = "no firmware capture, so only the firmware source was checked";
+        let Some(path) = firmware_capture("SONARMAP_FIRMWARE_UART", test, why) else {
             firmware_source_speaks_this_protocol();
             return;
         };
@@ -820,8 +854,9 @@ mod protocol {
 
     #[test]
     fn firmware_answers_the_scripted_session() {
-        let Some(path) = capture_path("SONARMAP_FIRMWARE_SESSION") else {
-            eprintln!("SONARMAP_FIRMWARE_SESSION not set: run firmware/check.sh to capture one");
+        let test = "firmware_answers_the_scripted_session";
+        let why = "no firmware capture";
+        let Some(path) = firmware_capture("SONARMAP_FIRMWARE_SESSION", test, why) else {
             return;
         };
         let path = path.display().to_string();

@@ -24,11 +24,33 @@ pub fn ensure_wasm_target() -> Result<()> {
 
 /// Build the reference firmware with Debian's Arduino tool chain (installed when missing), run it
 /// in simavr, and check its handshake and a scripted session with the core codec.
+///
+/// The captures of an earlier run are removed first and must exist afterwards, and the protocol
+/// tests get both capture variables, with which they fail rather than skip: this step passes only
+/// if the firmware really ran now.
 fn firmware() -> Result<()> {
-    util::run("bash", &["firmware/check.sh"])?;
     let build = "firmware/sonarmap_robot/build-mega-atmega2560";
     let uart = format!("{build}/uart0.txt");
     let session = format!("{build}/session.txt");
+    for capture in [&uart, &session] {
+        let path = util::root().join(capture);
+        match std::fs::remove_file(&path) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => return Err(format!("removing the old capture {}: {e}", path.display())),
+        }
+    }
+    util::run("bash", &["firmware/check.sh"])?;
+    for capture in [&uart, &session] {
+        let path = util::root().join(capture);
+        let len = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+        if len == 0 {
+            return Err(format!(
+                "firmware/check.sh passed but wrote no {}: the firmware did not run",
+                path.display()
+            ));
+        }
+    }
     util::run_env(
         "cargo",
         &["test", "-p", "sonarmap-core", "--test", "protocol"],
