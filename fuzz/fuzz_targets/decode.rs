@@ -1,49 +1,9 @@
-//! Feeds arbitrary bytes, in arbitrary chunks, to both directions' decoders and checks what must
-//! hold for any input: no panic, memory bounded by one line, every byte accounted for, and every
-//! decoded message re-encodes to a line that decodes to a message with the same canonical line.
+//! Fuzz target: see `fuzz/harness/decode.rs` for what it checks (the same check replays
+//! `fuzz/seeds/decode/` on stable in `core/tests/fuzz_corpus.rs`).
 #![no_main]
 
-use libfuzzer_sys::fuzz_target;
-use sonarmap_core::protocol::{
-    decode_line, Decoder, HostCommand, RobotMessage, WireMessage, MAX_LINE_LEN,
-};
+include!("../harness/decode.rs");
 
-fn check<M: WireMessage + PartialEq + std::fmt::Debug>(data: &[u8], chunk_seed: u8) {
-    let mut decoder = Decoder::<M>::new();
-    let mut ok_lines = 0u64;
-    let mut rest = data;
-    let mut step = usize::from(chunk_seed % 64) + 1;
-    while !rest.is_empty() {
-        let n = step.min(rest.len());
-        let (chunk, tail) = rest.split_at(n);
-        rest = tail;
-        step = (step * 7 + 3) % 97 + 1;
-        for result in decoder.push(chunk) {
-            let Ok(message) = result else { continue };
-            ok_lines += 1;
-            let line = message.encode();
-            assert!(line.len() <= MAX_LINE_LEN, "encoded line too long: {line}");
-            let again: M = decode_line(&line)
-                .unwrap_or_else(|e| panic!("re-encoded line does not decode: {line:?}: {e}"));
-            assert_eq!(again.encode(), line, "encoding is not canonical");
-        }
-        assert!(decoder.buffered() <= MAX_LINE_LEN);
-    }
-    let stats = decoder.stats();
-    assert_eq!(stats.lines_ok, ok_lines);
-    assert_eq!(stats.bytes_received, data.len() as u64);
-    assert!(stats.bytes_discarded + decoder.buffered() as u64 <= stats.bytes_received);
-}
-
-fuzz_target!(|data: &[u8]| {
-    let (seed, bytes) = match data.split_first() {
-        Some((&s, rest)) => (s, rest),
-        None => (0, data),
-    };
-    check::<HostCommand>(bytes, seed);
-    check::<RobotMessage>(bytes, seed);
-    if let Ok(text) = std::str::from_utf8(bytes) {
-        let _ = decode_line::<HostCommand>(text);
-        let _ = decode_line::<RobotMessage>(text);
-    }
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    let _ = check(data);
 });
