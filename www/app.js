@@ -131,7 +131,7 @@ function exploreSettings() {
     sequences: Math.round(num('sequences')),
     steps: Math.round(num('steps')),
     step_cm: num('step-cm'),
-    episodes: 1,
+    episodes: state.defaults.explore.episodes,
     seed: Math.round(num('seed')),
     sonar,
   };
@@ -151,6 +151,10 @@ function learnSettings() {
 }
 
 function fillForms(explore, learn) {
+  $('sequences').value = explore.sequences;
+  $('steps').value = explore.steps;
+  $('step-cm').value = explore.step_cm;
+  $('seed').value = explore.seed;
   for (const el of document.querySelectorAll('[data-sonar]')) {
     const v = explore.sonar[el.dataset.sonar];
     if (el.type === 'checkbox') el.checked = !!v;
@@ -169,6 +173,14 @@ function fillForms(explore, learn) {
   $('smoothing').value = learn.smoothing;
   $('peak-threshold').value = learn.peak_threshold;
   $('exemplars').value = learn.exemplars;
+}
+
+/** Fill every form from core's defaults (`wasm.defaults()`); the HTML carries no values. */
+function fillDefaults(d) {
+  fillForms(d.explore, d.learn);
+  for (const el of document.querySelectorAll('[data-ring]')) el.value = d.import[el.dataset.ring] ?? '';
+  $('nav-budget').value = d.navigate.budget;
+  $('robot-sequences').value = d.robot.sequences;
 }
 
 function saveSettings() {
@@ -766,8 +778,8 @@ function wire() {
 async function main() {
   await init();
   $('version').textContent = `sonarmap ${wasm.version()}`;
-  state.defaults = { explore: wasm.defaultExploreSettings(), learn: wasm.defaultLearnSettings() };
-  fillForms(state.defaults.explore, state.defaults.learn);
+  state.defaults = wasm.defaults();
+  fillDefaults(state.defaults);
   view = new wasm.WorldView(100, 100);
   nav = new Navigation({
     $, wasm, state, view: () => view, showMessage, hideMessage, status, errorText, exploreSettings, setBusy,
@@ -785,10 +797,6 @@ async function main() {
   if (saved) {
     try {
       fillForms(saved.explore, saved.learn);
-      $('sequences').value = saved.explore.sequences;
-      $('steps').value = saved.explore.steps;
-      $('step-cm').value = saved.explore.step_cm;
-      $('seed').value = saved.explore.seed;
       document.querySelector(`input[name=speed][value=${saved.speed}]`).checked = true;
       $('per-frame').value = saved.perFrame;
     } catch (e) {

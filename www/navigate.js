@@ -4,8 +4,6 @@
 // probability. The goal is a point clicked in the world (its nearby states) or a state picked in
 // the state list / graph ("Go to selected state").
 
-const RADIUS_CM = 60;
-
 export class Navigation {
   /**
    * @param {object} app the page's pieces: { $, wasm, state, view(), showMessage, hideMessage,
@@ -69,7 +67,7 @@ export class Navigation {
   /** A click on the world at (x, y) cm; true when navigation used it. */
   worldClick(x, y) {
     if (!this.picking) return false;
-    this.start({ point: [x, y], radius_cm: RADIUS_CM });
+    this.start({ point: [x, y] }); // the goal radius is NavRun's default
     return true;
   }
 
@@ -82,7 +80,7 @@ export class Navigation {
   start(goal) {
     const { $, wasm, state, errorText } = this.app;
     const options = {
-      budget: Math.max(1, Math.min(10000, Number($('nav-budget').value) || 100)),
+      budget: Math.max(1, Math.min(10000, Number($('nav-budget').value) || state.defaults.navigate.budget)),
       seed: Number($('seed').value) || 0,
       explore: this.app.exploreSettings(),
     };

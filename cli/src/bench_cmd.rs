@@ -206,12 +206,27 @@ pub fn run(a: BenchArgs) -> Result<String> {
     };
     let settings = LearnSettings::default();
     let explore_s = time(a.repeat, || {
-        Ok(explore(&world, RobotConfig::default(), params.clone(), 7)?)
+        Ok(explore(
+            &world,
+            RobotConfig::default(),
+            params.clone(),
+            sonarmap_core::DEFAULT_SEED,
+        )?)
     })?;
-    let (dataset, _) = explore(&world, RobotConfig::default(), params.clone(), 7)?;
+    let (dataset, _) = explore(
+        &world,
+        RobotConfig::default(),
+        params.clone(),
+        sonarmap_core::DEFAULT_SEED,
+    )?;
     let learn_s = time(a.repeat, || Ok(learn(&dataset, &settings)?))?;
     let paper = time(a.repeat, || {
-        let (d, _) = explore(&world, RobotConfig::default(), params.clone(), 7)?;
+        let (d, _) = explore(
+            &world,
+            RobotConfig::default(),
+            params.clone(),
+            sonarmap_core::DEFAULT_SEED,
+        )?;
         Ok(learn(&d, &settings)?)
     })?;
     record(&mut out, &mut cpu, "explore_3000", explore_s);

@@ -6,35 +6,47 @@ use clap::Args;
 use serde_json::json;
 use sonarmap_core::explore::metrics::{reference_cells, Coverage, ReferenceSpec, TurnStats};
 use sonarmap_core::explore::{AvoidParams, Avoidance, ExploreParams, Explorer, RobotConfig};
+use sonarmap_core::robot::SonarModel;
+use sonarmap_core::DEFAULT_SEED;
 use std::path::PathBuf;
 use std::time::Instant;
+
+/// The sonar model's defaults (clap reads every default below from core).
+fn sonar() -> SonarModel {
+    SonarModel::default()
+}
+
+/// The exploration defaults.
+fn explore_defaults() -> ExploreParams {
+    ExploreParams::default()
+}
 
 /// Sonar model options (every parameter of the physical model; defaults documented in core).
 #[derive(Args, Debug, Clone)]
 pub struct SonarArgs {
     /// Full beam width of each sonar, degrees.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = sonar().beam_width_deg)]
     pub beam_width_deg: f64,
     /// Rays sampled across each beam.
-    #[arg(long, default_value_t = 7)]
+    #[arg(long, default_value_t = sonar().rays_per_beam)]
     pub rays_per_beam: u32,
     /// Maximum range, cm (readings with no echo report this).
-    #[arg(long, default_value_t = 250.0)]
+    #[arg(long, default_value_t = sonar().max_range_cm)]
     pub max_range_cm: f64,
     /// Critical incidence angle, degrees: surfaces faced beyond it reflect the pulse away.
-    #[arg(long, default_value_t = 20.0)]
+    #[arg(long, default_value_t = sonar().critical_angle_deg)]
     pub critical_angle_deg: f64,
     /// Model one-bounce multipath echoes (longer false ranges).
     #[arg(long)]
     pub multipath: bool,
     /// Range noise: constant part of the standard deviation, cm.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = sonar().noise_const_cm)]
     pub noise_const_cm: f64,
     /// Range noise: proportional part of the standard deviation (fraction of the range).
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = sonar().noise_proportional)]
     pub noise_proportional: f64,
     /// Probability that a reading drops out (reports max range).
-    #[arg(long, default_value_t = 0.002)]
+    #[arg(long, default_value_t = sonar().dropout_probability)]
     pub dropout: f64,
 }
 
@@ -59,30 +71,30 @@ pub struct ExploreOpts {
     #[arg(long)]
     pub world: PathBuf,
     /// Number of sequences to record.
-    #[arg(long, default_value_t = 3000)]
+    #[arg(long, default_value_t = explore_defaults().sequences)]
     pub sequences: u32,
     /// Seed: one seed reproduces the run bit for bit.
-    #[arg(long, default_value_t = 7)]
+    #[arg(long, default_value_t = DEFAULT_SEED)]
     pub seed: u64,
     /// Snapshots per sequence (m).
-    #[arg(long, default_value_t = 4)]
+    #[arg(long, default_value_t = explore_defaults().steps)]
     pub steps: u32,
     /// Distance between snapshots, cm.
-    #[arg(long, default_value_t = 20.0)]
+    #[arg(long, default_value_t = explore_defaults().step_cm)]
     pub step_cm: f64,
     /// Episodes (each after the first starts at a random free pose).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = explore_defaults().episodes)]
     pub episodes: u32,
     /// What collision avoidance tests paths against: `sonar` (what the robot heard) or `exact`
     /// (the true walls; a simulator-only yardstick).
-    #[arg(long, default_value = "sonar", value_parser = parse_avoidance)]
+    #[arg(long, default_value = explore_defaults().avoidance.name(), value_parser = parse_avoidance)]
     pub avoidance: Avoidance,
     /// Collision avoidance: clearance kept between the body and any surface, cm.
-    #[arg(long, default_value_t = AvoidParams::default().margin_cm)]
+    #[arg(long, default_value_t = explore_defaults().avoid.margin_cm)]
     pub avoid_margin_cm: f64,
     /// Collision avoidance: how far a heard surface is assumed to go on beyond the echo's cone,
     /// at each end, cm.
-    #[arg(long, default_value_t = AvoidParams::default().extension_cm)]
+    #[arg(long, default_value_t = explore_defaults().avoid.extension_cm)]
     pub avoid_extension_cm: f64,
     #[command(flatten)]
     pub sonar: SonarArgs,
@@ -94,7 +106,27 @@ impl ExploreOpts {
         AvoidParams {
             margin_cm: self.avoid_margin_cm,
             extension_cm: self.avoid_extension_cm,
-            ..AvoidParams::default()
+            ..explore_defaults().avoid
+        }
+    }
+
+    /// The robot: core's default with the sonar flags.
+    pub fn config(&self) -> RobotConfig {
+        let mut config = RobotConfig::default();
+        self.sonar.apply(&mut config);
+        config
+    }
+
+    /// The exploration settings: core's default with the flags.
+    pub fn params(&self) -> ExploreParams {
+        ExploreParams {
+            sequences: self.sequences,
+            steps: self.steps,
+            step_cm: self.step_cm,
+            episodes: self.episodes,
+            avoidance: self.avoidance,
+            avoid: self.avoid_params(),
+            ..explore_defaults()
         }
     }
 }
@@ -124,19 +156,8 @@ pub struct ExploreArgs {
 /// Explore and return the dataset with the summary JSON.
 pub fn explore(opts: &ExploreOpts) -> Result<(sonarmap_core::dataset::Dataset, serde_json::Value)> {
     let world = load_world(&opts.world)?;
-    let mut config = RobotConfig::default();
-    opts.sonar.apply(&mut config);
-    let params = ExploreParams {
-        sequences: opts.sequences,
-        steps: opts.steps,
-        step_cm: opts.step_cm,
-        episodes: opts.episodes,
-        avoidance: opts.avoidance,
-        avoid: opts.avoid_params(),
-        ..ExploreParams::default()
-    };
     let start = Instant::now();
-    let mut explorer = Explorer::new(&world, config, params, opts.seed)?;
+    let mut explorer = Explorer::new(&world, opts.config(), opts.params(), opts.seed)?;
     let mut progress = Progress::new("explore");
     explorer.run(|done, total| progress.update(done as u64, total as u64));
     let seconds = start.elapsed().as_secs_f64();
@@ -162,8 +183,7 @@ pub fn run(args: ExploreArgs) -> Result<String> {
     let (dataset, mut summary) = explore(&args.opts)?;
     if args.coverage {
         let world = load_world(&args.opts.world)?;
-        let mut config = RobotConfig::default();
-        args.opts.sonar.apply(&mut config);
+        let config = args.opts.config();
         let params = ExploreParams {
             steps: args.opts.steps,
             step_cm: args.opts.step_cm,

@@ -16,6 +16,7 @@ pub struct ImportArgs {
     #[arg(long)]
     pub range_columns: String,
     /// Unit of the range columns: m, cm or mm.
+    // Differs from `ImportOptions::default()` (m), fixed in the next commit.
     #[arg(long, default_value = "cm")]
     pub range_unit: String,
     /// Maximum range, in the range unit (larger readings are clamped and counted).
@@ -29,7 +30,7 @@ pub struct ImportArgs {
     #[arg(long)]
     pub action_column: String,
     /// Snapshots per sequence (m).
-    #[arg(long, default_value_t = 4)]
+    #[arg(long, default_value_t = ImportOptions::default().steps)]
     pub steps: u32,
     /// Rows between the starts of consecutive windows (default: steps, i.e. disjoint windows).
     #[arg(long)]
@@ -68,7 +69,7 @@ pub fn run(a: ImportArgs) -> Result<String> {
         action_column: a.action_column.clone(),
         steps: a.steps,
         stride: a.stride,
-        step_cm: 0.0,
+        ..ImportOptions::default()
     };
     let out = import_ring_log(&text, &opts).with_context(|| a.csv.display().to_string())?;
     for s in &out.skipped {

@@ -7,6 +7,7 @@ use clap::Args;
 use serde_json::{json, Value};
 use sonarmap_core::dataset::Dataset;
 use sonarmap_core::learn::evaluate::{majority_action_accuracy, region_purities};
+use sonarmap_core::learn::isodata::defaults;
 use sonarmap_core::learn::{
     learn, ComponentSelection, IsodataParams, LearnSettings, Map, Normalize,
 };
@@ -14,10 +15,16 @@ use sonarmap_core::report::{self, Figures};
 use sonarmap_core::world::World;
 use std::path::{Path, PathBuf};
 
+/// The learning defaults (clap reads every default below from core).
+fn learn_defaults() -> LearnSettings {
+    LearnSettings::default()
+}
+
 /// PCA, ISODATA and graph settings (defaults documented in core).
 #[derive(Args, Debug, Clone)]
 pub struct LearnOpts {
-    /// Keep the fewest components whose cumulative proportion reaches this (the paper: 0.8).
+    /// Keep the fewest components whose cumulative proportion reaches this (default 0.8, the
+    /// paper's).
     #[arg(long, conflicts_with = "components")]
     pub variance: Option<f64>,
     /// Keep exactly this many components instead.
@@ -25,40 +32,39 @@ pub struct LearnOpts {
     pub components: Option<u32>,
     /// Standardization before PCA: `columns` (each of the p variables) or `rows-then-columns`
     /// (each sequence first, then each variable).
-    #[arg(long, default_value = "columns")]
+    #[arg(long, default_value_t = learn_defaults().normalize.to_string())]
     pub normalize: String,
     /// Divide scores by √λ before clustering (default: plain Euclidean distance on scores, as in
     /// the paper's section 4).
     #[arg(long)]
     pub whiten: bool,
-    /// ISODATA: centres drawn from the data to start with (k-means++). Default 10.
-    #[arg(long)]
-    pub initial_clusters: Option<u32>,
-    /// ISODATA K: the desired number of clusters. Default 60.
-    #[arg(long)]
-    pub desired_clusters: Option<u32>,
-    /// ISODATA θ_N: fewest members a cluster may keep. Default 8.
-    #[arg(long)]
-    pub min_members: Option<u32>,
+    /// ISODATA: centres drawn from the data to start with (k-means++).
+    #[arg(long, default_value_t = defaults::INITIAL_CLUSTERS)]
+    pub initial_clusters: u32,
+    /// ISODATA K: the desired number of clusters.
+    #[arg(long, default_value_t = defaults::DESIRED_CLUSTERS)]
+    pub desired_clusters: u32,
+    /// ISODATA θ_N: fewest members a cluster may keep.
+    #[arg(long, default_value_t = defaults::MIN_MEMBERS)]
+    pub min_members: u32,
     /// ISODATA θ_S: split threshold on a cluster's largest per-dimension standard deviation.
-    /// Default 0.6.
-    #[arg(long)]
-    pub max_std: Option<f64>,
-    /// ISODATA θ_C: lump centres closer than this. Default 1.0.
-    #[arg(long)]
-    pub min_centre_distance: Option<f64>,
-    /// ISODATA L: most pairs lumped per iteration. Default 4.
-    #[arg(long)]
-    pub max_merges: Option<u32>,
-    /// ISODATA I: iterations. Default 40.
-    #[arg(long)]
-    pub max_iterations: Option<u32>,
-    /// ISODATA γ: split offset as a fraction of σ_max. Default 0.5.
-    #[arg(long)]
-    pub split_fraction: Option<f64>,
-    /// ISODATA seed of the initial draw. Default 0.
-    #[arg(long)]
-    pub isodata_seed: Option<u64>,
+    #[arg(long, default_value_t = defaults::MAX_STD)]
+    pub max_std: f64,
+    /// ISODATA θ_C: lump centres closer than this.
+    #[arg(long, default_value_t = defaults::MIN_CENTRE_DISTANCE)]
+    pub min_centre_distance: f64,
+    /// ISODATA L: most pairs lumped per iteration.
+    #[arg(long, default_value_t = defaults::MAX_MERGES)]
+    pub max_merges: u32,
+    /// ISODATA I: iterations.
+    #[arg(long, default_value_t = defaults::MAX_ITERATIONS)]
+    pub max_iterations: u32,
+    /// ISODATA γ: split offset as a fraction of σ_max.
+    #[arg(long, default_value_t = defaults::SPLIT_FRACTION)]
+    pub split_fraction: f64,
+    /// ISODATA seed of the initial draw.
+    #[arg(long, default_value_t = defaults::SEED)]
+    pub isodata_seed: u64,
     // --- nav (issue 6): automatic ISODATA parameters ---
     /// ISODATA parameters: `manual` (the flags above and the defaults) or `auto` (K and θ_N
     /// chosen by held-out one-step predictive likelihood of the transitions, see
@@ -67,10 +73,10 @@ pub struct LearnOpts {
     pub isodata: String,
     // --- end nav ---
     /// Additive smoothing of transition rows (0 = plain MLE, eq. 3).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = learn_defaults().smoothing)]
     pub smoothing: f64,
     /// A next state is a peak of an (s, a) row at this probability or more.
-    #[arg(long, default_value_t = 0.2)]
+    #[arg(long, default_value_t = learn_defaults().peak_threshold)]
     pub peak_threshold: f64,
 }
 
@@ -83,44 +89,26 @@ impl LearnOpts {
         let selection = match (self.variance, self.components) {
             (_, Some(k)) => ComponentSelection::Fixed(k),
             (Some(v), None) => ComponentSelection::Variance(v),
-            (None, None) => ComponentSelection::Variance(0.8),
+            (None, None) => ComponentSelection::default(),
         };
-        let mut iso = IsodataParams::default();
-        if let Some(v) = self.initial_clusters {
-            iso = iso.initial_clusters(v);
-        }
-        if let Some(v) = self.desired_clusters {
-            iso = iso.desired_clusters(v);
-        }
-        if let Some(v) = self.min_members {
-            iso = iso.min_members(v);
-        }
-        if let Some(v) = self.max_std {
-            iso = iso.max_std(v);
-        }
-        if let Some(v) = self.min_centre_distance {
-            iso = iso.min_centre_distance(v);
-        }
-        if let Some(v) = self.max_merges {
-            iso = iso.max_merges(v);
-        }
-        if let Some(v) = self.max_iterations {
-            iso = iso.max_iterations(v);
-        }
-        if let Some(v) = self.split_fraction {
-            iso = iso.split_fraction(v);
-        }
-        if let Some(v) = self.isodata_seed {
-            iso = iso.seed(v);
-        }
+        let isodata = IsodataParams::default()
+            .initial_clusters(self.initial_clusters)
+            .desired_clusters(self.desired_clusters)
+            .min_members(self.min_members)
+            .max_std(self.max_std)
+            .min_centre_distance(self.min_centre_distance)
+            .max_merges(self.max_merges)
+            .max_iterations(self.max_iterations)
+            .split_fraction(self.split_fraction)
+            .seed(self.isodata_seed);
         Ok(LearnSettings {
             normalize,
             selection,
             whiten: self.whiten,
-            isodata: iso,
+            isodata,
             smoothing: self.smoothing,
             peak_threshold: self.peak_threshold,
-            ..LearnSettings::default()
+            ..learn_defaults()
         })
     }
 }

@@ -75,3 +75,66 @@ fn main() -> ExitCode {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    //! Every flag's default is core's `Default`: a command with only its required flags runs with
+    //! exactly the settings core (and the page) starts from.
+    use super::*;
+    use sonarmap_core::explore::{ExploreParams, RobotConfig};
+    use sonarmap_core::learn::LearnSettings;
+    use sonarmap_core::nav::{NavSettings, PolicyKind, TrialParams};
+
+    fn parse(args: &[&str]) -> Command {
+        let mut all = vec!["sonarmap"];
+        all.extend_from_slice(args);
+        match Cli::try_parse_from(all) {
+            Ok(cli) => cli.command,
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    #[test]
+    fn explore_and_learn_defaults_are_cores() {
+        let Command::Run(a) = parse(&["run", "--world", "w.json", "--out", "o"]) else {
+            panic!("not run");
+        };
+        assert_eq!(a.explore.config(), RobotConfig::default());
+        assert_eq!(a.explore.params(), ExploreParams::default());
+        assert_eq!(a.explore.seed, sonarmap_core::DEFAULT_SEED);
+        assert_eq!(
+            a.learn.settings().expect("settings"),
+            LearnSettings::default()
+        );
+        assert_eq!(a.learn.isodata, "manual");
+    }
+
+    #[test]
+    fn navigate_defaults_are_cores() {
+        let Command::Navigate(a) = parse(&[
+            "navigate",
+            "--world",
+            "w.json",
+            "--map",
+            "m.json",
+            "--goal-region",
+            "dead-end",
+        ]) else {
+            panic!("not navigate");
+        };
+        a.nav.check().expect("default options check");
+        let policy = navigate_cmd::parse_policy(&a.policy).expect("policy");
+        assert_eq!(policy, NavSettings::default().policy);
+        assert_eq!(a.nav.settings(policy), NavSettings::default());
+        let t = TrialParams::default();
+        assert_eq!(
+            (a.trials, a.budget, a.min_start_cm),
+            (t.trials, t.budget, t.min_start_distance_cm)
+        );
+        assert_eq!(a.seed, sonarmap_core::nav::trial::DEFAULT_TRIAL_SEED);
+        let mut config = RobotConfig::default();
+        a.sonar.apply(&mut config);
+        assert_eq!(config, RobotConfig::default());
+        assert_eq!(PolicyKind::Qmdp.name(), a.policy);
+    }
+}

@@ -14,33 +14,51 @@ use clap::Args;
 use serde_json::{json, Value};
 use sonarmap_core::explore::RobotConfig;
 use sonarmap_core::learn::Map;
-use sonarmap_core::nav::trial::{check_layout, explore_params_for, start_poses};
+use sonarmap_core::nav::goal::DEFAULT_GOAL_THRESHOLD;
+use sonarmap_core::nav::trial::{
+    check_layout, explore_params_for, start_poses, DEFAULT_TRIAL_SEED,
+};
 use sonarmap_core::nav::{
     run_trials, BeliefParams, Controller, Goal, HistoryParams, NavSettings, Navigator, PlanParams,
     Planner, PolicyKind, RegionGoal, TrialParams, TrialSummary,
 };
 use std::path::PathBuf;
 
+/// The planner, filter and policy defaults (clap reads every default below from core).
+fn nav() -> NavSettings {
+    NavSettings::default()
+}
+
+/// History-split defaults.
+fn history() -> HistoryParams {
+    HistoryParams::default()
+}
+
+/// Trial defaults.
+fn trials() -> TrialParams {
+    TrialParams::default()
+}
+
 /// Planner and filter options (defaults documented in core, `sonarmap_core::nav`).
 #[derive(Args, Debug, Clone)]
 pub struct NavOpts {
     /// Pseudo-count of the "unexplored" outcome in every planner row (β).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = nav().plan.unexplored_pseudocount)]
     pub unexplored_pseudocount: f64,
     /// Cost (sequences) of giving up and of an unexplored outcome (L).
-    #[arg(long, default_value_t = 100.0)]
+    #[arg(long, default_value_t = nav().plan.give_up_cost)]
     pub give_up_cost: f64,
     /// Pseudo-counts of the state frequencies in the filter's predictive rows (α).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = nav().belief.transition_pseudocount)]
     pub transition_pseudocount: f64,
     /// Share of the state frequencies mixed into the belief after each prediction.
-    #[arg(long, default_value_t = 0.01)]
+    #[arg(long, default_value_t = nav().belief.mix)]
     pub mix: f64,
     /// Observation log-likelihoods are divided by this.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = nav().belief.temperature)]
     pub temperature: f64,
     /// Floor of a state's σ as a fraction of the median σ.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = nav().belief.sigma_floor)]
     pub sigma_floor: f64,
     /// Do not use collision avoidance overriding a request as evidence about the state.
     #[arg(long)]
@@ -53,21 +71,21 @@ pub struct NavOpts {
     #[arg(long, default_value_t = 100.0)]
     pub horizon: f64,
     /// Extra planning cost of a requested turn, sequences per 90°.
-    #[arg(long, default_value_t = 6.0)]
+    #[arg(long, default_value_t = nav().turn_cost_per_90_deg)]
     pub turn_cost: f64,
     /// Softmax temperature of the action choice, sequences (0 = always the cheapest).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = nav().action_temperature)]
     pub action_temperature: f64,
     /// Goal states are those with at least this fraction of their training sequences in the
     /// region (0 = soft weights: the fraction itself).
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = DEFAULT_GOAL_THRESHOLD)]
     pub goal_threshold: f64,
     /// Split the map's states by where the robot comes from: `off`, `state-turn` (previous state
     /// and executed turn) or `state` (previous state).
     #[arg(long, default_value = "off")]
     pub history: String,
     /// Pseudo-counts of a state's own row in each history-split row (κ).
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = history().backoff)]
     pub history_backoff: f64,
 }
 
@@ -96,7 +114,6 @@ impl NavOpts {
                 Planner::ValueIteration
             },
             action_temperature: self.action_temperature,
-            seed: 0,
             history: match self.history.as_str() {
                 "state-turn" => Some(HistoryParams {
                     backoff: self.history_backoff,
@@ -108,6 +125,7 @@ impl NavOpts {
                 }),
                 _ => None,
             },
+            ..nav()
         }
     }
 
@@ -139,19 +157,19 @@ pub struct NavigateArgs {
     #[arg(long)]
     pub goal_region: String,
     /// Number of trials.
-    #[arg(long, default_value_t = 50)]
+    #[arg(long, default_value_t = trials().trials)]
     pub trials: u32,
     /// Seed of the start poses and the simulator noise.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = DEFAULT_TRIAL_SEED)]
     pub seed: u64,
     /// Sequences per trial before it counts as a failure.
-    #[arg(long, default_value_t = 100)]
+    #[arg(long, default_value_t = trials().budget)]
     pub budget: u32,
     /// Starts are at least this far from every goal polygon, cm.
-    #[arg(long, default_value_t = 300.0)]
+    #[arg(long, default_value_t = trials().min_start_distance_cm)]
     pub min_start_cm: f64,
     /// The map's policy: qmdp (belief), most-likely (belief's top state) or nearest (no belief).
-    #[arg(long, default_value = "qmdp")]
+    #[arg(long, default_value = nav().policy.name())]
     pub policy: String,
     /// Also write the plan and step-by-step traces of the first trials (JSON) here.
     #[arg(long)]
@@ -327,7 +345,7 @@ pub fn run(a: NavigateArgs) -> Result<String> {
     };
     let main = main.context("no policy result")?;
     let mut out = summary_json(&main);
-    let goal_states = goal.states_at_least(0.5);
+    let goal_states = goal.states_at_least(DEFAULT_GOAL_THRESHOLD);
     if let Some(obj) = out.as_object_mut() {
         obj.insert("policy".into(), json!(chosen.name()));
         obj.insert("baseline_random".into(), summary_json(&random));

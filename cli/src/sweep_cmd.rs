@@ -44,7 +44,7 @@ pub struct SweepArgs {
     #[arg(long, default_value = "worlds")]
     pub worlds: PathBuf,
     /// Seed of exploration (trial starts use seed + 1000).
-    #[arg(long, default_value_t = 7)]
+    #[arg(long, default_value_t = sonarmap_core::DEFAULT_SEED)]
     pub seed: u64,
     /// Sequences explored per world (default 6000; quick 1500).
     #[arg(long)]
@@ -250,8 +250,8 @@ fn nav_settings() -> NavSettings {
     NavSettings::default()
 }
 
-/// Region goal threshold used throughout (as `sonarmap navigate`'s default).
-const GOAL_THRESHOLD: f64 = 0.5;
+/// Region goal threshold used throughout (`sonarmap navigate`'s default).
+const GOAL_THRESHOLD: f64 = sonarmap_core::nav::goal::DEFAULT_GOAL_THRESHOLD;
 
 fn learn_default(train: &Dataset) -> Result<Learned> {
     learn(train, &LearnSettings::default()).context("learn")

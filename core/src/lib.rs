@@ -27,3 +27,5 @@ pub mod report;
 pub mod rng;
 pub mod robot;
 pub mod world;
+
+pub use rng::DEFAULT_SEED;

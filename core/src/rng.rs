@@ -8,6 +8,10 @@
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 
+/// The seed of a run when none is given: `sonarmap explore`, `run` and `sweep`, and the page's
+/// Seed field start from it.
+pub const DEFAULT_SEED: u64 = 7;
+
 /// A seeded, reproducible random number generator (ChaCha8).
 #[derive(Debug, Clone)]
 pub struct SimRng {

@@ -29,7 +29,7 @@ impl Default for ExploreSettings {
             steps: p.steps,
             step_cm: p.step_cm,
             episodes: p.episodes,
-            seed: 7,
+            seed: sonarmap_core::DEFAULT_SEED,
             sonar: SonarModel::default(),
         }
     }
@@ -50,12 +50,6 @@ impl ExploreSettings {
         };
         (config, params)
     }
-}
-
-/// The default exploration settings as a plain object (for the page's form).
-#[wasm_bindgen(js_name = defaultExploreSettings)]
-pub fn default_explore_settings() -> JsResult<JsValue> {
-    to_plain(&ExploreSettings::default())
 }
 
 /// A running exploration (`Explorer` in JS).
@@ -198,12 +192,13 @@ struct ImportSettings {
     step_cm: f64,
 }
 
+// Differs from `ImportOptions::default()` (m), fixed in the next commit.
 fn default_unit() -> String {
     "cm".into()
 }
 
 fn default_steps() -> u32 {
-    4
+    ImportOptions::default().steps
 }
 
 #[derive(Serialize)]

@@ -7,13 +7,6 @@ use serde::Serialize;
 use sonarmap_core::learn::{learn, ComponentSelection, LearnSettings, Map};
 use wasm_bindgen::prelude::*;
 
-/// The default learning settings as a plain object (`{normalize, selection: {variance: 0.8},
-/// whiten, isodata: {...}, smoothing, peak_threshold, exemplars}`, core's serde names).
-#[wasm_bindgen(js_name = defaultLearnSettings)]
-pub fn default_learn_settings() -> JsResult<JsValue> {
-    to_plain(&LearnSettings::default())
-}
-
 /// Learn a map from a dataset with a settings object (missing keys take the defaults). Throws
 /// with the stage and the reason (an empty dataset, a bad ISODATA parameter, ...).
 #[wasm_bindgen(js_name = learnMap)]

@@ -5,6 +5,7 @@
 //!
 //! | JS class / function | wraps | what for |
 //! |---|---|---|
+//! | [`defaults`] | every `Default` of core the page shows | the page's initial form values |
 //! | [`WorldHandle`] (`World`) | [`sonarmap_core::world::World`] | parse/check/save world files, the editor's spec |
 //! | [`ExplorerHandle`] (`Explorer`) | [`sonarmap_core::explore::Explorer`] | animated or instant exploration |
 //! | [`DatasetHandle`] (`Dataset`) | [`sonarmap_core::dataset::Dataset`] | CSV in/out, ring-log import |
@@ -20,6 +21,7 @@
 //! shows its message on the page ([`panic`]). Plain settings objects cross the boundary through
 //! their JSON text with core's own serde names (snake_case, as in the files).
 
+pub mod defaults;
 pub mod error;
 pub mod explore;
 pub mod figures;
@@ -36,6 +38,7 @@ pub mod view;
 pub mod virtual_port;
 pub mod world;
 
+pub use defaults::defaults;
 pub use error::JsResult;
 pub use explore::{DatasetHandle, ExplorerHandle};
 pub use figures::Figure;

@@ -15,8 +15,9 @@ use sonarmap_core::dataset::Dataset;
 use sonarmap_core::explore::Explorer;
 use sonarmap_core::geom::DVec2;
 use sonarmap_core::learn::Map;
-use sonarmap_core::nav::trial::navigated_sequence;
-use sonarmap_core::nav::{Goal, NavSettings, Navigator};
+use sonarmap_core::nav::goal::DEFAULT_GOAL_THRESHOLD;
+use sonarmap_core::nav::trial::{navigated_sequence, DEFAULT_TRIAL_SEED};
+use sonarmap_core::nav::{Goal, NavSettings, Navigator, TrialParams};
 use sonarmap_core::rng::SimRng;
 use sonarmap_core::robot::Pose;
 use wasm_bindgen::prelude::*;
@@ -56,12 +57,13 @@ struct RunSpec {
 
 impl Default for RunSpec {
     fn default() -> Self {
+        let trials = TrialParams::default();
         RunSpec {
             start: None,
-            budget: 100,
-            seed: 1,
+            budget: trials.budget,
+            seed: DEFAULT_TRIAL_SEED,
             turn_cost: NavSettings::default().turn_cost_per_90_deg,
-            min_start_distance_cm: 300.0,
+            min_start_distance_cm: trials.min_start_distance_cm,
             explore: None,
         }
     }
@@ -223,7 +225,9 @@ impl NavRunHandle {
                         goal.radius_cm
                     )));
                 }
-                let g = Goal::from_weights(weights).js("goal")?.hardened(0.5);
+                let g = Goal::from_weights(weights)
+                    .js("goal")?
+                    .hardened(DEFAULT_GOAL_THRESHOLD);
                 (Target::Point(p, goal.radius_cm), g)
             }
             _ => {
@@ -232,7 +236,7 @@ impl NavRunHandle {
                 ))
             }
         };
-        let goal_states = core_goal.states_at_least(0.5);
+        let goal_states = core_goal.states_at_least(DEFAULT_GOAL_THRESHOLD);
         let settings = NavSettings {
             turn_cost_per_90_deg: run.turn_cost,
             seed: run.seed,

@@ -152,7 +152,7 @@ impl Default for RobotExploreSettings {
             sequences: 50,
             steps: p.steps,
             step_cm: p.step_cm,
-            seed: 7,
+            seed: sonarmap_core::DEFAULT_SEED,
         }
     }
 }

@@ -27,6 +27,23 @@ impl RangeUnit {
     }
 }
 
+impl RangeUnit {
+    /// The unit's name as written in options: `m`, `cm` or `mm`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RangeUnit::M => "m",
+            RangeUnit::Cm => "cm",
+            RangeUnit::Mm => "mm",
+        }
+    }
+}
+
+impl std::fmt::Display for RangeUnit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
 impl std::str::FromStr for RangeUnit {
     type Err = DatasetError;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
@@ -42,7 +59,9 @@ impl std::str::FromStr for RangeUnit {
     }
 }
 
-/// How to read a ring log.
+/// How to read a ring log. The defaults are the layout of the UCI wall-following log
+/// (`docs/formats.md`): columns `S1-S24` in metres up to 5 m, the first sensor straight ahead and
+/// the others clockwise every 15°, the action in column `OUTPUT`, windows of 4 rows.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ImportOptions {
     /// Range columns, by header name: a list (`S1,S2,S3`) or a numbered span (`S1-S24`).
@@ -62,6 +81,22 @@ pub struct ImportOptions {
     pub stride: Option<u32>,
     /// Distance between snapshots, if known (cm); only recorded.
     pub step_cm: f64,
+}
+
+impl Default for ImportOptions {
+    fn default() -> Self {
+        Self {
+            range_columns: "S1-S24".into(),
+            range_unit: RangeUnit::M,
+            max_range: 5.0,
+            first_bearing_deg: 0.0,
+            bearing_step_deg: -15.0,
+            action_column: "OUTPUT".into(),
+            steps: 4,
+            stride: None,
+            step_cm: 0.0,
+        }
+    }
 }
 
 /// A row of the log that could not be used.

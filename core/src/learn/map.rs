@@ -36,8 +36,8 @@ pub struct LearnSettings {
 impl Default for LearnSettings {
     fn default() -> Self {
         Self {
-            normalize: Normalize::Columns,
-            selection: ComponentSelection::Variance(0.80),
+            normalize: Normalize::default(),
+            selection: ComponentSelection::default(),
             whiten: false,
             isodata: IsodataParams::default(),
             smoothing: 0.0,

@@ -12,6 +12,11 @@ use crate::dataset::SequenceMeta;
 use crate::geom::DVec2;
 use crate::world::{Region, World};
 
+/// A state belongs to a goal when its weight is at least this (the default of
+/// [`Goal::hardened`]'s threshold in `sonarmap navigate --goal-threshold`, the experiments and the
+/// page, and of the goal states they report).
+pub const DEFAULT_GOAL_THRESHOLD: f64 = 0.5;
+
 /// Per-state goal weights.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Goal {

@@ -139,6 +139,10 @@ impl OraclePlan {
     }
 }
 
+/// Seed of the trial starts and the simulator noise when none is given (`sonarmap navigate
+/// --seed`).
+pub const DEFAULT_TRIAL_SEED: u64 = 1;
+
 /// Trial settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrialParams {
