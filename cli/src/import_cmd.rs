@@ -16,8 +16,7 @@ pub struct ImportArgs {
     #[arg(long)]
     pub range_columns: String,
     /// Unit of the range columns: m, cm or mm.
-    // Differs from `ImportOptions::default()` (m), fixed in the next commit.
-    #[arg(long, default_value = "cm")]
+    #[arg(long, default_value_t = ImportOptions::default().range_unit.to_string())]
     pub range_unit: String,
     /// Maximum range, in the range unit (larger readings are clamped and counted).
     #[arg(long)]

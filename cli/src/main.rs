@@ -110,6 +110,30 @@ mod tests {
     }
 
     #[test]
+    fn import_defaults_are_cores() {
+        let Command::Import(a) = parse(&[
+            "import",
+            "--csv",
+            "log.csv",
+            "--range-columns",
+            "S1-S3",
+            "--max-range",
+            "5",
+            "--bearings-deg",
+            "0,-120",
+            "--action-column",
+            "A",
+            "--out",
+            "o.csv",
+        ]) else {
+            panic!("not import");
+        };
+        let d = sonarmap_core::dataset::ImportOptions::default();
+        assert_eq!(a.range_unit, d.range_unit.as_str());
+        assert_eq!((a.steps, a.stride), (d.steps, d.stride));
+    }
+
+    #[test]
     fn navigate_defaults_are_cores() {
         let Command::Navigate(a) = parse(&[
             "navigate",

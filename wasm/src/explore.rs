@@ -192,9 +192,8 @@ struct ImportSettings {
     step_cm: f64,
 }
 
-// Differs from `ImportOptions::default()` (m), fixed in the next commit.
 fn default_unit() -> String {
-    "cm".into()
+    ImportOptions::default().range_unit.as_str().into()
 }
 
 fn default_steps() -> u32 {
