@@ -33,6 +33,9 @@ pub struct SonarArgs {
     /// Maximum range, cm (readings with no echo report this).
     #[arg(long, default_value_t = sonar().max_range_cm)]
     pub max_range_cm: f64,
+    /// Minimum range, cm (nearer echoes read this).
+    #[arg(long, default_value_t = sonar().min_range_cm)]
+    pub min_range_cm: f64,
     /// Critical incidence angle, degrees: surfaces faced beyond it reflect the pulse away.
     #[arg(long, default_value_t = sonar().critical_angle_deg)]
     pub critical_angle_deg: f64,
@@ -48,6 +51,9 @@ pub struct SonarArgs {
     /// Probability that a reading drops out (reports max range).
     #[arg(long, default_value_t = sonar().dropout_probability)]
     pub dropout: f64,
+    /// Wall ends and corners inside the beam echo up to this range, cm (0 = no edge echoes).
+    #[arg(long, default_value_t = sonar().edge_echo_range_cm)]
+    pub edge_echo_range_cm: f64,
 }
 
 impl SonarArgs {
@@ -56,11 +62,13 @@ impl SonarArgs {
         s.beam_width_deg = self.beam_width_deg;
         s.rays_per_beam = self.rays_per_beam;
         s.max_range_cm = self.max_range_cm;
+        s.min_range_cm = self.min_range_cm;
         s.critical_angle_deg = self.critical_angle_deg;
         s.multipath = self.multipath;
         s.noise_const_cm = self.noise_const_cm;
         s.noise_proportional = self.noise_proportional;
         s.dropout_probability = self.dropout;
+        s.edge_echo_range_cm = self.edge_echo_range_cm;
     }
 }
 

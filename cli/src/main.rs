@@ -110,6 +110,28 @@ mod tests {
     }
 
     #[test]
+    fn every_sonar_parameter_has_a_flag() {
+        let Command::Explore(a) = parse(&[
+            "explore",
+            "--world",
+            "w.json",
+            "--out",
+            "o.csv",
+            "--min-range-cm",
+            "15",
+            "--edge-echo-range-cm",
+            "0",
+            "--multipath",
+        ]) else {
+            panic!("not explore");
+        };
+        let s = a.opts.config().sonar;
+        assert_eq!((s.min_range_cm, s.edge_echo_range_cm), (15.0, 0.0));
+        assert!(s.multipath);
+        s.validate().expect("valid sonar model");
+    }
+
+    #[test]
     fn import_defaults_are_cores() {
         let Command::Import(a) = parse(&[
             "import",
