@@ -17,6 +17,7 @@
 //!   and returns values.
 
 pub mod dataset;
+pub mod digest;
 pub mod explore;
 pub mod geom;
 pub mod learn;

@@ -336,13 +336,9 @@ impl DatasetHandle {
         self.dataset.append(&other.dataset).js("appending datasets")
     }
 
-    /// A deterministic digest of the readings and actions (FNV-1a over the CSV), to compare runs.
+    /// A deterministic digest of the readings and actions (FNV-1a over the CSV, core's
+    /// `digest::dataset_digest`, as the golden tests), to compare runs.
     pub fn digest(&self) -> String {
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for b in self.dataset.to_csv().bytes() {
-            h ^= u64::from(b);
-            h = h.wrapping_mul(0x0000_0100_0000_01b3);
-        }
-        format!("{h:016x}")
+        sonarmap_core::digest::dataset_digest(&self.dataset)
     }
 }
