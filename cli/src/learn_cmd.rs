@@ -11,6 +11,7 @@ use sonarmap_core::learn::isodata::defaults;
 use sonarmap_core::learn::{
     learn, ComponentSelection, IsodataParams, LearnSettings, Map, Normalize,
 };
+use sonarmap_core::nav::experiment::classify_all;
 use sonarmap_core::report::{self, Figures};
 use sonarmap_core::world::World;
 use std::path::{Path, PathBuf};
@@ -204,10 +205,7 @@ pub fn learn_cmd(a: LearnArgs) -> Result<String> {
 
 /// Write the four figures and summary.json into `dir`.
 fn write_report(dir: &Path, dataset: &Dataset, map: &Map, world: Option<&World>) -> Result<Value> {
-    let assignments: Vec<u32> = (0..dataset.len())
-        .map(|i| map.classify(dataset.sequence(i)))
-        .collect::<Result<_, _>>()
-        .context("classifying the dataset with the map")?;
+    let assignments = classify_all(map, dataset).context("classifying the dataset with the map")?;
     let figures: Figures = report::figures(dataset, map, &assignments, world)?;
     for (name, png) in [
         ("fig5_cumulative.png", &figures.fig5),

@@ -12,16 +12,19 @@ use crate::explore_cmd::SonarArgs;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde_json::{json, Value};
-use sonarmap_core::explore::RobotConfig;
+use sonarmap_core::dataset::Dataset;
+use sonarmap_core::explore::{ExploreParams, RobotConfig};
+use sonarmap_core::learn::evaluate::heading_bin;
 use sonarmap_core::learn::Map;
+use sonarmap_core::nav::experiment::{classify_all, compare_navigation, NavTask};
 use sonarmap_core::nav::goal::DEFAULT_GOAL_THRESHOLD;
-use sonarmap_core::nav::trial::{
-    check_layout, explore_params_for, start_poses, DEFAULT_TRIAL_SEED,
-};
+use sonarmap_core::nav::trial::{check_layout, run_trial, DEFAULT_TRIAL_SEED};
 use sonarmap_core::nav::{
-    run_trials, BeliefParams, Controller, Goal, HistoryParams, NavSettings, Navigator, PlanParams,
+    BeliefParams, Controller, Goal, GoalArea, HistoryParams, NavSettings, Navigator, PlanParams,
     Planner, PolicyKind, RegionGoal, TrialParams, TrialSummary,
 };
+use sonarmap_core::world::World;
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 /// The planner, filter and policy defaults (clap reads every default below from core).
@@ -202,14 +205,7 @@ pub fn parse_policy(s: &str) -> Result<PolicyKind> {
 
 /// The JSON of a trial summary.
 pub fn summary_json(s: &TrialSummary) -> Value {
-    json!({
-        "success_rate": s.success_rate,
-        "success_ci95": [s.success_ci95.0, s.success_ci95.1],
-        "successes": s.successes,
-        "trials": s.trials,
-        "mean_sequences": s.mean_sequences,
-        "mean_sequences_all": s.mean_sequences_all,
-    })
+    serde_json::to_value(s).unwrap_or(Value::Null)
 }
 
 pub fn run(a: NavigateArgs) -> Result<String> {
@@ -226,41 +222,32 @@ pub fn run(a: NavigateArgs) -> Result<String> {
     };
     let dataset = load_dataset(&data_path)
         .with_context(|| "the goal region needs the map's training data (--data)")?;
-    let assignments: Vec<u32> = (0..dataset.len())
-        .map(|i| map.classify(dataset.sequence(i)))
-        .collect::<Result<_, _>>()
+    let assignments = classify_all(&map, &dataset)
         .with_context(|| format!("classifying {} with the map", data_path.display()))?;
     let region = RegionGoal::parse(&a.goal_region)?;
-    let goal = Goal::region(
+    let goal = GoalArea::Region(region.clone()).goal(
         &world,
-        &region,
         dataset.meta(),
         &assignments,
         map.states.len() as u32,
+        a.nav.goal_threshold,
     )?;
-    let goal = if a.nav.goal_threshold > 0.0 {
-        goal.hardened(a.nav.goal_threshold)
-    } else {
-        goal
-    };
     let mut config = RobotConfig::default();
     a.sonar.apply(&mut config);
     check_layout(&map, &config)?;
-    let params = TrialParams {
-        trials: a.trials,
-        budget: a.budget,
-        min_start_distance_cm: a.min_start_cm,
-        ..TrialParams::default()
+    let task = NavTask {
+        world: &world,
+        config: &config,
+        avoid: ExploreParams::default().avoid,
+        region,
+        trials: TrialParams {
+            trials: a.trials,
+            budget: a.budget,
+            min_start_distance_cm: a.min_start_cm,
+            ..TrialParams::default()
+        },
+        seed: a.seed,
     };
-    let starts = start_poses(
-        &world,
-        &region,
-        params.trials,
-        params.min_start_distance_cm,
-        params.max_start_attempts,
-        a.seed,
-    )?;
-    let explore = explore_params_for(&map, params.budget);
     let chosen = parse_policy(&a.policy)?;
     let make_nav = |policy| -> Result<Navigator> {
         let settings = a.nav.settings(policy);
@@ -270,95 +257,60 @@ pub fn run(a: NavigateArgs) -> Result<String> {
             Navigator::from_training(&map, dataset.meta(), &assignments, goal.clone(), settings)?
         })
     };
-    let mut results = serde_json::Map::new();
-    let mut main = None;
-    for policy in [
+    let policies = [
         PolicyKind::Qmdp,
         PolicyKind::Nearest,
         PolicyKind::MostLikely,
-    ] {
+    ];
+    let mut controllers = Vec::new();
+    for policy in policies {
         let nav = make_nav(policy)?;
-        let mut controller = Controller::Map(Box::new(nav));
-        let s = run_trials(&world, &config, &explore, &region, &starts, &mut controller)?;
-        if policy == chosen {
-            main = Some(s.clone());
-        }
-        results.insert(policy.name().to_string(), summary_json(&s));
+        controllers.push((policy.name().to_string(), Controller::Map(Box::new(nav))));
     }
-    let random = run_trials(
-        &world,
-        &config,
-        &explore,
-        &region,
-        &starts,
-        &mut Controller::Random,
-    )?;
+    controllers.push((STRAIGHT.to_string(), Controller::Fixed(0)));
+    if a.oracle_cell_cm > 0.0 {
+        controllers.push((
+            ORACLE.to_string(),
+            oracle(&a, &world, &map, &dataset, chosen)?,
+        ));
+    }
+    let comparison = compare_navigation(&task, &map, controllers)?;
     if let Some(path) = &a.trace {
         let nav = make_nav(chosen)?;
         let t = trace_json(
-            &world,
+            &task,
             &map,
             &dataset,
             &assignments,
             &goal,
             &nav,
-            &config,
-            &explore,
-            &region,
-            &starts,
             a.trace_trials,
             path.parent(),
         )?;
         write_atomic(path, serde_json::to_string_pretty(&t)?.as_bytes())?;
     }
-    let straight = run_trials(
-        &world,
-        &config,
-        &explore,
-        &region,
-        &starts,
-        &mut Controller::Fixed(0),
-    )?;
-    let oracle = if a.oracle_cell_cm > 0.0 {
-        use sonarmap_core::nav::trial::{OraclePlan, PoseGrid};
-        let grid = PoseGrid::new(&world, a.oracle_cell_cm, 12)?;
-        let plan = OraclePlan::from_training(
-            &world,
-            grid,
-            dataset.meta(),
-            dataset.actions.len(),
-            &region,
-            a.nav.goal_threshold,
-            &a.nav
-                .settings(chosen)
-                .plan
-                .with_turn_cost(a.nav.turn_cost, |x| {
-                    map.layout.actions.get(x as usize).and_then(|d| d.turn_deg)
-                }),
-        )?;
-        let mut c = Controller::Oracle(Box::new(plan));
-        Some(run_trials(
-            &world, &config, &explore, &region, &starts, &mut c,
-        )?)
-    } else {
-        None
-    };
-    let main = main.context("no policy result")?;
-    let mut out = summary_json(&main);
+    let summary = |name: &str| comparison.get(name).context("no result of a controller");
+    let main = summary(chosen.name())?;
+    let random = summary("random")?;
+    let mut out = summary_json(main);
     let goal_states = goal.states_at_least(DEFAULT_GOAL_THRESHOLD);
     if let Some(obj) = out.as_object_mut() {
         obj.insert("policy".into(), json!(chosen.name()));
-        obj.insert("baseline_random".into(), summary_json(&random));
-        obj.insert("baseline_straight".into(), summary_json(&straight));
-        if let Some(o) = &oracle {
+        obj.insert("baseline_random".into(), summary_json(random));
+        obj.insert("baseline_straight".into(), summary_json(summary(STRAIGHT)?));
+        if let Some(o) = comparison.get(ORACLE) {
             obj.insert("oracle_grid".into(), summary_json(o));
         }
         obj.insert(
             "improvement_pp".into(),
             json!(100.0 * (main.success_rate - random.success_rate)),
         );
+        let mut results = serde_json::Map::new();
+        for policy in policies {
+            results.insert(policy.name().into(), summary_json(summary(policy.name())?));
+        }
         obj.insert("policies".into(), Value::Object(results));
-        obj.insert("goal".into(), json!(region.to_string()));
+        obj.insert("goal".into(), json!(task.region.to_string()));
         obj.insert("goal_states".into(), json!(goal_states));
         obj.insert("goal_max_weight".into(), json!(goal.max_weight()));
         obj.insert("budget".into(), json!(a.budget));
@@ -373,26 +325,54 @@ pub fn run(a: NavigateArgs) -> Result<String> {
     Ok(out.to_string())
 }
 
+/// Names of the baselines in the comparison.
+const STRAIGHT: &str = "straight";
+const ORACLE: &str = "oracle_grid";
+
+/// The diagnostic oracle: the chosen policy's planner on a ground-truth grid of
+/// `--oracle-cell-cm` cells × 12 headings.
+fn oracle(
+    a: &NavigateArgs,
+    world: &World,
+    map: &Map,
+    dataset: &Dataset,
+    chosen: PolicyKind,
+) -> Result<Controller> {
+    use sonarmap_core::nav::trial::{OraclePlan, PoseGrid};
+    let grid = PoseGrid::new(world, a.oracle_cell_cm, 12)?;
+    let plan = OraclePlan::from_training(
+        world,
+        grid,
+        dataset.meta(),
+        dataset.actions.len(),
+        &RegionGoal::parse(&a.goal_region)?,
+        a.nav.goal_threshold,
+        &a.nav
+            .settings(chosen)
+            .plan
+            .with_turn_cost(a.nav.turn_cost, |x| {
+                map.layout.actions.get(x as usize).and_then(|d| d.turn_deg)
+            }),
+    )?;
+    Ok(Controller::Oracle(Box::new(plan)))
+}
+
 /// The plan per state (value, policy, goal weight, where its training sequences start) and traces
 /// of the first trials with the map and with random turns.
 #[allow(clippy::too_many_arguments)]
 fn trace_json(
-    world: &sonarmap_core::world::World,
+    task: &NavTask<'_>,
     map: &Map,
-    dataset: &sonarmap_core::dataset::Dataset,
+    dataset: &Dataset,
     assignments: &[u32],
     goal: &Goal,
     nav: &Navigator,
-    config: &RobotConfig,
-    explore: &sonarmap_core::explore::ExploreParams,
-    region: &RegionGoal,
-    starts: &[sonarmap_core::nav::trial::TrialStart],
     n: u32,
     png_dir: Option<&std::path::Path>,
 ) -> Result<Value> {
-    use sonarmap_core::learn::evaluate::heading_bin;
-    use sonarmap_core::nav::trial::run_trial;
-    use std::collections::BTreeMap;
+    let (world, config, region) = (task.world, task.config, &task.region);
+    let starts = task.starts()?;
+    let explore = task.explore_params(map);
     let mut states = Vec::new();
     for (s, st) in map.states.iter().enumerate() {
         let mut labels: BTreeMap<String, u32> = BTreeMap::new();
@@ -424,7 +404,15 @@ fn trace_json(
             ("map", Controller::Map(Box::new(nav.clone()))),
             ("random", Controller::Random),
         ] {
-            let o = run_trial(world, config, explore, region, start, &mut controller, true)?;
+            let o = run_trial(
+                world,
+                config,
+                &explore,
+                region,
+                start,
+                &mut controller,
+                true,
+            )?;
             if let Some(dir) = png_dir {
                 use sonarmap_core::render::world_view::{draw_world, fit_world, WorldOverlay};
                 let view = fit_world(world, 800, 640);

@@ -9,6 +9,7 @@ use crate::render::figures::{self, TransitionPanel};
 use crate::render::scene;
 use crate::render::{encode_png, Pixmap, RenderError};
 use crate::world::World;
+use serde::Serialize;
 
 /// How many states Fig. 7 and Fig. 8 show (the largest ones).
 pub const STATES_SHOWN: usize = 6;
@@ -30,6 +31,73 @@ pub fn shown_states(map: &Map, n: usize) -> Vec<u32> {
     let mut ids: Vec<(u32, u32)> = map.states.iter().map(|s| (s.members, s.id)).collect();
     ids.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
     ids.into_iter().take(n).map(|x| x.1).collect()
+}
+
+/// The 80 % line of the page's Fig. 5 panel: the variance threshold, or the cumulative share of
+/// a fixed k. (`fig5` draws 0.8 for a fixed k.)
+pub fn variance_line(map: &Map) -> f64 {
+    match map.settings.selection {
+        crate::learn::ComponentSelection::Variance(t) => t,
+        crate::learn::ComponentSelection::Fixed(k) => map
+            .pca
+            .cumulative
+            .get((k as usize).saturating_sub(1))
+            .copied()
+            .unwrap_or(1.0),
+    }
+}
+
+/// A state as the page's state list shows it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StateRow {
+    pub id: u32,
+    pub members: u32,
+    pub spread: f64,
+    pub exemplars: Vec<u32>,
+}
+
+/// The map's states, in map order (largest first).
+pub fn state_rows(map: &Map) -> Vec<StateRow> {
+    map.states
+        .iter()
+        .map(|s| StateRow {
+            id: s.id,
+            members: s.members,
+            spread: s.spread,
+            exemplars: s.exemplars.clone(),
+        })
+        .collect()
+}
+
+/// A transition of the map's graph.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct EdgeRow {
+    pub from: u32,
+    pub action: u32,
+    pub to: u32,
+    pub count: u32,
+    /// `Pr(to | from, action)`.
+    pub p: f64,
+}
+
+/// Every transition with `Pr(s, a, s') >= min_p`, in `(from, action, to)` order.
+pub fn edges(map: &Map, min_p: f64) -> Vec<EdgeRow> {
+    let g = &map.graph;
+    let mut out = Vec::new();
+    for (s, a) in g.observed_rows() {
+        for (to, p) in g.row(s, a).unwrap_or_default() {
+            if p >= min_p {
+                out.push(EdgeRow {
+                    from: s,
+                    action: a,
+                    to,
+                    count: g.count(s, a, to),
+                    p,
+                });
+            }
+        }
+    }
+    out
 }
 
 /// Fig. 5.
@@ -115,6 +183,33 @@ pub fn fig7(
             figures::ring_pattern(&panels, &dataset.bearings_deg, dataset.max_range_cm)
         }
     }
+}
+
+/// Fig. 7 of exemplars: for each chosen state, its exemplar sequences on the world (states
+/// outside the map are left out; exemplars without a start pose too).
+pub fn fig7_exemplars(
+    map: &Map,
+    dataset: &Dataset,
+    world: &World,
+    states: &[u32],
+) -> Result<Pixmap, RenderError> {
+    let panels: Vec<(String, Vec<(DVec2, f64)>)> = states
+        .iter()
+        .filter_map(|&s| map.states.get(s as usize))
+        .map(|st| {
+            let starts = dataset.start_rays(&st.exemplars);
+            (
+                format!("State {} ({} exemplars)", st.id, starts.len()),
+                starts,
+            )
+        })
+        .collect();
+    scene::fig7_states(
+        &world.walls,
+        &world.obstacles,
+        &panels,
+        dataset.sequence_length_cm(),
+    )
 }
 
 /// The transition panel of one state: rows = the actions of the action table that occur in the

@@ -76,7 +76,7 @@ pub fn defaults() -> JsResult<JsValue> {
             budget: TrialParams::default().budget,
         },
         robot: RobotDefaults {
-            sequences: crate::robot::RobotExploreSettings::default().sequences,
+            sequences: sonarmap_core::protocol::host::RobotExploreSettings::default().sequences,
         },
     })
 }

@@ -3,7 +3,7 @@
 use crate::error::{invalid, JsContext, JsResult};
 use crate::world::{from_plain, lend, to_plain, WorldHandle};
 use serde::{Deserialize, Serialize};
-use sonarmap_core::dataset::{import_ring_log, Dataset, ImportOptions, RangeUnit};
+use sonarmap_core::dataset::{import_ring_log, Dataset, ImportOptions, RangeUnit, SkippedRow};
 use sonarmap_core::explore::{ExploreParams, Explorer, RobotConfig};
 use sonarmap_core::robot::SonarModel;
 use wasm_bindgen::prelude::*;
@@ -200,21 +200,6 @@ fn default_steps() -> u32 {
     ImportOptions::default().steps
 }
 
-#[derive(Serialize)]
-struct DatasetSummary {
-    sequences: u32,
-    sensors: u32,
-    steps: u32,
-    dims: u32,
-    step_cm: f64,
-    max_range_cm: f64,
-    bearings_deg: Vec<f64>,
-    source: String,
-    episodes: u32,
-    avoidances: u32,
-    has_poses: bool,
-}
-
 #[wasm_bindgen(js_class = Dataset)]
 impl DatasetHandle {
     /// Parse the dataset CSV (`docs/formats.md`). Throws naming the line and column.
@@ -244,26 +229,14 @@ impl DatasetHandle {
         };
         let out = import_ring_log(text, &opts).js("ring log")?;
         #[derive(Serialize)]
-        struct Skipped {
-            line: u32,
-            reason: String,
-        }
-        #[derive(Serialize)]
-        struct Report {
+        struct Report<'a> {
             rows: u32,
-            skipped: Vec<Skipped>,
+            skipped: &'a [SkippedRow],
             clamped: u64,
         }
         let report = Report {
             rows: out.rows,
-            skipped: out
-                .skipped
-                .iter()
-                .map(|s| Skipped {
-                    line: s.line,
-                    reason: s.reason.clone(),
-                })
-                .collect(),
+            skipped: &out.skipped,
             clamped: out.clamped,
         };
         let obj = to_plain(&report)?;
@@ -290,24 +263,7 @@ impl DatasetHandle {
     /// `{sequences, sensors, steps, dims, step_cm, max_range_cm, bearings_deg, source, episodes,
     /// avoidances, has_poses}`.
     pub fn summary(&self) -> JsResult<JsValue> {
-        let d = &self.dataset;
-        let meta = d.meta();
-        let mut episodes: Vec<u32> = meta.iter().map(|m| m.episode).collect();
-        episodes.sort_unstable();
-        episodes.dedup();
-        to_plain(&DatasetSummary {
-            sequences: d.len() as u32,
-            sensors: d.sensors() as u32,
-            steps: d.steps,
-            dims: d.dims() as u32,
-            step_cm: d.step_cm,
-            max_range_cm: d.max_range_cm,
-            bearings_deg: d.bearings_deg.clone(),
-            source: d.source.clone(),
-            episodes: episodes.len() as u32,
-            avoidances: meta.iter().filter(|m| m.avoid).count() as u32,
-            has_poses: meta.iter().any(|m| m.start_pose.is_some()),
-        })
+        to_plain(&self.dataset.summary())
     }
 
     /// The readings of sequence `i` (p values, snapshot-major, cm).

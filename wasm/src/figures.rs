@@ -5,8 +5,6 @@ use crate::explore::DatasetHandle;
 use crate::learn::MapHandle;
 use crate::view::{demultiplied, image_data};
 use crate::world::WorldHandle;
-use sonarmap_core::geom::DVec2;
-use sonarmap_core::render::scene::fig7_states;
 use sonarmap_core::render::{encode_png, Pixmap, RenderError};
 use sonarmap_core::report;
 use wasm_bindgen::prelude::*;
@@ -58,32 +56,11 @@ impl Figure {
     ) -> JsResult<Figure> {
         let d = &dataset.dataset;
         let assignments = assignments_for(map, dataset)?;
-        if !exemplars_only {
-            return figure(report::fig7(d, assignments, Some(&world.world), &states));
+        if exemplars_only {
+            figure(report::fig7_exemplars(&map.map, d, &world.world, &states))
+        } else {
+            figure(report::fig7(d, assignments, Some(&world.world), &states))
         }
-        let panels: Vec<(String, Vec<(DVec2, f64)>)> = states
-            .iter()
-            .filter_map(|&s| map.map.states.get(s as usize))
-            .map(|st| {
-                let starts: Vec<(DVec2, f64)> = st
-                    .exemplars
-                    .iter()
-                    .filter_map(|&i| d.meta().get(i as usize)?.start_pose)
-                    .map(|p| (p.position(), p.heading_rad))
-                    .collect();
-                (
-                    format!("State {} ({} exemplars)", st.id, starts.len()),
-                    starts,
-                )
-            })
-            .collect();
-        let w = &world.world;
-        figure(fig7_states(
-            &w.walls,
-            &w.obstacles,
-            &panels,
-            f64::from(d.steps.saturating_sub(1)) * d.step_cm,
-        ))
     }
 
     /// Fig. 7 without poses: each chosen state's mean sonar ring per snapshot, from its members in

@@ -3,8 +3,9 @@
 use crate::error::{invalid, JsContext, JsResult};
 use crate::explore::DatasetHandle;
 use crate::world::{from_plain, to_plain};
-use serde::Serialize;
-use sonarmap_core::learn::{learn, ComponentSelection, LearnSettings, Map};
+use sonarmap_core::learn::{learn, LearnSettings, Map};
+use sonarmap_core::nav::experiment::classify_all;
+use sonarmap_core::report;
 use wasm_bindgen::prelude::*;
 
 /// Learn a map from a dataset with a settings object (missing keys take the defaults). Throws
@@ -29,23 +30,6 @@ pub fn learn_map(dataset: &DatasetHandle, settings: JsValue) -> JsResult<MapHand
 pub struct MapHandle {
     pub(crate) map: Map,
     pub(crate) assignments: Option<Vec<u32>>,
-}
-
-#[derive(Serialize)]
-struct StateInfo {
-    id: u32,
-    members: u32,
-    spread: f64,
-    exemplars: Vec<u32>,
-}
-
-#[derive(Serialize)]
-struct Edge {
-    from: u32,
-    action: u32,
-    to: u32,
-    count: u32,
-    p: f64,
 }
 
 #[wasm_bindgen(js_class = StateMap)]
@@ -96,23 +80,12 @@ impl MapHandle {
 
     /// The 80 % line of Fig. 5: the variance threshold, or the cumulative share of a fixed k.
     pub fn threshold(&self) -> f64 {
-        threshold_of(&self.map)
+        report::variance_line(&self.map)
     }
 
     /// `[{id, members, spread, exemplars}]`, largest state first.
     pub fn states(&self) -> JsResult<JsValue> {
-        let v: Vec<StateInfo> = self
-            .map
-            .states
-            .iter()
-            .map(|s| StateInfo {
-                id: s.id,
-                members: s.members,
-                spread: s.spread,
-                exemplars: s.exemplars.clone(),
-            })
-            .collect();
-        to_plain(&v)
+        to_plain(&report::state_rows(&self.map))
     }
 
     /// Labels of the action table, by id.
@@ -129,22 +102,7 @@ impl MapHandle {
     /// Every transition with `Pr(s, a, s') >= min_p`: `[{from, action, to, count, p}]`, in
     /// `(from, action, to)` order.
     pub fn edges(&self, min_p: f64) -> JsResult<JsValue> {
-        let g = &self.map.graph;
-        let mut out = Vec::new();
-        for (s, a) in g.observed_rows() {
-            for (to, p) in g.row(s, a).unwrap_or_default() {
-                if p >= min_p {
-                    out.push(Edge {
-                        from: s,
-                        action: a,
-                        to,
-                        count: g.count(s, a, to),
-                        p,
-                    });
-                }
-            }
-        }
-        to_plain(&out)
+        to_plain(&report::edges(&self.map, min_p))
     }
 
     /// The state of each training sequence, when this map was learned here (`undefined` for a
@@ -165,10 +123,7 @@ impl MapHandle {
                 self.map.pca.dims
             )));
         }
-        let out = (0..d.len())
-            .map(|i| self.map.classify(d.sequence(i)))
-            .collect::<Result<Vec<u32>, _>>()
-            .js("classifying")?;
+        let out = classify_all(&self.map, d).js("classifying")?;
         self.assignments = Some(out.clone());
         Ok(out)
     }
@@ -192,17 +147,5 @@ impl MapHandle {
             .into_iter()
             .flatten()
             .collect()
-    }
-}
-
-fn threshold_of(map: &Map) -> f64 {
-    match map.settings.selection {
-        ComponentSelection::Variance(t) => t,
-        ComponentSelection::Fixed(k) => map
-            .pca
-            .cumulative
-            .get((k as usize).saturating_sub(1))
-            .copied()
-            .unwrap_or(1.0),
     }
 }

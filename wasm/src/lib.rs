@@ -13,7 +13,7 @@
 //! | [`NavRunHandle`] (`NavRun`) | [`sonarmap_core::nav::Navigator`] | Navigate: the robot goes to a goal on the map, with its belief |
 //! | [`WorldView`] | [`sonarmap_core::render::world_view`] | the world picture on a canvas |
 //! | [`Figure`] | [`sonarmap_core::render::figures`] | the paper's figures 5-8 as canvas pixels or PNG |
-//! | `serial::RobotLinkHandle` (`RobotLink`, wasm32 only) | [`robot::HostSession`] over Web Serial or a virtual robot | the robot panel: connect, teleoperate, explore on the robot |
+//! | `serial::RobotLinkHandle` (`RobotLink`, wasm32 only) | [`sonarmap_core::protocol::host::HostSession`] over Web Serial or a virtual robot | the robot panel: connect, teleoperate, explore on the robot |
 //! | [`VirtualRobotHandle`] (`VirtualRobot`) | `sonarmap_core::protocol::VirtualRobot<SimBody>` | the "Virtual robot (demo)" port, and the tests' fake serial port |
 //!
 //! Conventions: JS names are camelCase (`#[wasm_bindgen(js_name)]`); every fallible call returns
@@ -28,8 +28,6 @@ pub mod figures;
 pub mod learn;
 pub mod navigate;
 pub mod panic;
-pub mod ring;
-pub mod robot;
 // Web Serial in web-sys needs `--cfg=web_sys_unstable_apis`, which `.cargo/config.toml` sets for
 // wasm32 only; natively (unit tests, clippy) the transport is left out.
 #[cfg(target_arch = "wasm32")]

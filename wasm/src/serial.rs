@@ -22,13 +22,16 @@
 
 use crate::error::{invalid, JsContext, JsResult};
 use crate::explore::DatasetHandle;
-use crate::robot::{append_sequences, HostSession, RobotExploreSettings, SessionEvent};
 use crate::view::image_data;
-use crate::virtual_port::{clock_ms, VirtualOptions};
+use crate::virtual_port::options_from_js;
 use crate::world::{from_plain, to_plain, WorldHandle};
 use js_sys::futures::{future_to_promise, spawn_local, JsFuture};
 use js_sys::{Function, Promise, Reflect, Uint8Array};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
+use sonarmap_core::protocol::host::{
+    catch_up, clean_bearing_deg, clock_ms, wrong_version_text, DoneStatus, HostError, HostSession,
+    RobotExploreSettings, SessionEvent, SessionStatus,
+};
 use sonarmap_core::protocol::{SimBody, VirtualRobot, DEFAULT_BAUD};
 use sonarmap_core::render::Pixmap;
 use sonarmap_core::world::World;
@@ -41,7 +44,7 @@ use web_sys::{
     WritableStreamDefaultWriter,
 };
 
-use io::{close_link, dispatch, exchange, flush, lost, read_loop, start_timer, tick};
+use io::{close_link, dispatch, flush, lost, read_loop, start_timer, tick};
 pub use port::{
     default_baud, granted_serial_ports, request_serial_port, serial_port_label, serial_supported,
 };
@@ -77,12 +80,7 @@ pub enum LinkEvent {
     Opened,
     Hello,
     Scan,
-    Done {
-        seq: u16,
-        distance_cm: f64,
-        angle_deg: f64,
-        end: String,
-    },
+    Done(DoneStatus),
     /// New recorded sequences: take them with `takeSequencesInto`.
     Sequence,
     ExploreEnded {
@@ -134,8 +132,6 @@ struct Link {
     world: Option<World>,
     world_name: String,
     virtual_seed: u64,
-    /// The dataset episode of the current explore run, fixed at its first sequence.
-    episode: Option<u32>,
     ring: Option<Pixmap>,
     /// The session asked to close the port (a robot of another protocol version).
     close_requested: bool,
@@ -154,20 +150,11 @@ impl Link {
             self.events.push(match e {
                 SessionEvent::Hello => LinkEvent::Hello,
                 SessionEvent::Scan => LinkEvent::Scan,
-                SessionEvent::Done(d) => LinkEvent::Done {
-                    seq: d.seq,
-                    distance_cm: d.distance_cm,
-                    angle_deg: d.angle_deg,
-                    end: d.end.code().to_string(),
-                },
+                SessionEvent::Done(d) => LinkEvent::Done(DoneStatus::from(&d)),
                 SessionEvent::WrongVersion { version } => {
                     self.close_requested = true;
                     LinkEvent::Message {
-                        text: format!(
-                            "the robot speaks protocol version {version}; this page speaks \
-                             version {}: the port was closed (update the firmware or the page)",
-                            sonarmap_core::protocol::PROTOCOL_VERSION
-                        ),
+                        text: wrong_version_text(version, "page"),
                         error: true,
                     }
                 }
@@ -186,22 +173,14 @@ impl Link {
         match &mut self.transport {
             Transport::Idle => {}
             Transport::Virtual(robot) => {
-                // Simulated time advances in slices of at most one tick, host and robot taking
-                // turns, so a late timer (a background tab) does not starve the robot of
-                // keepalives; beyond VIRTUAL_CATCH_UP_MS the clock jumps.
-                let from = if now - self.virtual_ms > VIRTUAL_CATCH_UP_MS {
-                    now - VIRTUAL_CATCH_UP_MS
-                } else {
-                    self.virtual_ms
-                };
-                let mut t = from;
-                loop {
-                    t = (t + f64::from(TICK_MS)).min(now);
-                    exchange(&mut self.session, robot, t);
-                    if t >= now {
-                        break;
-                    }
-                }
+                catch_up(
+                    &mut self.session,
+                    robot,
+                    self.virtual_ms,
+                    now,
+                    f64::from(TICK_MS),
+                    VIRTUAL_CATCH_UP_MS,
+                );
                 self.virtual_ms = now;
             }
             Transport::Serial(io) => {
@@ -229,65 +208,13 @@ impl Link {
     }
 }
 
-/// The explore form of the panel (every key optional).
-#[derive(Debug, Clone, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-struct ExploreForm {
-    sequences: u32,
-    steps: u32,
-    step_cm: f64,
-    seed: u64,
-}
-
-impl Default for ExploreForm {
-    fn default() -> Self {
-        let d = RobotExploreSettings::default();
-        Self {
-            sequences: d.sequences,
-            steps: d.steps,
-            step_cm: d.step_cm,
-            seed: d.seed,
-        }
-    }
-}
-
-#[derive(Serialize)]
-struct HelloInfo<'a> {
-    version: u16,
-    sonars: usize,
-    bearings_deg: &'a [f64],
-    max_range_cm: f64,
-    wheel_base_cm: f64,
-    name: &'a str,
-    firmware: &'a str,
-}
-
-#[derive(Serialize)]
-struct DoneInfo {
-    seq: u16,
-    distance_cm: f64,
-    angle_deg: f64,
-    end: String,
-}
-
+/// Everything the panel shows, as a plain object: the transport and the session's status.
 #[derive(Serialize)]
 struct Status<'a> {
     connected: bool,
     transport: &'static str,
-    hello: Option<HelloInfo<'a>>,
-    counters: crate::robot::Counters,
-    busy: Option<&'static str>,
-    exploring: bool,
-    explore_recorded: u32,
-    explore_target: u32,
-    sequences_waiting: usize,
-    scans: u64,
-    last_done: Option<DoneInfo>,
-    /// `[x_cm, y_cm, heading_deg]` from the latest `ODOM`.
-    odometry: Option<[f64; 3]>,
-    /// Whether `odometry` is the world frame (the virtual robot).
-    odometry_is_world: bool,
-    recent: Vec<&'a str>,
+    #[serde(flatten)]
+    session: SessionStatus<'a>,
 }
 
 /// The page's link to a robot (`RobotLink` in JS); see the module docs.
@@ -314,7 +241,6 @@ impl RobotLinkHandle {
                 world: None,
                 world_name: String::new(),
                 virtual_seed: 0,
-                episode: None,
                 ring: None,
                 close_requested: false,
                 virtual_ms: 0.0,
@@ -330,8 +256,10 @@ impl RobotLinkHandle {
     /// Connect to a virtual robot at the start of `world` (`options`: `{seed, speed, sonar}`).
     #[wasm_bindgen(js_name = connectVirtual)]
     pub fn connect_virtual(&self, world: &WorldHandle, options: JsValue) -> JsResult<()> {
-        let options = VirtualOptions::from_js(&options)?;
-        let mut robot = options.build(world)?;
+        let options = options_from_js(&options)?;
+        let mut robot = options
+            .build(world.world.clone())
+            .js("virtual robot sonar")?;
         {
             let mut l = self.link.borrow_mut();
             if l.connected() {
@@ -484,7 +412,10 @@ impl RobotLinkHandle {
         dispatch(&self.link);
     }
 
-    fn command(&self, f: impl FnOnce(&mut HostSession, f64) -> Result<(), String>) -> JsResult<()> {
+    fn command(
+        &self,
+        f: impl FnOnce(&mut HostSession, f64) -> Result<(), HostError>,
+    ) -> JsResult<()> {
         let result = {
             let mut l = self.link.borrow_mut();
             let now = now_ms();
@@ -522,23 +453,12 @@ impl RobotLinkHandle {
 
     /// Explore on the robot with the simulator's behaviour: `{sequences, steps, step_cm, seed}`.
     pub fn explore(&self, form: JsValue) -> JsResult<()> {
-        let form: ExploreForm = if form.is_undefined() || form.is_null() {
-            ExploreForm::default()
+        let settings: RobotExploreSettings = if form.is_undefined() || form.is_null() {
+            RobotExploreSettings::default()
         } else {
             from_plain(&form, "robot explore settings")?
         };
-        self.link.borrow_mut().episode = None;
-        self.command(|s, now| {
-            s.start_explore(
-                now,
-                RobotExploreSettings {
-                    sequences: form.sequences,
-                    steps: form.steps,
-                    step_cm: form.step_cm,
-                    seed: form.seed,
-                },
-            )
-        })
+        self.command(|s, now| s.start_explore(now, settings))
     }
 
     /// End the explore run after the sequence being recorded.
@@ -562,22 +482,18 @@ impl RobotLinkHandle {
     #[wasm_bindgen(js_name = newDataset)]
     pub fn new_dataset(&self) -> JsResult<DatasetHandle> {
         let l = self.link.borrow();
-        let hello = l
-            .session
-            .layout()
-            .ok_or_else(|| invalid("no robot has announced itself yet"))?;
         let source = if l.session.odometry_is_world {
             format!(
                 "virtual robot world={} seed={}",
                 l.world_name, l.virtual_seed
             )
         } else {
-            format!("robot {} firmware {}", hello.name, hello.firmware)
+            l.session.robot_source().map_err(invalid)?
         };
         let dataset = l
             .session
             .new_dataset(&source)
-            .ok_or_else(|| invalid("no robot has announced itself yet"))?;
+            .ok_or_else(|| invalid(HostError::NoLayout))?;
         Ok(DatasetHandle { dataset })
     }
 
@@ -592,40 +508,18 @@ impl RobotLinkHandle {
     #[wasm_bindgen(js_name = takeSequencesInto)]
     pub fn take_sequences_into(&self, dataset: &mut DatasetHandle) -> JsResult<u32> {
         let mut l = self.link.borrow_mut();
-        if l.session.sequences_waiting() == 0 {
-            return Ok(0);
-        }
-        if !l.session.fits(&dataset.dataset) {
-            return Err(invalid(
-                "the robot's sequences do not fit this dataset (sensor bearings, steps, maximum \
-                 range or actions differ)",
-            ));
-        }
-        let episode = match l.episode {
-            Some(e) => e,
-            None => {
-                let e = dataset
-                    .dataset
-                    .meta()
-                    .iter()
-                    .map(|m| m.episode + 1)
-                    .max()
-                    .unwrap_or(0);
-                l.episode = Some(e);
-                e
-            }
-        };
-        let sequences = l.session.take_sequences();
-        let world = l.world.clone();
-        let (n, error) = append_sequences(&mut dataset.dataset, &sequences, episode, |p| {
-            world
-                .as_ref()
-                .and_then(|w| w.region_at(p.position()))
-                .map(str::to_string)
-        });
-        if let Some(e) = error {
+        let Link { session, world, .. } = &mut *l;
+        let (n, skipped) = session
+            .take_sequences_into(&mut dataset.dataset, |p| {
+                world
+                    .as_ref()
+                    .and_then(|w| w.region_at(p.position()))
+                    .map(str::to_string)
+            })
+            .map_err(invalid)?;
+        if let Some(e) = skipped {
             l.events.push(LinkEvent::Message {
-                text: format!("a recorded sequence was skipped: {e}"),
+                text: e.to_string(),
                 error: true,
             });
         }
@@ -635,42 +529,15 @@ impl RobotLinkHandle {
     /// Everything the panel shows, as a plain object (see [`Status`]).
     pub fn status(&self) -> JsResult<JsValue> {
         let l = self.link.borrow();
-        let s = &l.session;
-        let (explore_recorded, explore_target) = s.explore_progress().unwrap_or((0, 0));
-        let status = Status {
+        to_plain(&Status {
             connected: l.connected(),
             transport: match l.transport {
                 Transport::Idle => "none",
                 Transport::Virtual(_) => "virtual",
                 Transport::Serial(_) => "serial",
             },
-            hello: s.hello().map(|h| HelloInfo {
-                version: h.version,
-                sonars: h.bearings_deg.len(),
-                bearings_deg: &h.bearings_deg,
-                max_range_cm: h.max_range_cm,
-                wheel_base_cm: h.wheel_base_cm,
-                name: &h.name,
-                firmware: &h.firmware,
-            }),
-            counters: s.counters(),
-            busy: s.busy_with(),
-            exploring: s.exploring(),
-            explore_recorded,
-            explore_target,
-            sequences_waiting: s.sequences_waiting(),
-            scans: s.scans(),
-            last_done: s.last_done().map(|d| DoneInfo {
-                seq: d.seq,
-                distance_cm: d.distance_cm,
-                angle_deg: d.angle_deg,
-                end: d.end.code().to_string(),
-            }),
-            odometry: s.last_odometry().map(|o| [o.x_cm, o.y_cm, o.heading_deg]),
-            odometry_is_world: s.odometry_is_world,
-            recent: s.recent_lines().collect(),
-        };
-        to_plain(&status)
+            session: l.session.status(),
+        })
     }
 
     /// The latest scan (cm, one per sonar in `HELLO` order).
@@ -688,7 +555,7 @@ impl RobotLinkHandle {
             .map(|h| {
                 h.bearings_deg
                     .iter()
-                    .map(|&b| crate::robot::clean_bearing_deg(b))
+                    .map(|&b| clean_bearing_deg(b))
                     .collect()
             })
             .unwrap_or_default()
@@ -714,7 +581,7 @@ impl RobotLinkHandle {
         let pixmap = ring
             .as_mut()
             .ok_or_else(|| invalid("ring view: no pixmap"))?;
-        crate::ring::draw_ring(
+        sonarmap_core::render::ring::draw_ring(
             pixmap,
             session.hello(),
             session.last_scan(),

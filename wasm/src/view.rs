@@ -8,9 +8,12 @@ use crate::navigate::NavRunHandle;
 use crate::world::{from_plain, parse_raw, WorldHandle};
 use sonarmap_core::explore::{Explorer, RobotConfig};
 use sonarmap_core::geom::DVec2;
-use sonarmap_core::render::draw::{self, Pen};
-use sonarmap_core::render::scene::{self, state_palette, View};
-use sonarmap_core::render::world_view::{draw_world_into, fit_world, RobotOverlay, WorldOverlay};
+use sonarmap_core::render::draw;
+use sonarmap_core::render::editor::{draw_spec, Selected};
+use sonarmap_core::render::scene::{self, View};
+use sonarmap_core::render::world_view::{
+    dataset_trail, dataset_trail_by_state, draw_world_into, fit_world, RobotPicture, WorldOverlay,
+};
 use sonarmap_core::render::{encode_png, new_pixmap, Pixmap, Rgba};
 use sonarmap_core::robot::Pose;
 use wasm_bindgen::prelude::*;
@@ -20,29 +23,6 @@ use web_sys::ImageData;
 /// The trail's colour while sequences are highlighted on it.
 const DIMMED_TRAIL: Rgba = [210, 210, 210, 255];
 
-#[derive(Debug, Clone)]
-struct RobotState {
-    pose: Pose,
-    readings_cm: Vec<f64>,
-    bearings_rad: Vec<f64>,
-    beam_width_rad: f64,
-    max_range_cm: f64,
-    radius_cm: f64,
-}
-
-impl RobotState {
-    fn of_config(pose: Pose, readings_cm: Vec<f64>, config: &RobotConfig) -> Self {
-        RobotState {
-            pose,
-            readings_cm,
-            bearings_rad: config.ring.mounts.iter().map(|m| m.bearing_rad).collect(),
-            beam_width_rad: config.sonar.beam_width_deg.to_radians(),
-            max_range_cm: config.sonar.max_range_cm,
-            radius_cm: config.body_radius_cm,
-        }
-    }
-}
-
 /// The world picture of the page (`WorldView` in JS).
 #[wasm_bindgen]
 #[derive(Debug)]
@@ -51,7 +31,7 @@ pub struct WorldView {
     pixmap: Option<Pixmap>,
     trail: Vec<DVec2>,
     trail_colors: Option<Vec<Rgba>>,
-    robot: Option<RobotState>,
+    robot: Option<RobotPicture>,
     highlight: Vec<(DVec2, f64)>,
     highlight_color: Rgba,
     highlight_len_cm: f64,
@@ -107,20 +87,12 @@ impl WorldView {
 
     /// Zoom by `factor` (> 1 zooms in) keeping the world point under pixel `(x, y)` in place.
     pub fn zoom(&mut self, factor: f64, x_px: f64, y_px: f64) {
-        if !(factor.is_finite() && factor > 0.0) {
-            return;
-        }
-        let anchor = self.view.px_to_world(DVec2::new(x_px, y_px));
-        self.view.cm_per_px = (self.view.cm_per_px / factor).clamp(0.05, 500.0);
-        let moved = self.view.px_to_world(DVec2::new(x_px, y_px));
-        self.view.center_cm += anchor - moved;
+        self.view.zoom_at(factor, DVec2::new(x_px, y_px));
     }
 
     /// Move the picture by `(dx, dy)` pixels (drag).
     pub fn pan(&mut self, dx_px: f64, dy_px: f64) {
-        let s = self.view.cm_per_px;
-        self.view.center_cm.x -= dx_px * s;
-        self.view.center_cm.y += dy_px * s;
+        self.view.pan_px(dx_px, dy_px);
     }
 
     #[wasm_bindgen(getter, js_name = cmPerPx)]
@@ -181,11 +153,7 @@ impl WorldView {
             config.sonar.validate().js("sonar settings")?;
         }
         let pose = Pose::new(x_cm, y_cm, heading_deg.to_radians());
-        let mut scan = vec![0.0; config.ring.len()];
-        config
-            .sonar
-            .scan_noiseless(&config.ring, world.world.index(), &pose, &mut scan);
-        self.robot = Some(RobotState::of_config(pose, scan, &config));
+        self.robot = Some(RobotPicture::scanning(&world.world, pose, &config));
         Ok(())
     }
 
@@ -205,7 +173,7 @@ impl WorldView {
             config.sonar = from_plain(&sonar, "sonar settings")?;
         }
         let pose = Pose::new(x_cm, y_cm, heading_deg.to_radians());
-        self.robot = Some(RobotState::of_config(pose, readings_cm, &config));
+        self.robot = Some(RobotPicture::of_config(pose, readings_cm, &config));
         Ok(())
     }
 
@@ -244,12 +212,8 @@ impl WorldView {
     /// and its straight path, in colour `[r, g, b, a]`.
     pub fn highlight(&mut self, dataset: &DatasetHandle, ids: Vec<u32>, rgba: Vec<u8>) {
         let d = &dataset.dataset;
-        self.highlight = ids
-            .iter()
-            .filter_map(|&i| d.meta().get(i as usize)?.start_pose)
-            .map(|p| (p.position(), p.heading_rad))
-            .collect();
-        self.highlight_len_cm = f64::from(d.steps.saturating_sub(1)) * d.step_cm;
+        self.highlight = d.start_rays(&ids);
+        self.highlight_len_cm = d.sequence_length_cm();
         if let [r, g, b, a] = rgba[..] {
             self.highlight_color = [r, g, b, a];
         }
@@ -285,56 +249,13 @@ impl WorldView {
     #[wasm_bindgen(js_name = renderSpec)]
     pub fn render_spec(&mut self, spec_json: &str, selected: Vec<i32>) -> JsResult<ImageData> {
         let spec = parse_raw(spec_json)?;
-        let pts = |v: &[sonarmap_core::world::PointSpec]| {
-            v.iter()
-                .map(|p| DVec2::new(p.0[0], p.0[1]))
-                .collect::<Vec<_>>()
-        };
-        let walls: Vec<Vec<DVec2>> = spec.walls.iter().map(|w| pts(w)).collect();
-        let obstacles: Vec<Vec<DVec2>> = spec.obstacles.iter().map(|o| pts(o)).collect();
-        let view = self.view;
-        let pixmap = self.pixmap_sized()?;
-        pixmap.fill(tiny_skia::Color::WHITE);
-        draw_grid(pixmap, &view);
-        scene::draw_walls(pixmap, &view, &walls, &obstacles);
-        let start = DVec2::new(spec.start.x_cm, spec.start.y_cm);
-        scene::draw_robot(
-            pixmap,
-            &view,
-            (start, spec.start.heading_deg.to_radians()),
-            sonarmap_core::world::DEFAULT_BODY_RADIUS_CM,
-        );
-        let sel = match selected[..] {
-            [k, i, j] => Some((k, i, j)),
+        let selected = match selected[..] {
+            [k, i, j] => Selected::from_triple(k, i, j),
             _ => None,
         };
-        let handle = |pixmap: &mut Pixmap, p: DVec2, on: bool| {
-            let q = view.world_to_px(p);
-            let (fill, r) = if on {
-                (draw::RED, 6.0)
-            } else {
-                ([255, 255, 255, 255], 4.0)
-            };
-            draw::circle(
-                pixmap,
-                q.x as f32,
-                q.y as f32,
-                r,
-                Some(fill),
-                Some(Pen::solid([40, 40, 40, 255], 1.2)),
-            );
-        };
-        for (kind, list) in [(0, &walls), (1, &obstacles)] {
-            for (i, poly) in list.iter().enumerate() {
-                for (j, p) in poly.iter().enumerate() {
-                    handle(pixmap, *p, sel == Some((kind, i as i32, j as i32)));
-                }
-            }
-        }
-        if sel.is_some_and(|s| s.0 == 2) {
-            handle(pixmap, start, true);
-        }
-        scene::draw_scale_bar(pixmap, &view);
+        let view = self.view;
+        let pixmap = self.pixmap_sized()?;
+        draw_spec(pixmap, &view, &spec, selected);
         image_data(pixmap.data(), pixmap.width(), pixmap.height())
     }
 }
@@ -345,7 +266,7 @@ impl WorldView {
         self.trail.clear();
         self.trail.extend_from_slice(e.trail());
         self.trail_colors = None;
-        self.robot = Some(RobotState::of_config(
+        self.robot = Some(RobotPicture::of_config(
             e.pose(),
             e.last_scan().to_vec(),
             e.config(),
@@ -354,34 +275,14 @@ impl WorldView {
 
     fn dataset_trail(&mut self, dataset: &DatasetHandle, map: Option<&MapHandle>) {
         let d = &dataset.dataset;
-        let states = map.and_then(|m| {
-            m.assignments
-                .as_ref()
-                .filter(|a| a.len() == d.len())
-                .map(|a| (a.clone(), state_palette(m.map.states.len())))
+        let by_state = map.and_then(|m| {
+            let a = m.assignments.as_deref()?;
+            dataset_trail_by_state(d, a, m.map.states.len())
         });
-        let mut points = Vec::with_capacity(d.len() * d.steps as usize + 8);
-        let mut colors = Vec::with_capacity(points.capacity());
-        let mut episode = None;
-        for (i, m) in d.meta().iter().enumerate() {
-            let Some(p) = m.start_pose else { continue };
-            let color = states
-                .as_ref()
-                .and_then(|(a, pal)| pal.get(a[i] as usize).copied())
-                .unwrap_or([31, 119, 180, 220]);
-            if episode.is_some() && episode != Some(m.episode) {
-                points.push(DVec2::NAN);
-                colors.push(color);
-            }
-            episode = Some(m.episode);
-            let f = p.forward();
-            for k in 0..d.steps {
-                points.push(p.position() + f * (f64::from(k) * d.step_cm));
-                colors.push(color);
-            }
-        }
-        self.trail = points;
-        self.trail_colors = states.map(|_| colors);
+        (self.trail, self.trail_colors) = match by_state {
+            Some((points, colors)) => (points, Some(colors)),
+            None => (dataset_trail(d), None),
+        };
     }
 
     fn pixmap_sized(&mut self) -> JsResult<&mut Pixmap> {
@@ -409,14 +310,7 @@ impl WorldView {
         let overlay = WorldOverlay {
             trail: &self.trail,
             trail_colors: dimmed.as_deref().or(self.trail_colors.as_deref()),
-            robot: self.robot.as_ref().map(|r| RobotOverlay {
-                pose: r.pose,
-                radius_cm: r.radius_cm,
-                bearings_rad: &r.bearings_rad,
-                readings_cm: &r.readings_cm,
-                beam_width_rad: r.beam_width_rad,
-                max_range_cm: r.max_range_cm,
-            }),
+            robot: self.robot.as_ref().map(RobotPicture::overlay),
             regions: self.regions,
         };
         draw_world_into(&mut pixmap, &world.world, &self.view, &overlay);
@@ -430,44 +324,6 @@ impl WorldView {
             );
         }
         Ok(self.pixmap.insert(pixmap))
-    }
-}
-
-/// A light 1 m grid for the editor.
-fn draw_grid(pixmap: &mut Pixmap, view: &View) {
-    let step_cm = if view.len_px(100.0) >= 12.0 {
-        100.0
-    } else {
-        500.0
-    };
-    let lo = view.px_to_world(DVec2::new(0.0, f64::from(view.height_px)));
-    let hi = view.px_to_world(DVec2::new(f64::from(view.width_px), 0.0));
-    let pen = Pen::solid([236, 236, 236, 255], 1.0);
-    let mut x = (lo.x / step_cm).floor() * step_cm;
-    while x <= hi.x {
-        let a = view.world_to_px(DVec2::new(x, lo.y));
-        draw::line(
-            pixmap,
-            a.x as f32,
-            0.0,
-            a.x as f32,
-            view.height_px as f32,
-            pen,
-        );
-        x += step_cm;
-    }
-    let mut y = (lo.y / step_cm).floor() * step_cm;
-    while y <= hi.y {
-        let a = view.world_to_px(DVec2::new(lo.x, y));
-        draw::line(
-            pixmap,
-            0.0,
-            a.y as f32,
-            view.width_px as f32,
-            a.y as f32,
-            pen,
-        );
-        y += step_cm;
     }
 }
 

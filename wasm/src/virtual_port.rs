@@ -3,77 +3,19 @@
 //! timer. The robot panel uses it directly; the browser tests wrap it in a fake
 //! `navigator.serial` port.
 
-use crate::error::JsResult;
+use crate::error::{JsContext, JsResult};
 use crate::world::{from_plain, WorldHandle};
-use serde::Deserialize;
-use sonarmap_core::explore::RobotConfig;
-use sonarmap_core::protocol::{SimBody, VirtualRobot, VirtualRobotConfig};
-use sonarmap_core::robot::SonarModel;
+use sonarmap_core::protocol::host::{clock_ms, VirtualRobotOptions};
+use sonarmap_core::protocol::{SimBody, VirtualRobot};
 use wasm_bindgen::prelude::*;
 
-/// Options of the virtual robot (a plain JS object; every key optional).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct VirtualOptions {
-    /// Seed of the body's sonar and wheel noise. Default 1.
-    pub seed: u64,
-    /// How many times faster than the default 20 cm/s and 90 °/s it moves. Default 1.
-    pub speed: f64,
-    /// The sonar model (default: the simulator's default).
-    pub sonar: Option<SonarModel>,
-}
-
-impl Default for VirtualOptions {
-    fn default() -> Self {
-        Self {
-            seed: 1,
-            speed: 1.0,
-            sonar: None,
-        }
-    }
-}
-
-impl VirtualOptions {
-    pub(crate) fn from_js(options: &JsValue) -> JsResult<Self> {
-        if options.is_undefined() || options.is_null() {
-            Ok(Self::default())
-        } else {
-            from_plain(options, "virtual robot options")
-        }
-    }
-
-    /// The robot, closed, at the world's start pose.
-    pub(crate) fn build(&self, world: &WorldHandle) -> JsResult<VirtualRobot<SimBody>> {
-        let mut config = RobotConfig::default();
-        if let Some(sonar) = &self.sonar {
-            sonar
-                .validate()
-                .map_err(|e| crate::error::to_js("virtual robot sonar", e))?;
-            config.sonar = sonar.clone();
-        }
-        let speed = if self.speed.is_finite() && self.speed > 0.0 {
-            self.speed.min(1000.0)
-        } else {
-            1.0
-        };
-        let defaults = VirtualRobotConfig::default();
-        let robot_config = VirtualRobotConfig {
-            name: "sonarmap-virtual".into(),
-            step_speed_cm_s: defaults.step_speed_cm_s * speed,
-            turn_speed_deg_s: defaults.turn_speed_deg_s * speed,
-            ..defaults
-        };
-        let body = SimBody::new(world.world.clone(), config, self.seed);
-        Ok(VirtualRobot::new(body, robot_config))
-    }
-}
-
-/// Milliseconds as the robot's clock (never negative).
-pub(crate) fn clock_ms(now_ms: f64) -> u64 {
-    if now_ms.is_finite() && now_ms > 0.0 {
-        now_ms as u64
+/// The virtual robot's options from a plain JS object (`{seed, speed, sonar}`, every key
+/// optional; `undefined` or `null` for the defaults).
+pub(crate) fn options_from_js(options: &JsValue) -> JsResult<VirtualRobotOptions> {
+    if options.is_undefined() || options.is_null() {
+        Ok(VirtualRobotOptions::default())
     } else {
-        0
+        from_plain(options, "virtual robot options")
     }
 }
 
@@ -86,13 +28,15 @@ pub struct VirtualRobotHandle {
 
 #[wasm_bindgen(js_class = VirtualRobot)]
 impl VirtualRobotHandle {
-    /// A closed virtual robot at the start of `world`; `options` as [`VirtualOptions`]
-    /// (`{seed, speed, sonar}`).
+    /// A closed virtual robot at the start of `world`; `options` as core's
+    /// [`VirtualRobotOptions`] (`{seed, speed, sonar}`).
     #[wasm_bindgen(constructor)]
     pub fn new(world: &WorldHandle, options: JsValue) -> JsResult<VirtualRobotHandle> {
-        let options = VirtualOptions::from_js(&options)?;
+        let options = options_from_js(&options)?;
         Ok(VirtualRobotHandle {
-            robot: options.build(world)?,
+            robot: options
+                .build(world.world.clone())
+                .js("virtual robot sonar")?,
         })
     }
 

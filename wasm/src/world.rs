@@ -122,6 +122,18 @@ pub(crate) fn from_plain<T: serde::de::DeserializeOwned>(
     })
 }
 
+/// Read a plain JS object into a serde type through a `serde_json::Value` (an error without a
+/// path, for nested settings objects).
+pub(crate) fn from_plain_value<T: serde::de::DeserializeOwned>(
+    value: &JsValue,
+) -> Result<T, String> {
+    let text: String = js_sys::JSON::stringify(value)
+        .map_err(|_| "not a plain object".to_string())?
+        .into();
+    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| e.to_string())?;
+    serde_json::from_value(v).map_err(|e| e.to_string())
+}
+
 /// Serialize a value to a plain JS object (numbers, strings, arrays, objects) through its JSON
 /// text, the same form the files use.
 pub(crate) fn to_plain<T: serde::Serialize + ?Sized>(value: &T) -> JsResult<JsValue> {

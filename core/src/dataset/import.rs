@@ -100,7 +100,7 @@ impl Default for ImportOptions {
 }
 
 /// A row of the log that could not be used.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SkippedRow {
     pub line: u32,
     pub reason: String,

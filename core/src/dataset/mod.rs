@@ -12,6 +12,7 @@ mod import;
 
 pub use import::{import_ring_log, ImportOptions, ImportOutcome, RangeUnit, SkippedRow};
 
+use crate::geom::DVec2;
 use crate::robot::Pose;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -68,6 +69,25 @@ pub enum DatasetError {
     Incompatible { what: String },
     #[error("the file has no data rows")]
     Empty,
+}
+
+/// What [`Dataset::summary`] reports.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DatasetSummary {
+    pub sequences: u32,
+    pub sensors: u32,
+    pub steps: u32,
+    pub dims: u32,
+    pub step_cm: f64,
+    pub max_range_cm: f64,
+    pub bearings_deg: Vec<f64>,
+    pub source: String,
+    /// Distinct episode ids.
+    pub episodes: u32,
+    /// Sequences whose turn collision avoidance replaced.
+    pub avoidances: u32,
+    /// Whether any sequence has a start pose.
+    pub has_poses: bool,
 }
 
 /// A set of sonar sequences with their layout and action table.
@@ -137,6 +157,40 @@ impl Dataset {
     pub fn sequence(&self, i: usize) -> &[f64] {
         let p = self.dims();
         &self.readings_cm[i * p..(i + 1) * p]
+    }
+
+    /// Where the sequences `ids` started, as `(position, heading_rad)` (ids without a start pose
+    /// or outside the dataset are left out).
+    pub fn start_rays(&self, ids: &[u32]) -> Vec<(DVec2, f64)> {
+        ids.iter()
+            .filter_map(|&i| self.meta.get(i as usize)?.start_pose)
+            .map(|p| (p.position(), p.heading_rad))
+            .collect()
+    }
+
+    /// The length of a sequence's straight path, first to last snapshot (cm).
+    pub fn sequence_length_cm(&self) -> f64 {
+        f64::from(self.steps.saturating_sub(1)) * self.step_cm
+    }
+
+    /// The layout and counts a dataset panel shows.
+    pub fn summary(&self) -> DatasetSummary {
+        let mut episodes: Vec<u32> = self.meta.iter().map(|m| m.episode).collect();
+        episodes.sort_unstable();
+        episodes.dedup();
+        DatasetSummary {
+            sequences: self.len() as u32,
+            sensors: self.sensors() as u32,
+            steps: self.steps,
+            dims: self.dims() as u32,
+            step_cm: self.step_cm,
+            max_range_cm: self.max_range_cm,
+            bearings_deg: self.bearings_deg.clone(),
+            source: self.source.clone(),
+            episodes: episodes.len() as u32,
+            avoidances: self.meta.iter().filter(|m| m.avoid).count() as u32,
+            has_poses: self.meta.iter().any(|m| m.start_pose.is_some()),
+        }
     }
 
     /// Per-sequence metadata.
@@ -309,5 +363,30 @@ mod tests {
         d.push(&[1.0, 2.0, 3.0, 4.0], meta).expect("valid");
         assert_eq!(d.len(), 1);
         assert_eq!(d.sequence(0), &[1.0, 2.0, 3.0, 4.0]);
+    }
+
+    #[test]
+    fn summary_and_start_rays() {
+        let mut d = Dataset::new(vec![0.0, 180.0], 3, 20.0, 250.0, turn_action_table(), "t");
+        let meta = |episode, avoid, pose: Option<Pose>| SequenceMeta {
+            episode,
+            action: 1,
+            avoid,
+            start_pose: pose,
+            region: None,
+        };
+        let r = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+        d.push(&r, meta(0, false, Some(Pose::new(10.0, 20.0, 0.5))))
+            .expect("valid");
+        d.push(&r, meta(0, true, None)).expect("valid");
+        d.push(&r, meta(3, false, None)).expect("valid");
+        let s = d.summary();
+        assert_eq!((s.sequences, s.sensors, s.steps, s.dims), (3, 2, 3, 6));
+        assert_eq!((s.episodes, s.avoidances, s.has_poses), (2, 1, true));
+        assert_eq!(d.sequence_length_cm(), 40.0);
+        assert_eq!(
+            d.start_rays(&[2, 0, 9]),
+            vec![(DVec2::new(10.0, 20.0), 0.5)]
+        );
     }
 }

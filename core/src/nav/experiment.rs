@@ -6,12 +6,12 @@ use super::hmm::{episodes_of, forward_log_likelihood, one_step_log_density, LogS
 use super::model::{ObservationModel, TransitionModel};
 use super::navigator::{NavSettings, Navigator};
 use super::trial::{
-    check_layout, explore_params_for, run_trials, start_poses, Controller, TrialParams,
+    check_layout, explore_params_for, run_trials, start_poses, Controller, TrialParams, TrialStart,
     TrialSummary,
 };
 use super::NavError;
 use crate::dataset::Dataset;
-use crate::explore::{AvoidParams, RobotConfig};
+use crate::explore::{AvoidParams, ExploreParams, RobotConfig};
 use crate::learn::{LogLikelihood, Map};
 use crate::world::World;
 
@@ -80,6 +80,27 @@ pub struct NavTask<'a> {
     pub seed: u64,
 }
 
+impl NavTask<'_> {
+    /// The task's trial starts (every controller gets the same).
+    pub fn starts(&self) -> Result<Vec<TrialStart>, NavError> {
+        start_poses(
+            self.world,
+            &self.region,
+            self.trials.trials,
+            self.trials.min_start_distance_cm,
+            self.trials.max_start_attempts,
+            self.seed,
+        )
+    }
+
+    /// The exploration settings of the task's robot navigating with `map`.
+    pub fn explore_params(&self, map: &Map) -> ExploreParams {
+        let mut explore = explore_params_for(map, self.trials.budget);
+        explore.avoid = self.avoid.clone();
+        explore
+    }
+}
+
 /// Success of several controllers on the same starts.
 #[derive(Debug, Clone)]
 pub struct NavComparison {
@@ -127,16 +148,8 @@ pub fn compare_navigation(
     controllers: Vec<(String, Controller)>,
 ) -> Result<NavComparison, NavError> {
     check_layout(map, task.config)?;
-    let starts = start_poses(
-        task.world,
-        &task.region,
-        task.trials.trials,
-        task.trials.min_start_distance_cm,
-        task.trials.max_start_attempts,
-        task.seed,
-    )?;
-    let mut explore = explore_params_for(map, task.trials.budget);
-    explore.avoid = task.avoid.clone();
+    let starts = task.starts()?;
+    let explore = task.explore_params(map);
     let mut out = Vec::new();
     for (name, mut c) in controllers
         .into_iter()

@@ -7,7 +7,9 @@
 //! goal::Goal (a state, states, or a labelled region) ───────┴─ plan::plan ─> Plan (V, Q, policy)
 //! sequence readings ─ Map::scores ─ model::ObservationModel ─> belief::Belief (predict, correct)
 //! navigator::Navigator = Plan + Belief: one call per sequence, returns the action to take
+//! area::GoalArea (region, disc, state) ─> Goal; area::start_poses: starts away from the goal
 //! trial::run_trials: start poses ≥ 3 m from the goal, the robot drives until it is inside
+//! run::NavRun: one run the page animates, sequence by sequence
 //! ```
 //!
 //! ## The model the robot plans and localises with
@@ -43,6 +45,7 @@
 //!
 //! Measured in `docs/experiments.md` (`sonarmap navigate`, `sonarmap sweep`).
 
+pub mod area;
 pub mod belief;
 pub mod experiment;
 pub mod goal;
@@ -51,8 +54,10 @@ pub mod hmm;
 pub mod model;
 pub mod navigator;
 pub mod plan;
+pub mod run;
 pub mod trial;
 
+pub use area::{GoalArea, StartRule, TrialStart};
 pub use belief::{Belief, BeliefParams};
 pub use goal::{Goal, RegionGoal};
 pub use history::{HistoryModel, HistoryParams};
@@ -119,6 +124,18 @@ pub enum NavError {
         "no free start position at least {min_distance_cm} cm from the goal in {attempts} draws"
     )]
     NoStartPose { min_distance_cm: f64, attempts: u32 },
+    /// A disc goal around a point that is not two finite numbers.
+    #[error("point must be two finite numbers (cm)")]
+    BadGoalPoint,
+    /// A disc goal of a radius that is not a positive number.
+    #[error("radius_cm must be a positive number, found {radius_cm}")]
+    BadGoalRadius { radius_cm: f64 },
+    /// No training sequence starts within the disc goal.
+    #[error(
+        "no training sequence starts within {radius_cm} cm of ({x:.0}, {y:.0}): pick a place the \
+         robot explored"
+    )]
+    DiscNotVisited { x: f64, y: f64, radius_cm: f64 },
     #[error(transparent)]
     Map(#[from] MapError),
     #[error(transparent)]

@@ -8,12 +8,12 @@
 //! random numbers), so differences between controllers are not differences of luck in the
 //! starts.
 
+use super::area::StartRule;
 use super::goal::{distance_to_any, inside_any, RegionGoal};
 use super::navigator::Navigator;
 use super::NavError;
 use crate::explore::{ExploreParams, Explorer, RobotConfig};
 use crate::learn::Map;
-use crate::rng::SimRng;
 use crate::robot::Pose;
 use crate::world::World;
 
@@ -167,12 +167,7 @@ impl Default for TrialParams {
     }
 }
 
-/// A trial's start: pose and the simulator seed (sonar and drive noise).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TrialStart {
-    pub pose: Pose,
-    pub seed: u64,
-}
+pub use super::area::TrialStart;
 
 /// What happened in one trial.
 #[derive(Debug, Clone, PartialEq)]
@@ -210,8 +205,8 @@ pub struct TraceStep {
     pub expected_to_goal: Option<f64>,
 }
 
-/// The outcomes of a set of trials and their summary.
-#[derive(Debug, Clone, PartialEq)]
+/// The outcomes of a set of trials and their summary (serialized without the outcomes).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct TrialSummary {
     pub trials: u32,
     pub successes: u32,
@@ -222,6 +217,7 @@ pub struct TrialSummary {
     pub mean_sequences: Option<f64>,
     /// Mean sequences over all trials, a failure counting as the budget.
     pub mean_sequences_all: f64,
+    #[serde(skip)]
     pub outcomes: Vec<TrialOutcome>,
 }
 
@@ -278,7 +274,7 @@ pub fn check_layout(map: &Map, config: &RobotConfig) -> Result<(), NavError> {
 }
 
 /// `n` start poses (uniform free positions at least `min_distance_cm` from every goal polygon,
-/// uniform headings) with their simulator seeds, all from `seed`.
+/// uniform headings) with their simulator seeds, all from `seed` ([`StartRule::Trials`]).
 pub fn start_poses(
     world: &World,
     region: &RegionGoal,
@@ -288,33 +284,11 @@ pub fn start_poses(
     seed: u64,
 ) -> Result<Vec<TrialStart>, NavError> {
     let polygons = region.polygons(world)?;
-    let mut rng = SimRng::seed_from_u64(seed);
-    let mut out = Vec::with_capacity(n as usize);
-    for _ in 0..n {
-        let mut found = None;
-        for _ in 0..max_attempts.max(1) {
-            // Put down with the avoidance margin clear, as exploration's random starts.
-            let clearance =
-                world.body_radius_cm() + crate::explore::AvoidParams::default().margin_cm;
-            let Some(p) = crate::explore::sample_clear_point(world, &mut rng, clearance) else {
-                break;
-            };
-            if distance_to_any(&polygons, p) >= min_distance_cm {
-                found = Some(p);
-                break;
-            }
-        }
-        let p = found.ok_or(NavError::NoStartPose {
-            min_distance_cm,
-            attempts: max_attempts,
-        })?;
-        let heading = rng.uniform_range(-std::f64::consts::PI, std::f64::consts::PI);
-        out.push(TrialStart {
-            pose: Pose::new(p.x, p.y, heading),
-            seed: rng.next_u64(),
-        });
-    }
-    Ok(out)
+    let rule = StartRule::Trials {
+        min_distance_cm,
+        max_attempts,
+    };
+    super::area::start_poses(world, |p| distance_to_any(&polygons, p), n, rule, seed)
 }
 
 /// One trial from `start`.

@@ -13,7 +13,9 @@
 //!   [`encode_command`] and [`encode_message`] write one line each;
 //! - [`Decoder`] ([`HostDecoder`], [`RobotDecoder`]) reads a byte stream in chunks of any size,
 //!   resynchronises after garbage, bounds its memory and counts what it drops ([`DecoderStats`]);
-//! - [`VirtualRobot`] speaks the robot side over any [`RobotBody`], with time given by the caller.
+//! - [`VirtualRobot`] speaks the robot side over any [`RobotBody`], with time given by the caller;
+//! - [`host::HostSession`] speaks the host side: handshake, one command in flight, keepalives,
+//!   teleoperation and explore runs on the robot (the page and `sonarmap robot` drive it).
 //!
 //! Everything here is pure: no clock, no I/O, no panics on any input.
 
@@ -21,6 +23,7 @@ mod codec;
 mod crc;
 mod decoder;
 mod error;
+pub mod host;
 mod message;
 mod sim_body;
 pub mod virtual_robot;

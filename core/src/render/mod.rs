@@ -10,6 +10,8 @@
 //!   legends and grids of small multiples.
 //! - [`figures`]: the paper's figures from plain data (cumulative contribution, principal
 //!   components, transition probabilities, mean sonar rings).
+//! - [`editor`]: the world editor's picture of a raw world spec (grid, vertex handles).
+//! - [`ring`]: the robot panel's sonar ring display (the latest scan around the robot).
 //! - [`scene`]: the world view ([`scene::View`] maps world centimetres, y up, to pixels, y down):
 //!   walls, regions, the robot, sonar cones, trajectories and the paper's Fig. 7.
 //!
@@ -17,8 +19,10 @@
 //! is at `(i + 0.5, j + 0.5)`. Colours are straight (not premultiplied) RGBA bytes, [`Rgba`].
 
 pub mod draw;
+pub mod editor;
 pub mod figures;
 pub mod plot;
+pub mod ring;
 pub mod scene;
 pub mod text;
 pub mod world_view;

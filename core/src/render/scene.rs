@@ -77,6 +77,26 @@ impl View {
         )
     }
 
+    /// Zooms by `factor` (> 1 zooms in; the scale stays within 0.05 to 500 cm per pixel),
+    /// keeping the world point under pixel `anchor_px` in place. A factor that is not a positive
+    /// number does nothing.
+    pub fn zoom_at(&mut self, factor: f64, anchor_px: DVec2) {
+        if !(factor.is_finite() && factor > 0.0) {
+            return;
+        }
+        let anchor = self.px_to_world(anchor_px);
+        self.cm_per_px = (self.cm_per_px / factor).clamp(0.05, 500.0);
+        let moved = self.px_to_world(anchor_px);
+        self.center_cm += anchor - moved;
+    }
+
+    /// Moves the picture by `(dx, dy)` pixels (a drag).
+    pub fn pan_px(&mut self, dx_px: f64, dy_px: f64) {
+        let s = self.cm_per_px;
+        self.center_cm.x -= dx_px * s;
+        self.center_cm.y += dy_px * s;
+    }
+
     /// A world length in pixels.
     pub fn len_px(&self, length_cm: f64) -> f32 {
         (length_cm / self.scale()) as f32
@@ -617,6 +637,25 @@ mod tests {
             .iter()
             .filter(|p| p.red() < 245 || p.green() < 245 || p.blue() < 245)
             .count()
+    }
+
+    #[test]
+    fn zoom_keeps_the_anchor_in_place_and_pan_follows_the_drag() {
+        let mut v = View::fit(DVec2::ZERO, DVec2::new(1000.0, 500.0), 400, 200, 0.0);
+        let anchor = DVec2::new(100.0, 50.0);
+        let under = v.px_to_world(anchor);
+        v.zoom_at(2.0, anchor);
+        assert_eq!(v.cm_per_px, 1.25);
+        assert!((v.px_to_world(anchor) - under).length() < 1e-9);
+        v.zoom_at(f64::NAN, anchor);
+        v.zoom_at(-1.0, anchor);
+        assert_eq!(v.cm_per_px, 1.25);
+        v.zoom_at(1e-9, anchor);
+        assert_eq!(v.cm_per_px, 500.0);
+        let before = v.px_to_world(DVec2::new(10.0, 10.0));
+        v.pan_px(4.0, -2.0);
+        // The world point that was under (10, 10) is now under (14, 8).
+        assert!((v.px_to_world(DVec2::new(14.0, 8.0)) - before).length() < 1e-9);
     }
 
     #[test]

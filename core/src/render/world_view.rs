@@ -4,6 +4,7 @@
 use super::scene::{self, View};
 use super::{new_pixmap, RenderError, Rgba};
 use crate::dataset::Dataset;
+use crate::explore::RobotConfig;
 use crate::geom::DVec2;
 use crate::robot::Pose;
 use crate::world::World;
@@ -93,18 +94,100 @@ pub fn draw_world_into(
 /// A trail through the sequences of a dataset: each sequence's snapshot positions (start pose and
 /// `step_cm` along its heading), with a break between episodes.
 pub fn dataset_trail(dataset: &Dataset) -> Vec<DVec2> {
-    let mut out = Vec::with_capacity(dataset.len() * dataset.steps as usize + 8);
+    dataset_trail_colored(dataset, |_| [0, 0, 0, 0]).0
+}
+
+/// [`dataset_trail`] with a colour for every point: `color_of(i)` for the points of sequence `i`
+/// (and for the break before it).
+pub fn dataset_trail_colored(
+    dataset: &Dataset,
+    color_of: impl Fn(usize) -> Rgba,
+) -> (Vec<DVec2>, Vec<Rgba>) {
+    let mut points = Vec::with_capacity(dataset.len() * dataset.steps as usize + 8);
+    let mut colors = Vec::with_capacity(points.capacity());
     let mut episode = None;
-    for m in dataset.meta() {
+    for (i, m) in dataset.meta().iter().enumerate() {
         let Some(p) = m.start_pose else { continue };
+        let color = color_of(i);
         if episode.is_some() && episode != Some(m.episode) {
-            out.push(DVec2::NAN);
+            points.push(DVec2::NAN);
+            colors.push(color);
         }
         episode = Some(m.episode);
         let f = p.forward();
         for k in 0..dataset.steps {
-            out.push(p.position() + f * (k as f64 * dataset.step_cm));
+            points.push(p.position() + f * (f64::from(k) * dataset.step_cm));
+            colors.push(color);
         }
     }
-    out
+    (points, colors)
+}
+
+/// A dataset's trail coloured by the state of each sequence (`assignments`, one per sequence, in
+/// the [`scene::state_palette`] of `n_states`); `None` when the assignments are not this
+/// dataset's.
+pub fn dataset_trail_by_state(
+    dataset: &Dataset,
+    assignments: &[u32],
+    n_states: usize,
+) -> Option<(Vec<DVec2>, Vec<Rgba>)> {
+    if assignments.len() != dataset.len() {
+        return None;
+    }
+    let palette = scene::state_palette(n_states);
+    Some(dataset_trail_colored(dataset, |i| {
+        palette
+            .get(assignments[i] as usize)
+            .copied()
+            .unwrap_or(UNASSIGNED_TRAIL)
+    }))
+}
+
+/// The trail colour of a sequence whose state has no palette entry.
+pub const UNASSIGNED_TRAIL: Rgba = [31, 119, 180, 220];
+
+/// A robot to draw, owning its values (what a view keeps between frames).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotPicture {
+    pub pose: Pose,
+    pub readings_cm: Vec<f64>,
+    pub bearings_rad: Vec<f64>,
+    pub beam_width_rad: f64,
+    pub max_range_cm: f64,
+    pub radius_cm: f64,
+}
+
+impl RobotPicture {
+    /// The robot of `config` at `pose` with `readings_cm`.
+    pub fn of_config(pose: Pose, readings_cm: Vec<f64>, config: &RobotConfig) -> Self {
+        RobotPicture {
+            pose,
+            readings_cm,
+            bearings_rad: config.ring.mounts.iter().map(|m| m.bearing_rad).collect(),
+            beam_width_rad: config.sonar.beam_width_deg.to_radians(),
+            max_range_cm: config.sonar.max_range_cm,
+            radius_cm: config.body_radius_cm,
+        }
+    }
+
+    /// The robot of `config` at `pose` in `world` with a noiseless scan.
+    pub fn scanning(world: &World, pose: Pose, config: &RobotConfig) -> Self {
+        let mut scan = vec![0.0; config.ring.len()];
+        config
+            .sonar
+            .scan_noiseless(&config.ring, world.index(), &pose, &mut scan);
+        Self::of_config(pose, scan, config)
+    }
+
+    /// The overlay that draws it.
+    pub fn overlay(&self) -> RobotOverlay<'_> {
+        RobotOverlay {
+            pose: self.pose,
+            radius_cm: self.radius_cm,
+            bearings_rad: &self.bearings_rad,
+            readings_cm: &self.readings_cm,
+            beam_width_rad: self.beam_width_rad,
+            max_range_cm: self.max_range_cm,
+        }
+    }
 }

@@ -2,7 +2,7 @@
 
 use js_sys::futures::{spawn_local, JsFuture};
 use js_sys::{Promise, Reflect, Uint8Array};
-use sonarmap_core::protocol::{SimBody, VirtualRobot};
+use sonarmap_core::protocol::host::clock_ms;
 use std::cell::RefCell;
 use std::rc::Rc;
 use wasm_bindgen::prelude::*;
@@ -12,29 +12,7 @@ use web_sys::ReadableStreamDefaultReader;
 use super::port::{js_error_name, js_error_text};
 use super::{now_ms, Link, LinkEvent, Transport, LAST_WRITE_MS, RECOVERABLE_READ_ERRORS, TICK_MS};
 use crate::error::{invalid, JsResult};
-use crate::robot::HostSession;
-use crate::virtual_port::clock_ms;
 use crate::world::to_plain;
-
-/// One host/robot exchange of the virtual transport at `t` (a few rounds, so a reply and the
-/// next command need not wait a tick each).
-pub(super) fn exchange(session: &mut HostSession, robot: &mut VirtualRobot<SimBody>, t: f64) {
-    for _ in 0..4 {
-        robot.tick(clock_ms(t));
-        let bytes = robot.take_output();
-        if !bytes.is_empty() {
-            session.receive(t, &bytes);
-        }
-        session.poll(t);
-        let out = session.take_output();
-        if out.is_empty() && bytes.is_empty() {
-            break;
-        }
-        if !out.is_empty() {
-            robot.receive(clock_ms(t), &out);
-        }
-    }
-}
 
 /// Sends the queued events to JS, with no borrow held; closes the port when the session asked.
 pub(super) fn dispatch(rc: &Rc<RefCell<Link>>) {

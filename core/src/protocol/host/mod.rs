@@ -1,26 +1,30 @@
-//! The host side of the robot wire protocol (`docs/protocol.md`), without the browser: what the
-//! page's robot panel runs over any transport (Web Serial in `crate::serial`, or the in-page
-//! virtual robot).
+//! The host side of the robot wire protocol (`docs/protocol.md`): what drives a robot over any
+//! transport (Web Serial in the page, a serial port in `sonarmap robot`, or the virtual robot).
 //!
 //! [`HostSession`] is pure: bytes from the robot in ([`HostSession::receive`]), bytes for the
 //! robot out ([`HostSession::take_output`]), time given by the caller in milliseconds
-//! ([`HostSession::poll`]), and what the page should show as [`SessionEvent`]s. It decodes with
-//! core's [`RobotDecoder`] (never re-implementing the codec), keeps one command in flight with a
-//! deadline, sends `KEEP` so the robot's watchdog never fires while the page is alive, and runs an
+//! ([`HostSession::poll`]), and what the user should see as [`SessionEvent`]s. It decodes with
+//! [`RobotDecoder`] (never re-implementing the codec), keeps one command in flight with a
+//! deadline, sends `KEEP` so the robot's watchdog never fires while the host is alive, and runs an
 //! explore run (the simulator's behaviour code, [`SequenceController`]) over the protocol.
-//! Native unit tests (`robot/tests.rs`) drive it against core's `VirtualRobot<SimBody>`.
+//! Requests it cannot carry out are refused with a [`HostError`]. [`exchange`] and [`catch_up`]
+//! run it against a [`VirtualRobot`](super::VirtualRobot) on a simulated clock. The unit tests
+//! (`host/tests.rs`) drive it against `VirtualRobot<SimBody>`.
 
-use sonarmap_core::dataset::{turn_action_table, Dataset};
-use sonarmap_core::explore::{ExploreParams, RecordedSequence, RobotConfig, SequenceController};
-use sonarmap_core::protocol::{
-    encode_command, Done, Hello, HostCommand, MotionEnd, Odometry, RobotDecoder, RobotMessage, Seq,
-    KEEPALIVE_INTERVAL_MS, PROTOCOL_VERSION,
+use crate::dataset::{turn_action_table, Dataset};
+use crate::explore::{ExploreParams, RecordedSequence, RobotConfig, SequenceController};
+use crate::protocol::{
+    encode_command, Done, Hello, HostCommand, MotionEnd, Odometry, RobotDecoder, RobotMessage,
+    Scan, Seq, KEEPALIVE_INTERVAL_MS, PROTOCOL_VERSION,
 };
-use sonarmap_core::rng::SimRng;
-use sonarmap_core::robot::Pose;
+use crate::rng::SimRng;
+use crate::robot::Pose;
 use std::collections::VecDeque;
 
+pub use error::HostError;
 pub use layout::{append_sequences, clean_bearing_deg};
+pub use status::{DoneStatus, HelloStatus, SessionStatus};
+pub use virtual_link::{catch_up, clock_ms, exchange, VirtualRobotOptions};
 
 /// The host sends `KEEP` when it has sent nothing for this long: half the protocol's 500 ms, so a
 /// late timer still keeps the robot's 1 s watchdog fed.
@@ -94,7 +98,7 @@ struct Pending {
     deadline_ms: f64,
 }
 
-/// Something the page should know about; taken with [`HostSession::take_events`].
+/// Something the user should know about; taken with [`HostSession::take_events`].
 #[derive(Debug, Clone, PartialEq)]
 pub enum SessionEvent {
     /// The robot announced itself (first `HELLO` or a new one).
@@ -103,7 +107,8 @@ pub enum SessionEvent {
     Scan,
     /// A motion ended.
     Done(Done),
-    /// A robot speaking another protocol version: the page closes the port.
+    /// A robot speaking another protocol version: the host closes the port
+    /// ([`wrong_version_text`] says so).
     WrongVersion { version: u16 },
     /// A recorded sequence is ready ([`HostSession::take_sequences`]).
     Sequence,
@@ -114,7 +119,7 @@ pub enum SessionEvent {
     Message { text: String, error: bool },
 }
 
-/// A sequence recorded on the robot, as it goes into the page's [`Dataset`].
+/// A sequence recorded on the robot, as it goes into a [`Dataset`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct RobotSequence {
     pub recorded: RecordedSequence,
@@ -136,8 +141,10 @@ struct ExploreRun {
     stop_requested: bool,
 }
 
-/// Settings of an explore run on the robot (the page's form; defaults as the simulator's).
-#[derive(Debug, Clone, PartialEq)]
+/// Settings of an explore run on the robot (defaults as the simulator's; every key optional in a
+/// settings object).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct RobotExploreSettings {
     pub sequences: u32,
     pub steps: u32,
@@ -152,7 +159,7 @@ impl Default for RobotExploreSettings {
             sequences: 50,
             steps: p.steps,
             step_cm: p.step_cm,
-            seed: sonarmap_core::DEFAULT_SEED,
+            seed: crate::DEFAULT_SEED,
         }
     }
 }
@@ -187,6 +194,9 @@ pub struct HostSession {
     explore: Option<ExploreRun>,
     explore_settings: RobotExploreSettings,
     sequences: Vec<RobotSequence>,
+    /// The dataset episode of the current explore run's sequences, fixed when the first of them
+    /// is taken ([`HostSession::take_sequences_into`]).
+    episode: Option<u32>,
     open: bool,
 }
 
@@ -221,6 +231,7 @@ impl HostSession {
             explore: None,
             explore_settings: RobotExploreSettings::default(),
             sequences: Vec::new(),
+            episode: None,
             open: false,
         }
     }
@@ -381,24 +392,26 @@ impl HostSession {
     }
 
     /// Whether a teleoperation command may go now; the reason when not.
-    fn teleop_ready(&self) -> Result<(), String> {
+    fn teleop_ready(&self) -> Result<(), HostError> {
         if !self.open {
-            return Err("not connected".into());
+            return Err(HostError::NotConnected);
         }
         if self.hello.is_none() {
-            return Err("waiting for the robot's HELLO".into());
+            return Err(HostError::NoHello);
         }
         if self.explore.is_some() {
-            return Err("an explore run is going on (Stop ends it)".into());
+            return Err(HostError::Exploring);
         }
         if let Some(p) = &self.pending {
-            return Err(format!("the robot is busy with {}", p.command.tag()));
+            return Err(HostError::Busy {
+                command: p.command.tag(),
+            });
         }
         Ok(())
     }
 
     /// `STEP` by `distance_cm` (negative: backwards).
-    pub fn step(&mut self, now_ms: f64, distance_cm: f64) -> Result<(), String> {
+    pub fn step(&mut self, now_ms: f64, distance_cm: f64) -> Result<(), HostError> {
         self.teleop_ready()?;
         let seq = self.fresh_seq();
         self.send(
@@ -410,7 +423,7 @@ impl HostSession {
     }
 
     /// `TURN` by `angle_deg` (counter-clockwise positive).
-    pub fn turn(&mut self, now_ms: f64, angle_deg: f64) -> Result<(), String> {
+    pub fn turn(&mut self, now_ms: f64, angle_deg: f64) -> Result<(), HostError> {
         self.teleop_ready()?;
         let seq = self.fresh_seq();
         self.send(now_ms, HostCommand::Turn { seq, angle_deg }, Origin::Teleop);
@@ -418,7 +431,7 @@ impl HostSession {
     }
 
     /// One `SCAN`.
-    pub fn scan(&mut self, now_ms: f64) -> Result<(), String> {
+    pub fn scan(&mut self, now_ms: f64) -> Result<(), HostError> {
         self.teleop_ready()?;
         let seq = self.fresh_seq();
         self.send(now_ms, HostCommand::Scan { seq }, Origin::Teleop);
@@ -444,7 +457,7 @@ impl HostSession {
         self.write(now_ms, &HostCommand::Stop { seq });
     }
 
-    /// The bytes of a `STOP` line, for a last write when the page goes away.
+    /// The bytes of a `STOP` line, for a last write when the host goes away.
     pub fn stop_line(&mut self) -> Vec<u8> {
         let seq = self.fresh_seq();
         encode_command(&HostCommand::Stop { seq }).into_bytes()
@@ -467,6 +480,12 @@ impl HostSession {
         ))
     }
 
+    /// The source text of a dataset recorded on a real robot: `robot NAME firmware VERSION`.
+    pub fn robot_source(&self) -> Result<String, HostError> {
+        let hello = self.layout.as_ref().ok_or(HostError::NoLayout)?;
+        Ok(format!("robot {} firmware {}", hello.name, hello.firmware))
+    }
+
     /// Whether sequences of this robot (with the latest explore settings) can be appended to
     /// `dataset`.
     pub fn fits(&self, dataset: &Dataset) -> bool {
@@ -476,6 +495,35 @@ impl HostSession {
                 && d.max_range_cm == dataset.max_range_cm
                 && d.actions == dataset.actions
         })
+    }
+
+    /// Appends the recorded sequences not taken yet to `dataset`, all of one explore run in one
+    /// episode (the next after the dataset's last, fixed when the run's first sequences are
+    /// taken); `region_of` labels a start pose. Returns how many went in and the error of the
+    /// first one that did not (the controller never makes one). Takes nothing when the layouts
+    /// differ ([`HostError::DatasetMismatch`]).
+    pub fn take_sequences_into(
+        &mut self,
+        dataset: &mut Dataset,
+        region_of: impl Fn(&Pose) -> Option<String>,
+    ) -> Result<(u32, Option<HostError>), HostError> {
+        if self.sequences.is_empty() {
+            return Ok((0, None));
+        }
+        if !self.fits(dataset) {
+            return Err(HostError::DatasetMismatch);
+        }
+        let episode = *self.episode.get_or_insert_with(|| {
+            dataset
+                .meta()
+                .iter()
+                .map(|m| m.episode + 1)
+                .max()
+                .unwrap_or(0)
+        });
+        let sequences = std::mem::take(&mut self.sequences);
+        let (n, error) = append_sequences(dataset, &sequences, episode, region_of);
+        Ok((n, error.map(HostError::Skipped)))
     }
 
     /// Bytes from the robot arriving at `now_ms`.
@@ -488,7 +536,7 @@ impl HostSession {
                     self.handle(now_ms, message);
                 }
                 Err(e) => {
-                    use sonarmap_core::protocol::ProtocolError as P;
+                    use crate::protocol::ProtocolError as P;
                     match e {
                         P::BadChecksum { .. } => self.counters.bad_checksum += 1,
                         P::Overlong { .. } => self.counters.overlong += 1,
@@ -513,51 +561,50 @@ impl HostSession {
                 self.send(now_ms, HostCommand::Info { seq }, Origin::Handshake);
             }
         }
-        if let Some(p) = &self.pending {
-            if now_ms >= p.deadline_ms {
-                let tag = p.command.tag();
-                let origin = p.origin;
-                let waited_s = command_timeout_ms(&p.command) / 1000.0;
-                self.pending = None;
-                self.counters.commands_timed_out += 1;
-                let text = format!("the robot did not answer {tag} within {waited_s:.1} s");
-                match origin {
-                    Origin::Explore => {
-                        if let Some(run) = self.explore.take() {
-                            self.events.push(SessionEvent::ExploreEnded {
-                                text: format!(
-                                    "{text}: the explore run stopped after {} of {} sequences \
-                                     (all of them kept)",
-                                    run.recorded, run.target
-                                ),
-                                error: true,
-                            });
-                        }
-                        let seq = self.fresh_seq();
-                        self.write(now_ms, &HostCommand::Stop { seq });
-                    }
-                    Origin::Handshake if !self.hello_warned => {
-                        self.hello_warned = true;
-                        self.message(
-                            format!(
-                                "No HELLO from the robot within {:.0} s, not even after INFO: is \
-                                 the baud rate right and does it speak sonarmap protocol version \
-                                 {PROTOCOL_VERSION}? ({} lines dropped so far)",
-                                (now_ms - self.opened_ms) / 1000.0,
-                                self.counters().lines_dropped
-                            ),
-                            true,
-                        );
-                    }
-                    Origin::Handshake => {}
-                    Origin::Teleop => self.message(text, true),
-                }
-            }
+        if self
+            .pending
+            .as_ref()
+            .is_some_and(|p| now_ms >= p.deadline_ms)
+        {
+            self.timed_out(now_ms);
         }
         self.advance_explore(now_ms);
         if now_ms - self.last_sent_ms >= KEEPALIVE_SEND_MS {
             let seq = self.fresh_seq();
             self.write(now_ms, &HostCommand::Keepalive { seq });
+        }
+    }
+
+    /// The command in flight passed its deadline at `now_ms`.
+    fn timed_out(&mut self, now_ms: f64) {
+        let Some(p) = self.pending.take() else {
+            return;
+        };
+        let tag = p.command.tag();
+        let waited_s = command_timeout_ms(&p.command) / 1000.0;
+        self.counters.commands_timed_out += 1;
+        let text = format!("the robot did not answer {tag} within {waited_s:.1} s");
+        match p.origin {
+            Origin::Explore => {
+                self.end_explore_with_error(text);
+                let seq = self.fresh_seq();
+                self.write(now_ms, &HostCommand::Stop { seq });
+            }
+            Origin::Handshake if !self.hello_warned => {
+                self.hello_warned = true;
+                self.message(
+                    format!(
+                        "No HELLO from the robot within {:.0} s, not even after INFO: is \
+                         the baud rate right and does it speak sonarmap protocol version \
+                         {PROTOCOL_VERSION}? ({} lines dropped so far)",
+                        (now_ms - self.opened_ms) / 1000.0,
+                        self.counters().lines_dropped
+                    ),
+                    true,
+                );
+            }
+            Origin::Handshake => {}
+            Origin::Teleop => self.message(text, true),
         }
     }
 
@@ -583,77 +630,12 @@ impl HostSession {
 
     fn handle(&mut self, now_ms: f64, message: RobotMessage) {
         match message {
-            RobotMessage::Hello(h) => {
-                if h.version != PROTOCOL_VERSION {
-                    self.events
-                        .push(SessionEvent::WrongVersion { version: h.version });
-                    return;
-                }
-                if self
-                    .pending
-                    .as_ref()
-                    .is_some_and(|p| matches!(p.command, HostCommand::Info { .. }))
-                {
-                    self.pending = None;
-                }
-                let changed = self.hello.as_ref() != Some(&h);
-                if changed && self.hello.is_some() {
-                    // A robot that rebooted (or another one): nothing in flight survives.
-                    self.pending = None;
-                    if let Some(run) = self.explore.take() {
-                        self.events.push(SessionEvent::ExploreEnded {
-                            text: format!(
-                                "the robot restarted: the explore run stopped after {} of {} \
-                                 sequences (all of them kept)",
-                                run.recorded, run.target
-                            ),
-                            error: true,
-                        });
-                    }
-                }
-                if self.last_scan.len() != h.bearings_deg.len() {
-                    self.last_scan.clear();
-                }
-                self.layout = Some(h.clone());
-                self.hello = Some(h);
-                self.events.push(SessionEvent::Hello);
-            }
+            RobotMessage::Hello(h) => self.handle_hello(h),
             RobotMessage::Pong { seq, .. } | RobotMessage::Ok { seq } => {
                 self.answer(seq);
             }
-            RobotMessage::Scan(scan) => {
-                let answered = self.answer(scan.seq);
-                let Some(hello) = &self.hello else { return };
-                if scan.ranges_cm.len() != hello.bearings_deg.len() {
-                    self.note(format!(
-                        "SONAR {} has {} readings, HELLO announced {}: ignored",
-                        scan.seq,
-                        scan.ranges_cm.len(),
-                        hello.bearings_deg.len()
-                    ));
-                    return;
-                }
-                let max = hello.max_range_cm;
-                self.last_scan = scan.ranges_cm.iter().map(|&r| r.clamp(0.0, max)).collect();
-                self.scans += 1;
-                self.events.push(SessionEvent::Scan);
-                if answered.is_some_and(|p| p.origin == Origin::Explore) {
-                    self.explore_scanned(now_ms);
-                }
-            }
-            RobotMessage::Done(done) => {
-                let answered = self.answer(done.seq);
-                self.last_done = Some(done.clone());
-                self.events.push(SessionEvent::Done(done.clone()));
-                match answered.map(|p| p.origin) {
-                    Some(Origin::Explore) => self.explore_moved(now_ms, &done),
-                    Some(Origin::Teleop) if self.scan_after_motion => {
-                        let seq = self.fresh_seq();
-                        self.send(now_ms, HostCommand::Scan { seq }, Origin::Teleop);
-                    }
-                    _ => {}
-                }
-            }
+            RobotMessage::Scan(scan) => self.handle_scan(now_ms, &scan),
+            RobotMessage::Done(done) => self.handle_done(now_ms, done),
             RobotMessage::Odometry(odometry) => {
                 if let Some(run) = self.explore.as_mut() {
                     if run.want_start_pose {
@@ -674,18 +656,7 @@ impl HostSession {
                 self.note(text.clone());
                 if let Some(p) = e.seq.and_then(|s| self.answer(s)) {
                     match p.origin {
-                        Origin::Explore => {
-                            if let Some(run) = self.explore.take() {
-                                self.events.push(SessionEvent::ExploreEnded {
-                                    text: format!(
-                                        "{text}: the explore run stopped after {} of {} \
-                                         sequences (all of them kept)",
-                                        run.recorded, run.target
-                                    ),
-                                    error: true,
-                                });
-                            }
-                        }
+                        Origin::Explore => self.end_explore_with_error(text),
                         _ => self.message(text, true),
                     }
                 }
@@ -693,6 +664,78 @@ impl HostSession {
             RobotMessage::Log { text } => self.note(format!("robot: {text}")),
         }
     }
+
+    fn handle_hello(&mut self, h: Hello) {
+        if h.version != PROTOCOL_VERSION {
+            self.events
+                .push(SessionEvent::WrongVersion { version: h.version });
+            return;
+        }
+        if self
+            .pending
+            .as_ref()
+            .is_some_and(|p| matches!(p.command, HostCommand::Info { .. }))
+        {
+            self.pending = None;
+        }
+        let changed = self.hello.as_ref() != Some(&h);
+        if changed && self.hello.is_some() {
+            // A robot that rebooted (or another one): nothing in flight survives.
+            self.pending = None;
+            self.end_explore_with_error("the robot restarted".to_string());
+        }
+        if self.last_scan.len() != h.bearings_deg.len() {
+            self.last_scan.clear();
+        }
+        self.layout = Some(h.clone());
+        self.hello = Some(h);
+        self.events.push(SessionEvent::Hello);
+    }
+
+    fn handle_scan(&mut self, now_ms: f64, scan: &Scan) {
+        let answered = self.answer(scan.seq);
+        let Some(hello) = &self.hello else { return };
+        if scan.ranges_cm.len() != hello.bearings_deg.len() {
+            let text = format!(
+                "SONAR {} has {} readings, HELLO announced {}: ignored",
+                scan.seq,
+                scan.ranges_cm.len(),
+                hello.bearings_deg.len()
+            );
+            self.note(text);
+            return;
+        }
+        let max = hello.max_range_cm;
+        self.last_scan = scan.ranges_cm.iter().map(|&r| r.clamp(0.0, max)).collect();
+        self.scans += 1;
+        self.events.push(SessionEvent::Scan);
+        if answered.is_some_and(|p| p.origin == Origin::Explore) {
+            self.explore_scanned(now_ms);
+        }
+    }
+
+    fn handle_done(&mut self, now_ms: f64, done: Done) {
+        let answered = self.answer(done.seq);
+        self.last_done = Some(done.clone());
+        self.events.push(SessionEvent::Done(done.clone()));
+        match answered.map(|p| p.origin) {
+            Some(Origin::Explore) => self.explore_moved(now_ms, &done),
+            Some(Origin::Teleop) if self.scan_after_motion => {
+                let seq = self.fresh_seq();
+                self.send(now_ms, HostCommand::Scan { seq }, Origin::Teleop);
+            }
+            _ => {}
+        }
+    }
+}
+
+/// What the host tells the user when a robot speaks protocol `version` (and the port closes);
+/// `host` names the host program for the user (`"page"`).
+pub fn wrong_version_text(version: u16, host: &str) -> String {
+    format!(
+        "the robot speaks protocol version {version}; this {host} speaks version \
+         {PROTOCOL_VERSION}: the port was closed (update the firmware or the {host})"
+    )
 }
 
 /// `command` with sequence id `seq`.
@@ -705,7 +748,10 @@ fn with_seq(command: HostCommand, seq: Seq) -> HostCommand {
     }
 }
 
+mod error;
 mod explore;
 mod layout;
+mod status;
 #[cfg(test)]
 mod tests;
+mod virtual_link;

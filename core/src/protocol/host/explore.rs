@@ -1,25 +1,28 @@
 //! Explore runs on the robot: the simulator's behaviour code driving the session's commands.
 
-use sonarmap_core::explore::{Action, ExploreParams, SequenceController};
-use sonarmap_core::protocol::{Done, HostCommand};
-use sonarmap_core::rng::SimRng;
+use crate::explore::{Action, ExploreParams, SequenceController};
+use crate::protocol::{Done, HostCommand};
+use crate::rng::SimRng;
 
 use super::{
-    with_seq, ExploreRun, HostSession, MotionEnd, Origin, RobotExploreSettings, RobotSequence,
-    SessionEvent,
+    with_seq, ExploreRun, HostError, HostSession, MotionEnd, Origin, RobotExploreSettings,
+    RobotSequence, SessionEvent,
 };
 
 impl HostSession {
     /// Start an explore run of `settings.sequences` sequences with the simulator's behaviour.
+    /// Its sequences go into a new episode of the dataset they are taken into, even when it
+    /// cannot start.
     pub fn start_explore(
         &mut self,
         now_ms: f64,
         settings: RobotExploreSettings,
-    ) -> Result<(), String> {
+    ) -> Result<(), HostError> {
+        self.episode = None;
         self.teleop_ready()?;
-        let hello = self.hello.as_ref().ok_or("waiting for the robot's HELLO")?;
+        let hello = self.hello.as_ref().ok_or(HostError::NoHello)?;
         if settings.sequences == 0 {
-            return Err("explore: expected at least 1 sequence".into());
+            return Err(HostError::NoSequences);
         }
         let config = Self::robot_config(hello);
         let params = ExploreParams {
@@ -28,8 +31,7 @@ impl HostSession {
             step_cm: settings.step_cm,
             ..ExploreParams::default()
         };
-        let mut controller =
-            SequenceController::new(&config, &params).map_err(|e| e.to_string())?;
+        let mut controller = SequenceController::new(&config, &params)?;
         // The robot stands wherever it was put: look around before the first move.
         controller.begin_at_new_place();
         self.explore = Some(ExploreRun {
@@ -46,7 +48,7 @@ impl HostSession {
         Ok(())
     }
 
-    fn end_explore_with_error(&mut self, what: String) {
+    pub(super) fn end_explore_with_error(&mut self, what: String) {
         if let Some(run) = self.explore.take() {
             self.events.push(SessionEvent::ExploreEnded {
                 text: format!(
@@ -131,7 +133,9 @@ impl HostSession {
                         });
                         self.events.push(SessionEvent::Sequence);
                     }
-                    let run = self.explore.as_mut().expect("still exploring");
+                    let Some(run) = self.explore.as_mut() else {
+                        return;
+                    };
                     if run.recorded >= run.target || run.stop_requested {
                         let (recorded, target) = (run.recorded, run.target);
                         self.explore = None;

@@ -2,13 +2,13 @@
 //! handshake, teleoperation, exploration with the simulator's controller, reproducibility by
 //! seed, timeouts, keepalives and garbage on the line.
 use super::*;
-use sonarmap_core::protocol::{SimBody, VirtualRobot, VirtualRobotConfig};
-use sonarmap_core::world::World;
+use crate::protocol::{SimBody, VirtualRobot, VirtualRobotConfig};
+use crate::world::World;
 
 const TICK: f64 = 10.0;
 
 fn robot(speed: f64, seed: u64) -> VirtualRobot<SimBody> {
-    let world = World::from_json(include_str!("../../../worlds/corridors.json")).expect("world");
+    let world = World::from_json(include_str!("../../../../worlds/corridors.json")).expect("world");
     let d = VirtualRobotConfig::default();
     VirtualRobot::new(
         SimBody::new(world, RobotConfig::default(), seed),
@@ -175,8 +175,8 @@ fn explore_records_sequences_with_the_simulators_behaviour_reproducibly() {
     let turns = |d: &Dataset| d.meta().iter().map(|m| m.action).collect::<Vec<_>>();
     assert_ne!(turns(&a), turns(&c));
     // The simulator's ring: the dataset fits one the simulator made.
-    let world = World::from_json(include_str!("../../../worlds/corridors.json")).expect("world");
-    let sim = sonarmap_core::explore::Explorer::new(
+    let world = World::from_json(include_str!("../../../../worlds/corridors.json")).expect("world");
+    let sim = crate::explore::Explorer::new(
         &world,
         RobotConfig::default(),
         ExploreParams {
@@ -287,7 +287,7 @@ fn garbage_on_the_line_is_counted_and_never_stops_the_session() {
 fn a_robot_of_another_version_is_refused() {
     let mut s = HostSession::new();
     s.opened(0.0);
-    let line = sonarmap_core::protocol::frame("HELLO,2,2,0,180,250,30,future,fw-9");
+    let line = crate::protocol::frame("HELLO,2,2,0,180,250,30,future,fw-9");
     s.receive(1.0, line.as_bytes());
     assert!(s.hello().is_none());
     assert!(s

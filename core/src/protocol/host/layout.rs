@@ -1,10 +1,10 @@
 //! The robot's layout in the simulator's terms: its config, bearings, and sequences in a dataset.
 
-use sonarmap_core::dataset::{Dataset, SequenceMeta};
-use sonarmap_core::protocol::Hello;
-use sonarmap_core::robot::sonar::{SonarMount, SonarRing};
-use sonarmap_core::robot::Pose;
-use sonarmap_core::world::DEFAULT_BODY_RADIUS_CM;
+use crate::dataset::{Dataset, DatasetError, SequenceMeta};
+use crate::protocol::Hello;
+use crate::robot::sonar::{SonarMount, SonarRing};
+use crate::robot::Pose;
+use crate::world::DEFAULT_BODY_RADIUS_CM;
 
 use super::{HostSession, RobotConfig, RobotSequence};
 
@@ -27,11 +27,11 @@ impl HostSession {
                     })
                     .collect(),
             },
-            sonar: sonarmap_core::robot::SonarModel {
+            sonar: crate::robot::SonarModel {
                 max_range_cm: hello.max_range_cm,
                 ..defaults.sonar
             },
-            drive: sonarmap_core::robot::drive::DriveModel {
+            drive: crate::robot::drive::DriveModel {
                 wheel_base_cm: hello.wheel_base_cm,
                 ..defaults.drive
             },
@@ -58,7 +58,7 @@ pub fn append_sequences(
     sequences: &[RobotSequence],
     episode: u32,
     region_of: impl Fn(&Pose) -> Option<String>,
-) -> (u32, Option<String>) {
+) -> (u32, Option<DatasetError>) {
     let mut n = 0;
     let mut first_error = None;
     for s in sequences {
@@ -85,7 +85,7 @@ pub fn append_sequences(
         match dataset.push(&readings, meta) {
             Ok(()) => n += 1,
             Err(e) => {
-                first_error.get_or_insert_with(|| e.to_string());
+                first_error.get_or_insert(e);
             }
         }
     }
