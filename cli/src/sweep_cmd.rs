@@ -5,6 +5,7 @@
 //! is tuned or learned; maps are learned on the rest.
 
 use crate::common::{load_world, write_atomic, Progress};
+use crate::navigate_cmd::summary_json;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde_json::{json, Value};
@@ -21,7 +22,7 @@ use sonarmap_core::nav::navigator::requested_model;
 use sonarmap_core::nav::trial::{OraclePlan, PoseGrid};
 use sonarmap_core::nav::{
     BeliefParams, Controller, NavSettings, Navigator, ObservationModel, PolicyKind, RegionGoal,
-    TransitionModel, TrialParams, TrialSummary,
+    TransitionModel, TrialParams,
 };
 use sonarmap_core::world::World;
 use std::path::PathBuf;
@@ -179,20 +180,11 @@ impl Config {
     }
 }
 
-fn summary(s: &TrialSummary) -> Value {
-    json!({
-        "success_rate": s.success_rate,
-        "success_ci95": [s.success_ci95.0, s.success_ci95.1],
-        "mean_sequences": s.mean_sequences,
-        "trials": s.trials,
-    })
-}
-
 fn comparison(c: &NavComparison) -> Value {
     Value::Object(
         c.controllers
             .iter()
-            .map(|(n, s)| (n.clone(), summary(s)))
+            .map(|(n, s)| (n.clone(), summary_json(s)))
             .collect(),
     )
 }
