@@ -240,7 +240,7 @@ function drawWorld() {
   const ctx = $('world-canvas').getContext('2d');
   let image;
   if (state.editor) {
-    image = view.renderSpec(state.editor.previewJson(), new Int32Array(state.editor.selected));
+    image = view.renderSpec(state.editor.preview(), new Int32Array(state.editor.selected));
   } else if (state.world) {
     image = view.render(state.world);
   } else {
@@ -563,7 +563,7 @@ function leaveEditor() {
 }
 
 function checkEditor() {
-  const err = wasm.checkWorldJson(state.editor.json());
+  const err = wasm.checkWorldSpec(state.editor.spec);
   const el = $('editor-check');
   el.textContent = err ? `not valid yet: ${err}` : 'valid world';
   el.dataset.valid = err ? 'false' : 'true';
@@ -576,7 +576,7 @@ async function applyEditor() {
   state.editor.spec.name = $('editor-name').value.trim() || 'my world';
   let world;
   try {
-    world = wasm.World.fromJson(state.editor.json());
+    world = wasm.World.fromSpec(state.editor.spec);
   } catch (e) {
     showMessage(`This world cannot be used yet: ${errorText(e)}`);
     return;

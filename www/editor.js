@@ -2,7 +2,7 @@
 // Tools: move (drag a vertex or the start; drag elsewhere pans), add wall (click points, finish
 // with a double-click, Enter or "Finish shape"), add obstacle (the same, at least 3 points),
 // delete (click a wall or obstacle), set start (press at the position, drag toward the heading).
-// Coordinates snap to 5 cm. The spec is checked by core (checkWorldJson) after every change; only
+// Coordinates snap to 5 cm. The spec is checked by core (checkWorldSpec) after every change; only
 // a valid one can be used.
 
 const SNAP_CM = 5;
@@ -41,20 +41,12 @@ export class Editor {
     this.hover = null; // world point under the pointer while drawing
   }
 
-  /** The spec as JSON, including the shape being drawn (for the picture). */
-  previewJson() {
-    const s = structuredClone(this.spec);
-    if (this.drawing && this.drawing.points.length) {
-      const pts = [...this.drawing.points];
-      if (this.hover) pts.push(this.hover);
-      s.walls = [...s.walls, pts.length >= 2 ? pts : [pts[0], pts[0]]];
-    }
-    return JSON.stringify(s);
-  }
-
-  /** The spec as JSON (what "use this world" and the checker see). */
-  json() {
-    return JSON.stringify(this.spec, null, 2);
+  /** The spec including the shape being drawn (for the picture). */
+  preview() {
+    if (!(this.drawing && this.drawing.points.length)) return this.spec;
+    const pts = [...this.drawing.points];
+    if (this.hover) pts.push(this.hover);
+    return { ...this.spec, walls: [...this.spec.walls, pts.length >= 2 ? pts : [pts[0], pts[0]]] };
   }
 
   pick(view, x, y) {

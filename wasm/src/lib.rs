@@ -18,8 +18,10 @@
 //!
 //! Conventions: JS names are camelCase (`#[wasm_bindgen(js_name)]`); every fallible call returns
 //! a JS `Error` whose message is the core error's text, converted in one place ([`error`]); a panic
-//! shows its message on the page ([`panic`]). Plain settings objects cross the boundary through
-//! their JSON text with core's own serde names (snake_case, as in the files).
+//! shows its message on the page ([`panic`]). Plain settings objects cross the boundary as JS
+//! objects with core's own serde names (snake_case, as in the files), read and written with
+//! serde-wasm-bindgen (`world::from_plain`, `world::to_plain`); files (world, map, dataset CSV)
+//! stay text, parsed in core, so their errors name lines and paths.
 
 pub mod defaults;
 pub mod error;

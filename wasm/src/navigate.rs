@@ -10,7 +10,7 @@
 use crate::error::{invalid, JsResult};
 use crate::explore::{pose_of, trail_of, DatasetHandle, ExploreSettings};
 use crate::learn::MapHandle;
-use crate::world::{from_plain, from_plain_value, lend, to_plain, WorldHandle};
+use crate::world::{from_plain, lend, to_plain, WorldHandle};
 use serde::Deserialize;
 use sonarmap_core::explore::Explorer;
 use sonarmap_core::geom::DVec2;
@@ -66,8 +66,7 @@ fn run_options(options: &JsValue) -> JsResult<(RunSettings, ExploreSettings)> {
     let explore = if explore.is_undefined() || explore.is_null() {
         ExploreSettings::default()
     } else {
-        from_plain_value(&explore)
-            .map_err(|e| invalid(format!("navigation options: explore: {e}")))?
+        from_plain(&explore, "navigation options: explore")?
     };
     Ok((run, explore))
 }

@@ -5,7 +5,7 @@ use crate::error::{invalid, JsContext, JsResult};
 use crate::explore::{DatasetHandle, ExplorerHandle};
 use crate::learn::MapHandle;
 use crate::navigate::NavRunHandle;
-use crate::world::{from_plain, parse_raw, WorldHandle};
+use crate::world::{from_plain, WorldHandle};
 use sonarmap_core::explore::{Explorer, RobotConfig};
 use sonarmap_core::geom::DVec2;
 use sonarmap_core::render::draw;
@@ -16,6 +16,7 @@ use sonarmap_core::render::world_view::{
 };
 use sonarmap_core::render::{encode_png, new_pixmap, Pixmap, Rgba};
 use sonarmap_core::robot::Pose;
+use sonarmap_core::world::WorldSpec;
 use wasm_bindgen::prelude::*;
 use wasm_bindgen::Clamped;
 use web_sys::ImageData;
@@ -243,12 +244,13 @@ impl WorldView {
         encode_png(pixmap).js("PNG")
     }
 
-    /// The editor's picture (returned as `ImageData`) of a raw world spec (JSON text, not necessarily valid yet): walls,
-    /// obstacles, the start pose and a handle on every vertex; `selected` is `[]` or `[kind, i, j]`
-    /// (kind 0 = wall vertex, 1 = obstacle vertex, 2 = start) drawn highlighted.
+    /// The editor's picture (returned as `ImageData`) of a raw world spec object (not necessarily
+    /// valid yet): walls, obstacles, the start pose and a handle on every vertex; `selected` is
+    /// `[]` or `[kind, i, j]` (kind 0 = wall vertex, 1 = obstacle vertex, 2 = start) drawn
+    /// highlighted.
     #[wasm_bindgen(js_name = renderSpec)]
-    pub fn render_spec(&mut self, spec_json: &str, selected: Vec<i32>) -> JsResult<ImageData> {
-        let spec = parse_raw(spec_json)?;
+    pub fn render_spec(&mut self, spec: JsValue, selected: Vec<i32>) -> JsResult<ImageData> {
+        let spec: WorldSpec = from_plain(&spec, "world spec")?;
         let selected = match selected[..] {
             [k, i, j] => Selected::from_triple(k, i, j),
             _ => None,

@@ -1,7 +1,7 @@
 //! Worlds: parse and check a world file, save it, and hand the editor its raw spec.
 
-use crate::error::{JsContext, JsResult};
-use sonarmap_core::world::{parse_spec, World, WorldSpec};
+use crate::error::{invalid, JsContext, JsResult};
+use sonarmap_core::world::{World, WorldSpec};
 use std::cell::RefCell;
 use wasm_bindgen::prelude::*;
 
@@ -82,63 +82,53 @@ impl WorldHandle {
     }
 }
 
-/// Check a world spec given as JSON text without keeping it: `null` when valid, otherwise the
-/// error message (the editor shows it while the user edits).
-#[wasm_bindgen(js_name = checkWorldJson)]
-pub fn check_world_json(text: &str) -> Option<String> {
-    World::from_json(text).err().map(|e| e.to_string())
+/// Check a raw world spec object (the editor's) without keeping it: `null` when valid, otherwise
+/// the error message (the editor shows it while the user edits).
+#[wasm_bindgen(js_name = checkWorldSpec)]
+pub fn check_world_spec(spec: JsValue) -> Option<String> {
+    match read_plain::<WorldSpec>(&spec, "world") {
+        Ok(spec) => World::from_spec(spec, sonarmap_core::world::DEFAULT_BODY_RADIUS_CM)
+            .err()
+            .map(|e| e.to_string()),
+        Err(e) => Some(e),
+    }
 }
 
-/// Parse only the raw shape of a world file (no geometric checks); for the editor, which may hold
-/// a world that is not valid yet.
-pub(crate) fn parse_raw(text: &str) -> JsResult<WorldSpec> {
-    parse_spec(text).js("world file")
-}
-
-/// Read a plain JS object (settings, a world spec, import options) into a serde type, through its
-/// JSON text: a field-by-field reader (such as serde-wasm-bindgen) only looks up the fields a
-/// struct declares, so a misspelt key would be ignored silently; through JSON,
-/// `deny_unknown_fields` names it and the error carries its path (`sonar.beam_width_deg: ...`).
+/// Read a plain JS object (settings, a world spec, import options) into a serde type, naming the
+/// path of a bad value and any key the type does not know (`sonar.beam_width_deg: ...`).
+///
+/// serde-wasm-bindgen reads the object into a `serde_json::Value` (no JSON text), which is then
+/// deserialized with `serde_path_to_error`. Deserializing the type straight from the JS object
+/// would not do: serde-wasm-bindgen reads a struct by looking up only the fields it declares, so
+/// `deny_unknown_fields` never sees a misspelt key and it would be ignored silently.
 pub(crate) fn from_plain<T: serde::de::DeserializeOwned>(
     value: &JsValue,
     context: &str,
 ) -> JsResult<T> {
-    let text: String = js_sys::JSON::stringify(value)
-        .map_err(|_| crate::error::invalid(format!("{context}: not a plain object")))?
-        .into();
-    let de = &mut serde_json::Deserializer::from_str(&text);
-    serde_path_to_error::deserialize(de).map_err(|e| {
+    read_plain(value, context).map_err(invalid)
+}
+
+/// [`from_plain`] with the message as text.
+fn read_plain<T: serde::de::DeserializeOwned>(value: &JsValue, context: &str) -> Result<T, String> {
+    let tree: serde_json::Value = serde_wasm_bindgen::from_value(value.clone())
+        .map_err(|e| format!("{context}: not a plain object ({e})"))?;
+    serde_path_to_error::deserialize(tree).map_err(|e| {
         let path = e.path().to_string();
-        let inner = e.into_inner().to_string();
-        let inner = match inner.rfind(" at line ") {
-            Some(i) => inner[..i].to_string(),
-            None => inner,
-        };
+        let inner = e.into_inner();
         if path == "." {
-            crate::error::invalid(format!("{context}: {inner}"))
+            format!("{context}: {inner}")
         } else {
-            crate::error::invalid(format!("{context}: {path}: {inner}"))
+            format!("{context}: {path}: {inner}")
         }
     })
 }
 
-/// Read a plain JS object into a serde type through a `serde_json::Value` (an error without a
-/// path, for nested settings objects).
-pub(crate) fn from_plain_value<T: serde::de::DeserializeOwned>(
-    value: &JsValue,
-) -> Result<T, String> {
-    let text: String = js_sys::JSON::stringify(value)
-        .map_err(|_| "not a plain object".to_string())?
-        .into();
-    let v: serde_json::Value = serde_json::from_str(&text).map_err(|e| e.to_string())?;
-    serde_json::from_value(v).map_err(|e| e.to_string())
-}
-
-/// Serialize a value to a plain JS object (numbers, strings, arrays, objects) through its JSON
-/// text, the same form the files use.
+/// A value as a plain JS object (numbers, strings, arrays, objects; `None` as `null`), with the
+/// same shape as its JSON.
 pub(crate) fn to_plain<T: serde::Serialize + ?Sized>(value: &T) -> JsResult<JsValue> {
-    let text = serde_json::to_string(value).js("converting to JS")?;
-    js_sys::JSON::parse(&text).map_err(|_| crate::error::invalid("converting to JS: bad JSON"))
+    value
+        .serialize(&serde_wasm_bindgen::Serializer::json_compatible())
+        .map_err(|e| invalid(format!("converting to JS: {e}")))
 }
 
 thread_local! {

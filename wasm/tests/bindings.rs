@@ -88,6 +88,22 @@ fn bad_settings_and_bad_csv_are_js_errors() {
     js_sys::Reflect::set(&s, &"stepz".into(), &3.into()).expect("set");
     let e = message(ExplorerHandle::new(&world, s).expect_err("unknown key"));
     assert!(e.contains("stepz"), "{e}");
+    // Nested: the path of a value of the wrong type, and a misspelt key inside `sonar`.
+    let s = settings(10, 1);
+    let sonar = js_sys::Object::new();
+    js_sys::Reflect::set(&sonar, &"max_range_cm".into(), &"far".into()).expect("set");
+    js_sys::Reflect::set(&s, &"sonar".into(), &sonar).expect("set");
+    let e = message(ExplorerHandle::new(&world, s).expect_err("string range"));
+    assert!(
+        e.starts_with("exploration settings: sonar.max_range_cm: invalid type: string"),
+        "{e}"
+    );
+    let s = settings(10, 1);
+    let sonar = js_sys::Object::new();
+    js_sys::Reflect::set(&sonar, &"beam_widht_deg".into(), &20.into()).expect("set");
+    js_sys::Reflect::set(&s, &"sonar".into(), &sonar).expect("set");
+    let e = message(ExplorerHandle::new(&world, s).expect_err("misspelt nested key"));
+    assert!(e.contains("sonar") && e.contains("beam_widht_deg"), "{e}");
 
     let e = message(DatasetHandle::from_csv("not,a,dataset\n1,2,3\n").expect_err("garbage"));
     assert!(e.starts_with("dataset CSV: "), "{e}");
@@ -153,8 +169,8 @@ fn the_world_view_and_figures_draw_pixels() {
         let img = fig.image_data().expect("image data");
         assert_eq!(img.width(), fig.width());
     }
-    let spec = world.to_json();
-    view.render_spec(&spec, vec![0, 0, 1])
+    let spec = world.spec().expect("spec");
+    view.render_spec(spec, vec![0, 0, 1])
         .expect("editor picture");
 }
 
