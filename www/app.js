@@ -663,6 +663,17 @@ function setupPointer() {
 // ---------------------------------------------------------------- wiring
 
 function wire() {
+  wireRunAndView();
+  wireEditor();
+  wireFiles();
+  wireFigures();
+  wireSettings();
+  new ResizeObserver(() => resizeCanvas(true)).observe($('canvas-wrap'));
+  setupPointer();
+}
+
+/** Explore, learn, navigate, pause and stop; the world choice and the view's buttons. */
+function wireRunAndView() {
   $('message-close').onclick = hideMessage;
   $('explore').onclick = explore;
   $('learn').onclick = learnMap;
@@ -708,6 +719,10 @@ function wire() {
   $('zoom-in').onclick = () => zoomBy(1.25);
   $('zoom-out').onclick = () => zoomBy(0.8);
   $('download-world').onclick = () => download(`${baseName()}-world.png`, new Blob([view.png(state.world)], { type: 'image/png' }));
+}
+
+/** The world editor's buttons, name and tools. */
+function wireEditor() {
   $('edit-world').onclick = enterEditor;
   $('editor-apply').onclick = applyEditor;
   $('editor-cancel').onclick = leaveEditor;
@@ -728,7 +743,10 @@ function wire() {
       checkEditor();
     };
   }
-  for (const b of document.querySelectorAll('.tabs button')) b.onclick = () => showTab(b.dataset.tab);
+}
+
+/** Imports and exports. */
+function wireFiles() {
   $('import-csv').onchange = (e) => importCsv(e.target);
   $('import-map').onchange = (e) => importMap(e.target);
   $('import-world').onchange = (e) => importWorld(e.target);
@@ -742,6 +760,11 @@ function wire() {
     download(`${baseName()}-map.json`, state.map.toJson(), 'application/json');
   };
   $('export-world').onclick = () => download(`${baseName()}.json`, state.world.toJson(), 'application/json');
+}
+
+/** The tabs, the figures' options and downloads, and clicks on the graph. */
+function wireFigures() {
+  for (const b of document.querySelectorAll('.tabs button')) b.onclick = () => showTab(b.dataset.tab);
   for (const b of document.querySelectorAll('.download-fig')) b.onclick = () => downloadFigure(b.dataset.fig);
   $('fig6-picks').onchange = renderActiveTab;
   $('fig6-first').onclick = () => {
@@ -760,6 +783,10 @@ function wire() {
     const i = graph.hit(state.graphLayout.pos, state.graphLayout.states, x, y);
     if (i >= 0) selectState(i, e.shiftKey);
   });
+}
+
+/** Settings are saved as they change; the robot is redrawn when the sonar changes. */
+function wireSettings() {
   for (const el of document.querySelectorAll('#sonar-form input')) {
     el.addEventListener('change', () => {
       if (!state.explorer && !state.busy) showRobotAtStart();
@@ -771,8 +798,6 @@ function wire() {
     await store.clear();
     showMessage('Saved data forgotten: a reload starts fresh (what is on the page stays until then).', 'info');
   };
-  new ResizeObserver(() => resizeCanvas(true)).observe($('canvas-wrap'));
-  setupPointer();
 }
 
 async function main() {

@@ -2,125 +2,127 @@
 // inputs, with a clear message (and nothing changed) when a file is malformed. Moved out of app.js
 // unchanged; `app` gives what the page shares.
 
+// What the page shares, set once by initFiles.
+let wasm, state, showMessage, hideMessage, status, errorText, stopAnimatedExplore, setDataset, setMap;
+let setWorld, attachMapToDataset;
+const $ = (id) => document.getElementById(id);
+
 /**
  * Set up the file functions. `app` gives {wasm, state, showMessage(text, kind), hideMessage(),
  * status(text), errorText(e), stopAnimatedExplore(), setDataset(dataset, csv), setMap(map),
  * setWorld(world, key), attachMapToDataset(map)}.
  */
 export function initFiles(app) {
-  const {
+  ({
     wasm, state, showMessage, hideMessage, status, errorText, stopAnimatedExplore, setDataset, setMap,
     setWorld, attachMapToDataset,
-  } = app;
-  const $ = (id) => document.getElementById(id);
-
-
-  function download(name, data, type) {
-    const blob = data instanceof Blob ? data : new Blob([data], { type });
-    const a = document.createElement('a');
-    a.href = URL.createObjectURL(blob);
-    a.download = name;
-    document.body.append(a);
-    a.click();
-    a.remove();
-    setTimeout(() => URL.revokeObjectURL(a.href), 10000);
-  }
-
-  const baseName = () => (state.world ? state.world.name.replace(/[^\w.-]+/g, '_') : 'sonarmap');
-
-  async function readFile(input) {
-    const file = input.files && input.files[0];
-    input.value = '';
-    if (!file) return null;
-    return { name: file.name, text: await file.text() };
-  }
-
-  async function importCsv(input) {
-    const f = await readFile(input);
-    if (!f) return;
-    let dataset;
-    try {
-      dataset = wasm.Dataset.fromCsv(f.text);
-    } catch (e) {
-      showMessage(`Could not read ${f.name}: ${errorText(e)}. Nothing was changed.`);
-      return;
-    }
-    hideMessage();
-    stopAnimatedExplore();
-    await setDataset(dataset, f.text);
-    status(`imported ${dataset.length} sequences from ${f.name}`);
-  }
-
-  async function importRingLog(input) {
-    const f = await readFile(input);
-    if (!f) return;
-    const opts = {};
-    for (const el of document.querySelectorAll('[data-ring]')) {
-      const k = el.dataset.ring;
-      if (el.type === 'number') {
-        if (el.value !== '') opts[k] = Number(el.value);
-      } else {
-        opts[k] = el.value;
-      }
-    }
-    let out;
-    try {
-      out = wasm.Dataset.importRingLog(f.text, opts);
-    } catch (e) {
-      showMessage(`Could not import ${f.name}: ${errorText(e)}. Nothing was changed.`);
-      return;
-    }
-    stopAnimatedExplore();
-    await setDataset(out.dataset);
-    const skipped = out.skipped.length
-      ? ` ${out.skipped.length} rows skipped (first: line ${out.skipped[0].line}: ${out.skipped[0].reason}).`
-      : '';
-    showMessage(`Imported ${out.dataset.length} sequences from ${out.rows} rows of ${f.name}; ${out.clamped} readings clamped to the maximum range.${skipped}`, 'info');
-  }
-
-  async function importMap(input) {
-    const f = await readFile(input);
-    if (!f) return;
-    let map;
-    try {
-      map = wasm.StateMap.fromJson(f.text);
-    } catch (e) {
-      showMessage(`Could not read ${f.name}: ${errorText(e)}. Nothing was changed.`);
-      return;
-    }
-    hideMessage();
-    attachMapToDataset(map);
-    setMap(map);
-    status(`loaded map ${f.name}: ${map.stateCount} states`);
-  }
-
-  async function importWorld(input) {
-    const f = await readFile(input);
-    if (!f) return;
-    let world;
-    try {
-      world = wasm.World.fromJson(f.text);
-    } catch (e) {
-      showMessage(`Could not read ${f.name}: ${errorText(e)}. Nothing was changed.`);
-      return;
-    }
-    hideMessage();
-    await setWorld(world, 'custom');
-    status(`loaded world ${world.name}`);
-  }
-
-  function downloadFigure(which) {
-    if (which === 'graph') {
-      $('graph-canvas').toBlob((b) => download(`${baseName()}-graph.png`, b));
-      return;
-    }
-    const fig = state.figures[which];
-    if (!fig) {
-      showMessage('Nothing to download yet: learn a map first.', 'info');
-      return;
-    }
-    download(`${baseName()}-${which}.png`, new Blob([fig.png()], { type: 'image/png' }));
-  }
-
+  } = app);
   return { download, baseName, importCsv, importRingLog, importMap, importWorld, downloadFigure };
+}
+
+function download(name, data, type) {
+  const blob = data instanceof Blob ? data : new Blob([data], { type });
+  const a = document.createElement('a');
+  a.href = URL.createObjectURL(blob);
+  a.download = name;
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(a.href), 10000);
+}
+
+const baseName = () => (state.world ? state.world.name.replace(/[^\w.-]+/g, '_') : 'sonarmap');
+
+async function readFile(input) {
+  const file = input.files && input.files[0];
+  input.value = '';
+  if (!file) return null;
+  return { name: file.name, text: await file.text() };
+}
+
+async function importCsv(input) {
+  const f = await readFile(input);
+  if (!f) return;
+  let dataset;
+  try {
+    dataset = wasm.Dataset.fromCsv(f.text);
+  } catch (e) {
+    showMessage(`Could not read ${f.name}: ${errorText(e)}. Nothing was changed.`);
+    return;
+  }
+  hideMessage();
+  stopAnimatedExplore();
+  await setDataset(dataset, f.text);
+  status(`imported ${dataset.length} sequences from ${f.name}`);
+}
+
+async function importRingLog(input) {
+  const f = await readFile(input);
+  if (!f) return;
+  const opts = {};
+  for (const el of document.querySelectorAll('[data-ring]')) {
+    const k = el.dataset.ring;
+    if (el.type === 'number') {
+      if (el.value !== '') opts[k] = Number(el.value);
+    } else {
+      opts[k] = el.value;
+    }
+  }
+  let out;
+  try {
+    out = wasm.Dataset.importRingLog(f.text, opts);
+  } catch (e) {
+    showMessage(`Could not import ${f.name}: ${errorText(e)}. Nothing was changed.`);
+    return;
+  }
+  stopAnimatedExplore();
+  await setDataset(out.dataset);
+  const skipped = out.skipped.length
+    ? ` ${out.skipped.length} rows skipped (first: line ${out.skipped[0].line}: ${out.skipped[0].reason}).`
+    : '';
+  showMessage(`Imported ${out.dataset.length} sequences from ${out.rows} rows of ${f.name}; ${out.clamped} readings clamped to the maximum range.${skipped}`, 'info');
+}
+
+async function importMap(input) {
+  const f = await readFile(input);
+  if (!f) return;
+  let map;
+  try {
+    map = wasm.StateMap.fromJson(f.text);
+  } catch (e) {
+    showMessage(`Could not read ${f.name}: ${errorText(e)}. Nothing was changed.`);
+    return;
+  }
+  hideMessage();
+  attachMapToDataset(map);
+  setMap(map);
+  status(`loaded map ${f.name}: ${map.stateCount} states`);
+}
+
+async function importWorld(input) {
+  const f = await readFile(input);
+  if (!f) return;
+  let world;
+  try {
+    world = wasm.World.fromJson(f.text);
+  } catch (e) {
+    showMessage(`Could not read ${f.name}: ${errorText(e)}. Nothing was changed.`);
+    return;
+  }
+  hideMessage();
+  await setWorld(world, 'custom');
+  status(`loaded world ${world.name}`);
+}
+
+function downloadFigure(which) {
+  if (which === 'graph') {
+    $('graph-canvas').toBlob((b) => download(`${baseName()}-graph.png`, b));
+    return;
+  }
+  const fig = state.figures[which];
+  if (!fig) {
+    showMessage('Nothing to download yet: learn a map first.', 'info');
+    return;
+  }
+  download(`${baseName()}-${which}.png`, new Blob([fig.png()], { type: 'image/png' }));
 }

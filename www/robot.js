@@ -7,293 +7,306 @@
 const TURN_DEG = 30;
 const STATUS_MS = 250;
 
+// The panel's state: the page has one robot panel, set up once by initRobotPanel.
+let app, wasm, panel, ring, supported, link;
+let ports = [];
+let virtualWorld = null; // name of the world the virtual robot lives in
+let saving = Promise.resolve();
+let statusTimer = null;
+let dones = 0;
+let kept = 0; // sequences moved into the dataset since the page loaded
+const $ = (id) => document.getElementById(id);
+
 /**
- * Set up the panel. `app` gives what the page shares: {wasm, getWorld, getDataset,
+ * Set up the panel. `shared` (kept as `app`) gives what the page shares: {wasm, getWorld, getDataset,
  * setDataset(dataset) (persists), showMessage(text, kind), status(text), exploreSettings(),
  * showRobot(x, y, headingDeg, readings) | null, redraw()}.
  */
-export function initRobotPanel(app) {
-  const { wasm } = app;
-  const $ = (id) => document.getElementById(id);
-  const panel = $('robot-panel');
-  const ring = $('robot-ring');
-  const supported = wasm.serialSupported();
-  let ports = [];
-  let virtualWorld = null; // name of the world the virtual robot lives in
-  let saving = Promise.resolve();
-  let statusTimer = null;
-  let dones = 0;
-  let kept = 0; // sequences moved into the dataset since the page loaded
+export function initRobotPanel(shared) {
+  app = shared;
+  ({ wasm } = app);
+  panel = $('robot-panel');
+  ring = $('robot-ring');
+  supported = wasm.serialSupported();
+  link = new wasm.RobotLink((e) => onEvent(e));
+  panel.addEventListener('keydown', onKey);
+  wireButtons();
+  watchSerial();
+  $('robot-baud').value = String(wasm.defaultBaud());
+  refreshPorts().catch((e) => console.warn('serial ports', e));
+  drawRing();
+  updateAll();
+  return { link, refreshPorts, drawRing, idle: () => saving };
+}
 
-  const link = new wasm.RobotLink((e) => onEvent(e));
+// ------------------------------------------------------------ ports
 
-  // ------------------------------------------------------------ ports
+async function refreshPorts(select) {
+  const sel = $('robot-port');
+  const previous = select ?? sel.value;
+  ports = supported ? Array.from(await wasm.grantedSerialPorts()) : [];
+  sel.replaceChildren();
+  sel.add(new Option('Virtual robot (demo)', 'virtual'));
+  ports.forEach((p, i) => sel.add(new Option(`${wasm.serialPortLabel(p)} (allowed before)`, `port:${i}`)));
+  if (supported) sel.add(new Option('Choose a serial port…', 'request'));
+  const values = [...sel.options].map((o) => o.value);
+  if (values.includes(previous)) sel.value = previous;
+  else sel.value = ports.length ? 'port:0' : 'virtual';
+  updateControls();
+}
 
-  async function refreshPorts(select) {
-    const sel = $('robot-port');
-    const previous = select ?? sel.value;
-    ports = supported ? Array.from(await wasm.grantedSerialPorts()) : [];
-    sel.replaceChildren();
-    sel.add(new Option('Virtual robot (demo)', 'virtual'));
-    ports.forEach((p, i) => sel.add(new Option(`${wasm.serialPortLabel(p)} (allowed before)`, `port:${i}`)));
-    if (supported) sel.add(new Option('Choose a serial port…', 'request'));
-    const values = [...sel.options].map((o) => o.value);
-    if (values.includes(previous)) sel.value = previous;
-    else sel.value = ports.length ? 'port:0' : 'virtual';
-    updateControls();
-  }
+function choosePortOption(port) {
+  const i = ports.indexOf(port);
+  if (i >= 0) $('robot-port').value = `port:${i}`;
+}
 
-  function choosePortOption(port) {
-    const i = ports.indexOf(port);
-    if (i >= 0) $('robot-port').value = `port:${i}`;
-  }
+// ------------------------------------------------------------ connect
 
-  // ------------------------------------------------------------ connect
-
-  async function connect() {
-    if (link.connected) return;
-    const choice = $('robot-port').value;
-    try {
-      if (choice === 'virtual') {
-        const world = app.getWorld();
-        const s = app.exploreSettings();
-        link.connectVirtual(world, { seed: s.seed, speed: Number($('robot-speed').value), sonar: s.sonar });
-        virtualWorld = world.name;
-      } else {
-        let port;
-        if (choice === 'request') {
-          try {
-            port = await wasm.requestSerialPort(); // needs this click: called before any await
-          } catch (e) {
-            app.status('no serial port chosen');
-            return;
-          }
-          await refreshPorts();
-          choosePortOption(port);
-        } else {
-          port = ports[Number(choice.slice(5))];
-        }
-        virtualWorld = null;
-        setState('opening the port…');
-        await link.connectSerial(port, Number($('robot-baud').value));
-      }
-    } catch (e) {
-      app.showMessage(`Could not connect the robot: ${errorText(e)}`);
-      setState('not connected');
-    }
-    updateAll();
-  }
-
-  async function disconnect() {
-    await link.disconnect();
-    updateAll();
-  }
-
-  // ------------------------------------------------------------ events
-
-  function onEvent(e) {
-    switch (e.type) {
-      case 'opened':
-        setState('connected, waiting for the robot’s HELLO…');
-        startStatusTimer();
-        break;
-      case 'hello':
-        break;
-      case 'scan':
-        drawRing();
-        showOnWorld();
-        break;
-      case 'done':
-        dones++;
-        panel.dataset.dones = String(dones);
-        $('robot-last-done').textContent = describeDone(e);
-        break;
-      case 'sequence':
-        takeSequences();
-        break;
-      case 'explore-ended':
-        takeSequences().then(() => {
-          app.showMessage(`Robot: ${e.text}.`, e.error ? 'error' : 'info');
-          app.status(e.text);
-        });
-        break;
-      case 'message':
-        app.showMessage(`Robot: ${e.text}`, e.error ? 'error' : 'info');
-        break;
-      case 'lost':
-        takeSequences().then(() => {
-          app.showMessage(`The robot was disconnected (${e.text}). The ${kept} sequences recorded so far are kept in the dataset; reconnect to go on.`);
-        });
-        refreshPorts();
-        break;
-      case 'closed':
-        break;
-      default:
-        break;
-    }
-    updateAll();
-  }
-
-  function describeDone(e) {
-    const end = { C: 'completed', B: 'bumped', S: 'stopped', W: 'watchdog stop' }[e.end] || e.end;
-    return `last move: ${e.distance_cm.toFixed(1)} cm, ${e.angle_deg.toFixed(1)}° (${end})`;
-  }
-
-  /** Move the recorded sequences into the page's dataset and persist it, one batch at a time. */
-  function takeSequences() {
-    saving = saving.then(async () => {
-      if (link.sequencesWaiting === 0) return;
-      let dataset = app.getDataset();
-      if (!dataset || !link.fitsDataset(dataset)) {
-        if (dataset && dataset.length > 0) {
-          app.showMessage(`The robot's sensor layout or sequence length differs from the dataset on the page (${dataset.length} sequences), so its sequences start a new dataset. Export the old one first if you need it (it is replaced).`, 'info');
-        }
-        dataset = link.newDataset();
-      }
-      const n = link.takeSequencesInto(dataset);
-      kept += n;
-      await app.setDataset(dataset);
-      panel.dataset.kept = String(kept);
-    }).catch((err) => app.showMessage(`Recording the robot's sequences failed: ${errorText(err)}`));
-    return saving;
-  }
-
-  // ------------------------------------------------------------ drawing and status
-
-  function drawRing() {
-    const dpr = Math.min(window.devicePixelRatio || 1, 2);
-    const w = Math.round((ring.clientWidth || 288) * dpr);
-    const h = Math.round((ring.clientHeight || 288) * dpr);
-    if (ring.width !== w || ring.height !== h) {
-      ring.width = w;
-      ring.height = h;
-    }
-    try {
-      ring.getContext('2d').putImageData(link.renderRing(w, h), 0, 0);
-    } catch (err) {
-      console.warn('ring display', err);
-    }
-  }
-
-  /** The virtual robot's odometry is the world frame: show it on the world view too. */
-  function showOnWorld() {
-    const s = link.status();
-    const world = app.getWorld();
-    if (!s.odometry || !s.odometry_is_world || !world || world.name !== virtualWorld || !app.showRobot) return;
-    app.showRobot(s.odometry[0], s.odometry[1], s.odometry[2], link.lastScan());
-  }
-
-  function setState(text) {
-    $('robot-state').textContent = text;
-  }
-
-  function updateAll() {
-    const s = link.status();
-    panel.dataset.connected = s.connected ? '1' : '0';
-    panel.dataset.transport = s.transport;
-    panel.dataset.scans = String(s.scans);
-    if (s.connected) {
-      const via = s.transport === 'virtual' ? 'virtual robot' : 'serial port';
-      setState(s.hello ? `connected (${via})${s.busy ? ` · ${s.busy}…` : ''}` : 'connected, waiting for the robot’s HELLO…');
-    } else if (!$('robot-state').textContent.startsWith('opening')) {
-      setState('not connected');
-    }
-    const hello = $('robot-hello');
-    if (s.hello) {
-      const h = s.hello;
-      hello.textContent = `${h.name} · ${h.firmware} · protocol v${h.version} · ${h.sonars} sonars · range ${h.max_range_cm} cm · wheel base ${h.wheel_base_cm} cm`;
-      hello.dataset.version = String(h.version);
-      hello.dataset.sonars = String(h.sonars);
+async function connect() {
+  if (link.connected) return;
+  const choice = $('robot-port').value;
+  try {
+    if (choice === 'virtual') {
+      const world = app.getWorld();
+      const s = app.exploreSettings();
+      link.connectVirtual(world, { seed: s.seed, speed: Number($('robot-speed').value), sonar: s.sonar });
+      virtualWorld = world.name;
     } else {
-      hello.textContent = s.connected ? 'Waiting for the robot to announce itself…' : 'No robot yet.';
-      delete hello.dataset.version;
-      delete hello.dataset.sonars;
+      let port;
+      if (choice === 'request') {
+        try {
+          port = await wasm.requestSerialPort(); // needs this click: called before any await
+        } catch (e) {
+          app.status('no serial port chosen');
+          return;
+        }
+        await refreshPorts();
+        choosePortOption(port);
+      } else {
+        port = ports[Number(choice.slice(5))];
+      }
+      virtualWorld = null;
+      setState('opening the port…');
+      await link.connectSerial(port, Number($('robot-baud').value));
     }
-    const c = s.counters;
-    $('robot-received').textContent = String(c.lines_received);
-    $('robot-dropped').textContent = String(c.lines_dropped);
-    $('robot-dropped').title = `${c.bad_checksum} bad checksum · ${c.malformed} malformed · ${c.overlong} overlong · ${c.bytes_discarded} bytes discarded`;
-    $('robot-timeouts').textContent = String(c.commands_timed_out);
-    $('robot-errors').textContent = String(c.robot_errors);
-    $('robot-log').textContent = s.recent.join('\n');
-    const ex = $('robot-explore-state');
-    if (s.exploring) ex.textContent = `exploring on the robot: ${s.explore_recorded} of ${s.explore_target} sequences`;
-    else if (kept) ex.textContent = `${kept} robot sequences in the dataset`;
-    else ex.textContent = '';
-    panel.dataset.exploring = s.exploring ? '1' : '0';
-    updateControls(s);
-    if (!s.connected) stopStatusTimer();
+  } catch (e) {
+    app.showMessage(`Could not connect the robot: ${errorText(e)}`);
+    setState('not connected');
   }
+  updateAll();
+}
 
-  function updateControls(s = link.status()) {
-    const ready = s.connected && !!s.hello;
-    $('robot-connect').disabled = s.connected;
-    $('robot-disconnect').disabled = !s.connected;
-    $('robot-port').disabled = s.connected;
-    $('robot-baud').disabled = s.connected || $('robot-port').value === 'virtual';
-    $('robot-speed').disabled = s.connected || $('robot-port').value !== 'virtual';
-    for (const b of panel.querySelectorAll('[data-teleop]')) {
-      b.disabled = b.dataset.teleop === 'stop' ? !s.connected : !ready || s.exploring;
-    }
-    $('robot-explore').disabled = !ready || s.exploring;
-    $('robot-stop').disabled = !s.exploring;
-  }
+async function disconnect() {
+  await link.disconnect();
+  updateAll();
+}
 
-  function startStatusTimer() {
-    if (!statusTimer) statusTimer = setInterval(updateAll, STATUS_MS);
-  }
+// ------------------------------------------------------------ events
 
-  function stopStatusTimer() {
-    if (statusTimer) clearInterval(statusTimer);
-    statusTimer = null;
-  }
-
-  // ------------------------------------------------------------ commands
-
-  function teleop(what) {
-    const stepCm = app.exploreSettings().step_cm || 20;
-    try {
-      if (what === 'forward') link.step(stepCm);
-      else if (what === 'back') link.step(-stepCm);
-      else if (what === 'left') link.turn(TURN_DEG);
-      else if (what === 'right') link.turn(-TURN_DEG);
-      else if (what === 'scan') link.scan();
-      else if (what === 'stop') link.stop();
-    } catch (e) {
-      app.status(`robot: ${errorText(e)}`);
-    }
-    updateAll();
-  }
-
-  function explore() {
-    const s = app.exploreSettings();
-    try {
-      link.explore({
-        sequences: Math.max(1, Math.round(Number($('robot-sequences').value) || 1)),
-        steps: s.steps,
-        step_cm: s.step_cm,
-        seed: s.seed,
+function onEvent(e) {
+  switch (e.type) {
+    case 'opened':
+      setState('connected, waiting for the robot’s HELLO…');
+      startStatusTimer();
+      break;
+    case 'hello':
+      break;
+    case 'scan':
+      drawRing();
+      showOnWorld();
+      break;
+    case 'done':
+      dones++;
+      panel.dataset.dones = String(dones);
+      $('robot-last-done').textContent = describeDone(e);
+      break;
+    case 'sequence':
+      takeSequences();
+      break;
+    case 'explore-ended':
+      takeSequences().then(() => {
+        app.showMessage(`Robot: ${e.text}.`, e.error ? 'error' : 'info');
+        app.status(e.text);
       });
-    } catch (e) {
-      app.showMessage(`Cannot explore on the robot: ${errorText(e)}`);
-    }
-    updateAll();
+      break;
+    case 'message':
+      app.showMessage(`Robot: ${e.text}`, e.error ? 'error' : 'info');
+      break;
+    case 'lost':
+      takeSequences().then(() => {
+        app.showMessage(`The robot was disconnected (${e.text}). The ${kept} sequences recorded so far are kept in the dataset; reconnect to go on.`);
+      });
+      refreshPorts();
+      break;
+    case 'closed':
+      break;
+    default:
+      break;
   }
+  updateAll();
+}
 
-  const KEYS = { ArrowUp: 'forward', ArrowDown: 'back', ArrowLeft: 'left', ArrowRight: 'right', ' ': 'stop', s: 'scan' };
+function describeDone(e) {
+  const end = { C: 'completed', B: 'bumped', S: 'stopped', W: 'watchdog stop' }[e.end] || e.end;
+  return `last move: ${e.distance_cm.toFixed(1)} cm, ${e.angle_deg.toFixed(1)}° (${end})`;
+}
 
-  panel.addEventListener('keydown', (e) => {
-    const what = KEYS[e.key];
-    if (!what || e.altKey || e.ctrlKey || e.metaKey) return;
-    const t = e.target;
-    if (t instanceof HTMLInputElement || t instanceof HTMLSelectElement || t instanceof HTMLTextAreaElement) return;
-    if (t instanceof HTMLButtonElement && e.key === ' ') return; // space presses the focused button
-    e.preventDefault();
-    teleop(what);
-  });
+/** Move the recorded sequences into the page's dataset and persist it, one batch at a time. */
+function takeSequences() {
+  saving = saving.then(async () => {
+    if (link.sequencesWaiting === 0) return;
+    let dataset = app.getDataset();
+    if (!dataset || !link.fitsDataset(dataset)) {
+      if (dataset && dataset.length > 0) {
+        app.showMessage(`The robot's sensor layout or sequence length differs from the dataset on the page (${dataset.length} sequences), so its sequences start a new dataset. Export the old one first if you need it (it is replaced).`, 'info');
+      }
+      dataset = link.newDataset();
+    }
+    const n = link.takeSequencesInto(dataset);
+    kept += n;
+    await app.setDataset(dataset);
+    panel.dataset.kept = String(kept);
+  }).catch((err) => app.showMessage(`Recording the robot's sequences failed: ${errorText(err)}`));
+  return saving;
+}
 
-  // ------------------------------------------------------------ wiring
+// ------------------------------------------------------------ drawing and status
 
+function drawRing() {
+  const dpr = Math.min(window.devicePixelRatio || 1, 2);
+  const w = Math.round((ring.clientWidth || 288) * dpr);
+  const h = Math.round((ring.clientHeight || 288) * dpr);
+  if (ring.width !== w || ring.height !== h) {
+    ring.width = w;
+    ring.height = h;
+  }
+  try {
+    ring.getContext('2d').putImageData(link.renderRing(w, h), 0, 0);
+  } catch (err) {
+    console.warn('ring display', err);
+  }
+}
+
+/** The virtual robot's odometry is the world frame: show it on the world view too. */
+function showOnWorld() {
+  const s = link.status();
+  const world = app.getWorld();
+  if (!s.odometry || !s.odometry_is_world || !world || world.name !== virtualWorld || !app.showRobot) return;
+  app.showRobot(s.odometry[0], s.odometry[1], s.odometry[2], link.lastScan());
+}
+
+function setState(text) {
+  $('robot-state').textContent = text;
+}
+
+function updateAll() {
+  const s = link.status();
+  panel.dataset.connected = s.connected ? '1' : '0';
+  panel.dataset.transport = s.transport;
+  panel.dataset.scans = String(s.scans);
+  if (s.connected) {
+    const via = s.transport === 'virtual' ? 'virtual robot' : 'serial port';
+    setState(s.hello ? `connected (${via})${s.busy ? ` · ${s.busy}…` : ''}` : 'connected, waiting for the robot’s HELLO…');
+  } else if (!$('robot-state').textContent.startsWith('opening')) {
+    setState('not connected');
+  }
+  const hello = $('robot-hello');
+  if (s.hello) {
+    const h = s.hello;
+    hello.textContent = `${h.name} · ${h.firmware} · protocol v${h.version} · ${h.sonars} sonars · range ${h.max_range_cm} cm · wheel base ${h.wheel_base_cm} cm`;
+    hello.dataset.version = String(h.version);
+    hello.dataset.sonars = String(h.sonars);
+  } else {
+    hello.textContent = s.connected ? 'Waiting for the robot to announce itself…' : 'No robot yet.';
+    delete hello.dataset.version;
+    delete hello.dataset.sonars;
+  }
+  const c = s.counters;
+  $('robot-received').textContent = String(c.lines_received);
+  $('robot-dropped').textContent = String(c.lines_dropped);
+  $('robot-dropped').title = `${c.bad_checksum} bad checksum · ${c.malformed} malformed · ${c.overlong} overlong · ${c.bytes_discarded} bytes discarded`;
+  $('robot-timeouts').textContent = String(c.commands_timed_out);
+  $('robot-errors').textContent = String(c.robot_errors);
+  $('robot-log').textContent = s.recent.join('\n');
+  const ex = $('robot-explore-state');
+  if (s.exploring) ex.textContent = `exploring on the robot: ${s.explore_recorded} of ${s.explore_target} sequences`;
+  else if (kept) ex.textContent = `${kept} robot sequences in the dataset`;
+  else ex.textContent = '';
+  panel.dataset.exploring = s.exploring ? '1' : '0';
+  updateControls(s);
+  if (!s.connected) stopStatusTimer();
+}
+
+function updateControls(s = link.status()) {
+  const ready = s.connected && !!s.hello;
+  $('robot-connect').disabled = s.connected;
+  $('robot-disconnect').disabled = !s.connected;
+  $('robot-port').disabled = s.connected;
+  $('robot-baud').disabled = s.connected || $('robot-port').value === 'virtual';
+  $('robot-speed').disabled = s.connected || $('robot-port').value !== 'virtual';
+  for (const b of panel.querySelectorAll('[data-teleop]')) {
+    b.disabled = b.dataset.teleop === 'stop' ? !s.connected : !ready || s.exploring;
+  }
+  $('robot-explore').disabled = !ready || s.exploring;
+  $('robot-stop').disabled = !s.exploring;
+}
+
+function startStatusTimer() {
+  if (!statusTimer) statusTimer = setInterval(updateAll, STATUS_MS);
+}
+
+function stopStatusTimer() {
+  if (statusTimer) clearInterval(statusTimer);
+  statusTimer = null;
+}
+
+// ------------------------------------------------------------ commands
+
+function teleop(what) {
+  const stepCm = app.exploreSettings().step_cm || 20;
+  try {
+    if (what === 'forward') link.step(stepCm);
+    else if (what === 'back') link.step(-stepCm);
+    else if (what === 'left') link.turn(TURN_DEG);
+    else if (what === 'right') link.turn(-TURN_DEG);
+    else if (what === 'scan') link.scan();
+    else if (what === 'stop') link.stop();
+  } catch (e) {
+    app.status(`robot: ${errorText(e)}`);
+  }
+  updateAll();
+}
+
+function explore() {
+  const s = app.exploreSettings();
+  try {
+    link.explore({
+      sequences: Math.max(1, Math.round(Number($('robot-sequences').value) || 1)),
+      steps: s.steps,
+      step_cm: s.step_cm,
+      seed: s.seed,
+    });
+  } catch (e) {
+    app.showMessage(`Cannot explore on the robot: ${errorText(e)}`);
+  }
+  updateAll();
+}
+
+const KEYS = { ArrowUp: 'forward', ArrowDown: 'back', ArrowLeft: 'left', ArrowRight: 'right', ' ': 'stop', s: 'scan' };
+
+/** The panel's keys: arrows drive, space stops, s scans. */
+function onKey(e) {
+  const what = KEYS[e.key];
+  if (!what || e.altKey || e.ctrlKey || e.metaKey) return;
+  const t = e.target;
+  if (t instanceof HTMLInputElement || t instanceof HTMLSelectElement || t instanceof HTMLTextAreaElement) return;
+  if (t instanceof HTMLButtonElement && e.key === ' ') return; // space presses the focused button
+  e.preventDefault();
+  teleop(what);
+}
+
+/** The buttons, the ring's focus and the stop when the page goes away. */
+function wireButtons() {
   $('connect').disabled = false;
   $('connect').onclick = () => {
     panel.hidden = !panel.hidden;
@@ -315,7 +328,10 @@ export function initRobotPanel(app) {
   const stopOnExit = () => { if (link.connected) link.stopNow(); };
   window.addEventListener('pagehide', stopOnExit);
   window.addEventListener('beforeunload', stopOnExit);
+}
 
+/** Says whether this browser has Web Serial; with it, follows ports plugged in and out. */
+function watchSerial() {
   if (!supported) {
     const note = $('robot-support');
     note.textContent = 'This browser has no Web Serial (Firefox before 151, Safari and mobile browsers lack it), so real robots need Chrome, Edge or Opera on a desktop. The virtual robot works here.';
@@ -328,12 +344,6 @@ export function initRobotPanel(app) {
     serial.addEventListener('connect', () => refreshPorts());
     serial.addEventListener('disconnect', () => setTimeout(() => refreshPorts(), 0));
   }
-  $('robot-baud').value = String(wasm.defaultBaud());
-  refreshPorts().catch((e) => console.warn('serial ports', e));
-  drawRing();
-  updateAll();
-
-  return { link, refreshPorts, drawRing, idle: () => saving };
 }
 
 function errorText(e) {

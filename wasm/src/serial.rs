@@ -25,8 +25,8 @@ use crate::explore::DatasetHandle;
 use crate::view::image_data;
 use crate::virtual_port::options_from_js;
 use crate::world::{from_plain, to_plain, WorldHandle};
-use js_sys::futures::{future_to_promise, spawn_local, JsFuture};
-use js_sys::{Function, Promise, Reflect, Uint8Array};
+use js_sys::futures::{future_to_promise, spawn_local};
+use js_sys::{Function, Promise, Uint8Array};
 use serde::Serialize;
 use sonarmap_core::protocol::host::{
     catch_up, clean_bearing_deg, clock_ms, wrong_version_text, DoneStatus, HostError, HostSession,
@@ -40,15 +40,14 @@ use std::rc::Rc;
 use wasm_bindgen::prelude::*;
 use wasm_bindgen::JsCast;
 use web_sys::{
-    EventTarget, ImageData, ReadableStreamDefaultReader, SerialOptions, SerialPort,
-    WritableStreamDefaultWriter,
+    EventTarget, ImageData, ReadableStreamDefaultReader, SerialPort, WritableStreamDefaultWriter,
 };
 
-use io::{close_link, dispatch, flush, lost, read_loop, start_timer, tick};
+use io::{close_link, dispatch, flush, listen_for_disconnect, read_loop, start_timer, tick};
 pub use port::{
     default_baud, granted_serial_ports, request_serial_port, serial_port_label, serial_supported,
 };
-use port::{js_error_text, navigator_serial, no_serial};
+use port::{navigator_serial, no_serial, open_port};
 
 /// The link's timer period.
 pub const TICK_MS: i32 = 20;
@@ -298,37 +297,7 @@ impl RobotLinkHandle {
             }
             let baud = if baud == 0 { DEFAULT_BAUD } else { baud };
             let port: SerialPort = port.unchecked_into();
-            let options = SerialOptions::new(baud);
-            options.set_data_bits(8);
-            options.set_stop_bits(1);
-            JsFuture::from(port.open(&options)).await.map_err(|e| {
-                JsValue::from(invalid(format!(
-                    "could not open the port at {baud} baud ({}); is another program using it?",
-                    js_error_text(&e)
-                )))
-            })?;
-            let readable = port.readable();
-            let writer = port.writable().get_writer();
-            let (reader, writer) = match (readable.is_null(), writer) {
-                (false, Ok(w)) => (
-                    readable
-                        .get_reader()
-                        .unchecked_into::<ReadableStreamDefaultReader>(),
-                    w,
-                ),
-                (_, Err(e)) => {
-                    let _ = JsFuture::from(port.close()).await;
-                    return Err(invalid(format!(
-                        "the port cannot be written ({})",
-                        js_error_text(&e)
-                    ))
-                    .into());
-                }
-                (true, _) => {
-                    let _ = JsFuture::from(port.close()).await;
-                    return Err(invalid("the port cannot be read").into());
-                }
-            };
+            let (reader, writer) = open_port(&port, baud).await?;
             let generation = {
                 let mut l = rc.borrow_mut();
                 l.generation = l.generation.wrapping_add(1);
@@ -345,37 +314,7 @@ impl RobotLinkHandle {
                 l.events.push(LinkEvent::Opened);
                 l.generation
             };
-            // `disconnect` fires at the port and bubbles to navigator.serial.
-            let mut targets: Vec<EventTarget> = vec![port.clone().unchecked_into()];
-            if let Some(serial) = navigator_serial() {
-                targets.push(serial.unchecked_into());
-            }
-            for target in targets {
-                let weak = Rc::downgrade(&rc);
-                let port_js: JsValue = port.clone().into();
-                let listener =
-                    Closure::<dyn FnMut(web_sys::Event)>::new(move |e: web_sys::Event| {
-                        let Some(rc) = weak.upgrade() else { return };
-                        let ours = e.target().is_none_or(|t| {
-                            let t: JsValue = t.into();
-                            t == port_js
-                                || Reflect::get(&t, &"getPorts".into())
-                                    .is_ok_and(|f| f.is_function())
-                        });
-                        if ours && rc.borrow().generation == generation {
-                            lost(&rc, "the robot's port was disconnected");
-                        }
-                    });
-                if target
-                    .add_event_listener_with_callback(
-                        "disconnect",
-                        listener.as_ref().unchecked_ref(),
-                    )
-                    .is_ok()
-                {
-                    rc.borrow_mut().listeners.push((target, listener));
-                }
-            }
+            listen_for_disconnect(&rc, &port, generation);
             start_timer(&rc).map_err(JsValue::from)?;
             spawn_local(read_loop(rc.clone(), reader, generation));
             tick(&rc);

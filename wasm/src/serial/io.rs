@@ -7,9 +7,9 @@ use std::cell::RefCell;
 use std::rc::Rc;
 use wasm_bindgen::prelude::*;
 use wasm_bindgen::JsCast;
-use web_sys::ReadableStreamDefaultReader;
+use web_sys::{EventTarget, ReadableStreamDefaultReader, SerialPort};
 
-use super::port::{js_error_name, js_error_text};
+use super::port::{js_error_name, js_error_text, navigator_serial};
 use super::{now_ms, Link, LinkEvent, Transport, LAST_WRITE_MS, RECOVERABLE_READ_ERRORS, TICK_MS};
 use crate::error::{invalid, JsResult};
 use crate::world::to_plain;
@@ -112,6 +112,35 @@ pub(super) fn lost(rc: &Rc<RefCell<Link>>, text: &str) {
         let _ = JsFuture::from(io.port.close()).await;
     });
     dispatch(rc);
+}
+
+/// Ends the connection when `port` goes away: `disconnect` fires at the port and bubbles to
+/// `navigator.serial` (listened to at both, for connection `generation`).
+pub(super) fn listen_for_disconnect(rc: &Rc<RefCell<Link>>, port: &SerialPort, generation: u32) {
+    let mut targets: Vec<EventTarget> = vec![port.clone().unchecked_into()];
+    if let Some(serial) = navigator_serial() {
+        targets.push(serial.unchecked_into());
+    }
+    for target in targets {
+        let weak = Rc::downgrade(rc);
+        let port_js: JsValue = port.clone().into();
+        let listener = Closure::<dyn FnMut(web_sys::Event)>::new(move |e: web_sys::Event| {
+            let Some(rc) = weak.upgrade() else { return };
+            let ours = e.target().is_none_or(|t| {
+                let t: JsValue = t.into();
+                t == port_js || Reflect::get(&t, &"getPorts".into()).is_ok_and(|f| f.is_function())
+            });
+            if ours && rc.borrow().generation == generation {
+                lost(&rc, "the robot's port was disconnected");
+            }
+        });
+        if target
+            .add_event_listener_with_callback("disconnect", listener.as_ref().unchecked_ref())
+            .is_ok()
+        {
+            rc.borrow_mut().listeners.push((target, listener));
+        }
+    }
 }
 
 pub(super) fn tick(rc: &Rc<RefCell<Link>>) {

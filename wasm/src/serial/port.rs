@@ -1,9 +1,13 @@
 //! Web Serial in the browser: whether it is there, asking for ports, their labels, JS error texts.
 
+use js_sys::futures::JsFuture;
 use js_sys::{Function, Promise, Reflect};
 use sonarmap_core::protocol::DEFAULT_BAUD;
 use wasm_bindgen::prelude::*;
 use wasm_bindgen::JsCast;
+use web_sys::{
+    ReadableStreamDefaultReader, SerialOptions, SerialPort, WritableStreamDefaultWriter,
+};
 
 use crate::error::{invalid, JsResult};
 
@@ -94,4 +98,43 @@ pub(super) fn js_error_name(e: &JsValue) -> String {
         .ok()
         .and_then(|n| n.as_string())
         .unwrap_or_default()
+}
+
+/// Opens `port` at `baud` (8N1) and takes its reader and writer; closes it again when either is
+/// missing. Rejects with the browser's reason (port in use, no permission).
+pub(super) async fn open_port(
+    port: &SerialPort,
+    baud: u32,
+) -> Result<(ReadableStreamDefaultReader, WritableStreamDefaultWriter), JsValue> {
+    let options = SerialOptions::new(baud);
+    options.set_data_bits(8);
+    options.set_stop_bits(1);
+    JsFuture::from(port.open(&options)).await.map_err(|e| {
+        JsValue::from(invalid(format!(
+            "could not open the port at {baud} baud ({}); is another program using it?",
+            js_error_text(&e)
+        )))
+    })?;
+    let readable = port.readable();
+    let writer = port.writable().get_writer();
+    match (readable.is_null(), writer) {
+        (false, Ok(w)) => Ok((
+            readable
+                .get_reader()
+                .unchecked_into::<ReadableStreamDefaultReader>(),
+            w,
+        )),
+        (_, Err(e)) => {
+            let _ = JsFuture::from(port.close()).await;
+            Err(invalid(format!(
+                "the port cannot be written ({})",
+                js_error_text(&e)
+            ))
+            .into())
+        }
+        (true, _) => {
+            let _ = JsFuture::from(port.close()).await;
+            Err(invalid("the port cannot be read").into())
+        }
+    }
 }
