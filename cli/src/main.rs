@@ -11,6 +11,7 @@ mod import_cmd;
 mod learn_cmd;
 mod navigate_cmd;
 mod render_cmd;
+mod robot_cmd;
 mod sweep_cmd;
 
 use clap::{Parser, Subcommand};
@@ -47,6 +48,9 @@ enum Command {
     Sweep(sweep_cmd::SweepArgs),
     /// Time the headline workloads; prints each benchmark's median seconds as JSON.
     Bench(bench_cmd::BenchArgs),
+    /// A real robot over a serial port (the wire protocol of docs/protocol.md): hello, scan,
+    /// or explore with the simulator's behaviour into a dataset.
+    Robot(robot_cmd::RobotArgs),
 }
 
 fn main() -> ExitCode {
@@ -61,6 +65,7 @@ fn main() -> ExitCode {
         Command::Navigate(a) => navigate_cmd::run(a),
         Command::Sweep(a) => sweep_cmd::run(a),
         Command::Bench(a) => bench_cmd::run(a),
+        Command::Robot(a) => robot_cmd::run(a),
     };
     match result {
         Ok(json) => {

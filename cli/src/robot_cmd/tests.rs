@@ -1,0 +1,128 @@
+//! `sonarmap robot`'s driver (wall clock, a byte transport) against core's virtual robot in a
+//! bundled world: the handshake, a scan, an explore run written as a dataset, and a robot that
+//! never answers.
+use super::*;
+use sonarmap_core::dataset::Dataset;
+use sonarmap_core::explore::RobotConfig;
+use sonarmap_core::protocol::{SimBody, VirtualRobot, VirtualRobotConfig};
+use sonarmap_core::world::World;
+use std::collections::VecDeque;
+
+/// The virtual robot behind a byte transport, on the wall clock.
+struct Virtual {
+    robot: VirtualRobot<SimBody>,
+    start: Instant,
+    pending: VecDeque<u8>,
+    /// Whether the robot answers at all.
+    answers: bool,
+}
+
+impl Virtual {
+    fn new(speed: f64, answers: bool) -> Virtual {
+        let world =
+            World::from_json(include_str!("../../../worlds/corridors.json")).expect("world");
+        let d = VirtualRobotConfig::default();
+        let config = VirtualRobotConfig {
+            step_speed_cm_s: d.step_speed_cm_s * speed,
+            turn_speed_deg_s: d.turn_speed_deg_s * speed,
+            ..d
+        };
+        let mut robot = VirtualRobot::new(SimBody::new(world, RobotConfig::default(), 3), config);
+        robot.open(0);
+        Virtual {
+            robot,
+            start: Instant::now(),
+            pending: VecDeque::new(),
+            answers,
+        }
+    }
+
+    fn clock(&self) -> u64 {
+        self.start.elapsed().as_millis() as u64
+    }
+}
+
+impl Transport for Virtual {
+    fn read_some(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let now = self.clock();
+        self.robot.tick(now);
+        let out = self.robot.take_output();
+        if self.answers {
+            self.pending.extend(out);
+        }
+        let n = buf.len().min(self.pending.len());
+        for (b, p) in buf.iter_mut().zip(self.pending.drain(..n)) {
+            *b = p;
+        }
+        Ok(n)
+    }
+
+    fn write_all_bytes(&mut self, bytes: &[u8]) -> std::io::Result<()> {
+        let now = self.clock();
+        self.robot.receive(now, bytes);
+        Ok(())
+    }
+}
+
+#[test]
+fn hello_and_scan_print_the_robot_and_its_readings() {
+    let mut link = Link::new(Virtual::new(1.0, true));
+    let hello: serde_json::Value =
+        serde_json::from_str(&command(&mut link, &RobotAction::Hello).expect("hello"))
+            .expect("json");
+    assert_eq!(hello["sonars"], 12);
+    assert_eq!(hello["version"], 1);
+    assert_eq!(hello["max_range_cm"], 250.0);
+    let scan: serde_json::Value =
+        serde_json::from_str(&command(&mut link, &RobotAction::Scan).expect("scan")).expect("json");
+    let ranges = scan["ranges_cm"].as_array().expect("ranges");
+    assert_eq!(ranges.len(), 12);
+    assert!(ranges
+        .iter()
+        .all(|r| (0.0..=250.0).contains(&r.as_f64().expect("number"))));
+    // The corridor's walls are within range of some sonar.
+    assert!(
+        ranges.iter().any(|r| r.as_f64().expect("number") < 200.0),
+        "{scan}"
+    );
+    assert_eq!(scan["bearings_deg"][11], 330.0);
+}
+
+#[test]
+fn explore_writes_the_recorded_sequences_as_a_dataset() {
+    let dir = std::env::temp_dir().join(format!("sonarmap-robot-test-{}", std::process::id()));
+    let out = dir.join("robot.csv");
+    let mut link = Link::new(Virtual::new(20.0, true));
+    let args = RobotExploreArgs {
+        sequences: 4,
+        steps: 3,
+        step_cm: 20.0,
+        seed: 7,
+        out: out.clone(),
+    };
+    let json: serde_json::Value =
+        serde_json::from_str(&command(&mut link, &RobotAction::Explore(args)).expect("explore"))
+            .expect("json");
+    assert_eq!(json["sequences"], 4);
+    assert_eq!(json["commands_timed_out"], 0);
+    let d = Dataset::from_csv(&std::fs::read_to_string(&out).expect("csv")).expect("dataset");
+    assert_eq!((d.len(), d.steps, d.sensors()), (4, 3, 12));
+    assert!(
+        d.source.starts_with("robot sonarmap-virtual firmware"),
+        "{}",
+        d.source
+    );
+    assert!(d
+        .meta()
+        .iter()
+        .all(|m| m.episode == 0 && m.start_pose.is_none()));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_robot_that_never_answers_is_reported_after_info() {
+    let mut link = Link::new(Virtual::new(1.0, false));
+    let e = command(&mut link, &RobotAction::Hello).expect_err("silence");
+    let e = format!("{e:#}");
+    assert!(e.contains("No HELLO from the robot"), "{e}");
+}
