@@ -6,11 +6,12 @@
 //! echo ever comes back, so every reading is the maximum range.
 //!
 //! Needs `make`, `avr-gcc`, Debian's `arduino-mk` and `arduino-core-avr`, `simavr` with
-//! `libsimavr-dev`, and `gcc` (`firmware/check.sh` installs them); without them it prints
-//! `SKIPPED` and what is missing, and checks nothing.
+//! `libsimavr-dev`, and `gcc` (`firmware/check.sh` installs them); without them it prints a
+//! `SKIPPED:` line and what is missing, and checks nothing (in a firmware run, with
+//! `SONARMAP_FIRMWARE_UART` or `SONARMAP_FIRMWARE_SESSION` set, it fails instead).
 
 use serde_json::Value;
-use std::io::{BufRead, BufReader};
+use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStdin, Command, Output, Stdio};
 
@@ -144,8 +145,19 @@ fn json_of(out: &Output) -> Value {
 fn the_cli_drives_the_reference_firmware_in_simavr() {
     let missing = missing_tools();
     if !missing.is_empty() {
-        eprintln!(
-            "SKIPPED the_cli_drives_the_reference_firmware_in_simavr: missing {} \
+        // A firmware run (`cargo xtask test` sets the capture variables) must not skip.
+        let firmware_run = ["SONARMAP_FIRMWARE_UART", "SONARMAP_FIRMWARE_SESSION"]
+            .iter()
+            .any(|v| std::env::var_os(v).is_some());
+        assert!(
+            !firmware_run,
+            "a firmware run without {}",
+            missing.join(", ")
+        );
+        // Straight to stderr: the test harness would swallow eprintln! of a passing test.
+        let _ = writeln!(
+            std::io::stderr(),
+            "SKIPPED: the_cli_drives_the_reference_firmware_in_simavr: missing {} \
              (firmware/check.sh installs them)",
             missing.join(", ")
         );
