@@ -261,7 +261,16 @@ test('robot panel over an injected serial port: hello, teleop, garbage, explore,
     assert.equal(await sequencesOnPage(page), 50);
     assert.equal(await page.textContent('#robot-timeouts'), '0');
     const s = await page.evaluate(() => window.sonarmap.state.dataset.summary());
-    assert.equal(s.episodes, 2, 'one episode per explore run');
+    // Each explore run starts an episode, and so does a sequence recorded after one was ended
+    // early and dropped (as in the simulator): the episode column never goes back, and the two
+    // runs share none.
+    const episodes = await page.evaluate(() => window.sonarmap.state.dataset.toCsv().split('\n')
+      .filter((l) => /^\d+,/.test(l)).map((l) => Number(l.split(',')[0])));
+    assert.equal(episodes.length, 50);
+    assert.ok(episodes.every((e, i) => i === 0 || e >= episodes[i - 1]), `episodes ${episodes}`);
+    assert.ok(episodes[kept - 1] < episodes[kept], `runs share an episode: ${episodes}`);
+    assert.equal(s.episodes, new Set(episodes).size);
+    assert.ok(s.episodes >= 2);
     assert.equal(s.dims, 48);
 
     // Leaving the page while connected sends STOP (pagehide).

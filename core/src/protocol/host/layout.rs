@@ -51,17 +51,24 @@ pub fn clean_bearing_deg(b: f64) -> f64 {
     }
 }
 
-/// Appends recorded robot sequences to `dataset` as episode `episode`; returns how many went in.
-/// A sequence that does not fit (which the controller never makes) is skipped with its error.
+/// Appends recorded robot sequences to `dataset` in episode `episode`; returns how many went in.
+/// A sequence recorded after one was ended early and dropped (`after_break`) starts the next
+/// episode when the current one already holds sequences, as in the simulator (the previous
+/// sequence's turn does not lead to it); `episode` is left at the last one used. A sequence that
+/// does not fit (which the controller never makes) is skipped with its error.
 pub fn append_sequences(
     dataset: &mut Dataset,
     sequences: &[RobotSequence],
-    episode: u32,
+    episode: &mut u32,
     region_of: impl Fn(&Pose) -> Option<String>,
 ) -> (u32, Option<DatasetError>) {
     let mut n = 0;
     let mut first_error = None;
     for s in sequences {
+        let used = dataset.meta().last().is_some_and(|m| m.episode == *episode);
+        if s.recorded.after_break && used {
+            *episode += 1;
+        }
         let max = dataset.max_range_cm;
         let readings: Vec<f64> = s
             .recorded
@@ -76,7 +83,7 @@ pub fn append_sequences(
             })
             .collect();
         let meta = SequenceMeta {
-            episode,
+            episode: *episode,
             action: s.recorded.action,
             avoid: s.recorded.avoided,
             start_pose: s.start_pose,

@@ -497,9 +497,10 @@ impl HostSession {
         })
     }
 
-    /// Appends the recorded sequences not taken yet to `dataset`, all of one explore run in one
-    /// episode (the next after the dataset's last, fixed when the run's first sequences are
-    /// taken); `region_of` labels a start pose. Returns how many went in and the error of the
+    /// Appends the recorded sequences not taken yet to `dataset`, an explore run in one episode
+    /// (the next after the dataset's last, fixed when the run's first sequences are taken) and a
+    /// new one after every sequence ended early and dropped ([`append_sequences`]); `region_of`
+    /// labels a start pose. Returns how many went in and the error of the
     /// first one that did not (the controller never makes one). Takes nothing when the layouts
     /// differ ([`HostError::DatasetMismatch`]).
     pub fn take_sequences_into(
@@ -513,7 +514,7 @@ impl HostSession {
         if !self.fits(dataset) {
             return Err(HostError::DatasetMismatch);
         }
-        let episode = *self.episode.get_or_insert_with(|| {
+        let mut episode = self.episode.unwrap_or_else(|| {
             dataset
                 .meta()
                 .iter()
@@ -522,7 +523,8 @@ impl HostSession {
                 .unwrap_or(0)
         });
         let sequences = std::mem::take(&mut self.sequences);
-        let (n, error) = append_sequences(dataset, &sequences, episode, region_of);
+        let (n, error) = append_sequences(dataset, &sequences, &mut episode, region_of);
+        self.episode = Some(episode);
         Ok((n, error.map(HostError::Skipped)))
     }
 

@@ -152,7 +152,7 @@ fn explore(seed: u64, n: u32) -> (Dataset, HostSession) {
     ));
     let mut d = s.new_dataset("test").expect("layout");
     let seqs = s.take_sequences();
-    let (k, err) = append_sequences(&mut d, &seqs, 0, |_| None);
+    let (k, err) = append_sequences(&mut d, &seqs, &mut 0, |_| None);
     assert_eq!((k, err), (n, None));
     (d, s)
 }
@@ -315,4 +315,44 @@ fn bearings_wrap_like_the_simulators_ring() {
     assert_eq!(clean_bearing_deg(180.0), 180.0);
     assert_eq!(clean_bearing_deg(-0.0), 0.0);
     assert_eq!(clean_bearing_deg(360.0), 0.0);
+}
+
+#[test]
+fn a_sequence_after_a_break_starts_a_new_episode_once_the_current_one_has_sequences() {
+    let mut d = Dataset::new(
+        (0..12).map(|i| f64::from(i) * 30.0).collect(),
+        2,
+        20.0,
+        250.0,
+        turn_action_table(),
+        "t",
+    );
+    let seq = |after_break| RobotSequence {
+        recorded: RecordedSequence {
+            readings: vec![100.0; 24],
+            turn_deg: 30,
+            action: 1,
+            avoided: false,
+            bumped: false,
+            after_break,
+        },
+        start_pose: None,
+    };
+    let mut episode = 4;
+    // The run's first sequence follows a break at its start: nothing to separate it from.
+    let batch = [seq(true), seq(false), seq(true), seq(false)];
+    assert_eq!(
+        append_sequences(&mut d, &batch, &mut episode, |_| None),
+        (4, None)
+    );
+    let episodes: Vec<u32> = d.meta().iter().map(|m| m.episode).collect();
+    assert_eq!(episodes, [4, 4, 5, 5]);
+    assert_eq!(episode, 5);
+    // A later batch of the same run goes on in the episode it left off.
+    assert_eq!(
+        append_sequences(&mut d, &[seq(false), seq(true)], &mut episode, |_| None),
+        (2, None)
+    );
+    let episodes: Vec<u32> = d.meta().iter().map(|m| m.episode).collect();
+    assert_eq!(episodes, [4, 4, 5, 5, 5, 6]);
 }
