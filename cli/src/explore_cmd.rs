@@ -104,6 +104,9 @@ pub struct ExploreOpts {
     /// at each end, cm.
     #[arg(long, default_value_t = explore_defaults().avoid.extension_cm)]
     pub avoid_extension_cm: f64,
+    /// Collision avoidance: largest distance an echo's arc reaches across the sensor axis, cm.
+    #[arg(long, default_value_t = explore_defaults().avoid.arc_spread_cm)]
+    pub avoid_arc_spread_cm: f64,
     #[command(flatten)]
     pub sonar: SonarArgs,
 }
@@ -114,6 +117,7 @@ impl ExploreOpts {
         AvoidParams {
             margin_cm: self.avoid_margin_cm,
             extension_cm: self.avoid_extension_cm,
+            arc_spread_cm: self.avoid_arc_spread_cm,
             ..explore_defaults().avoid
         }
     }

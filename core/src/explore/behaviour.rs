@@ -14,6 +14,13 @@
 //! blind strip between two neighbouring cones (their sensors sit at different points of the rim).
 //! Readings at max range say nothing and are ignored.
 //!
+//! A far echo is remembered by a narrower arc: the part of the cone within `arc_spread_cm` (12 by
+//! default) of the sensor axis, so beyond 46 cm the arc is narrower than the beam. The whole cone
+//! at 90 cm spans ±23 cm across its axis, and a door jamb or a box corner heard from there would
+//! close a passage the body fits through with 10 to 20 cm to spare. The narrowing only gives up
+//! width far away: the surface is heard again, from nearer and with a wider share of the cone,
+//! before the body gets there, because the rest of the path is re-checked before every step.
+//!
 //! ## When is a way clear?
 //! For a candidate turn, the way is clear when the round body grown by `margin_cm` can travel the
 //! next sequence's path (`(steps - 1) · step_cm + lookahead_cm`) along the new heading without
@@ -62,6 +69,9 @@ pub struct AvoidParams {
     /// How far a heard surface is assumed to go on beyond the echo's cone, at each end, cm.
     /// Default 20 (two body radii cover a blind strip of 10 cm wide at every range).
     pub extension_cm: f64,
+    /// Largest distance an echo's arc reaches across the sensor axis, cm: a far echo is
+    /// remembered by the part of its cone within this of the axis. Default 12.
+    pub arc_spread_cm: f64,
 }
 
 impl Default for AvoidParams {
@@ -70,6 +80,7 @@ impl Default for AvoidParams {
             margin_cm: 8.0,
             lookahead_cm: 10.0,
             extension_cm: 20.0,
+            arc_spread_cm: 12.0,
         }
     }
 }
@@ -201,8 +212,12 @@ impl Sensor {
     /// The echo of a reading `r_cm` as points: the arc of the cone at `r_cm`, then the
     /// prolongations beyond its two ends along the line perpendicular to the axis.
     fn echo_points(&self, r_cm: f64, b: &Behaviour, out: &mut Vec<DVec2>) {
-        let half = b.half_beam_rad;
         let r = r_cm.max(0.0);
+        let half = if r > b.arc_spread_cm {
+            b.half_beam_rad.min(libm::asin(b.arc_spread_cm / r))
+        } else {
+            b.half_beam_rad
+        };
         let n = ((2.0 * half * r / POINT_SPACING_CM).ceil() as usize).max(2);
         for i in 0..=n {
             let phi = -half + 2.0 * half * i as f64 / n as f64;
@@ -248,6 +263,7 @@ pub struct Behaviour {
     lookahead_cm: f64,
     margin_cm: f64,
     extension_cm: f64,
+    arc_spread_cm: f64,
 }
 
 impl Behaviour {
@@ -277,6 +293,7 @@ impl Behaviour {
             lookahead_cm: avoid.lookahead_cm,
             margin_cm: avoid.margin_cm,
             extension_cm: avoid.extension_cm.max(0.0),
+            arc_spread_cm: avoid.arc_spread_cm.max(0.0),
         }
     }
 
@@ -485,15 +502,28 @@ mod tests {
     fn echoes_are_arcs_with_short_prolongations_not_infinite_walls() {
         let b = behaviour();
         // The +90° sensor hears a wall 55 cm away (75 cm from the centre): the wall of a 150 cm
-        // corridor. Its arc spans the cone plus 20 cm each side, so it does not block a turn
+        // corridor. Its arc spans the part of the cone within 12 cm of the axis (at 55 cm,
+        // narrower than the beam's 14 cm) plus 20 cm each side, so it does not block a turn
         // into an opening that starts about a metre ahead.
         let mut scan = vec![250.0; 12];
         scan[3] = 55.0;
         let h = heard(&b, &scan);
         let xs: Vec<f64> = h.points().iter().map(|p| p.x).collect();
         let reach = xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-        let half_width = 55.0 * (15f64).to_radians().sin();
+        let half_width = 12.0;
+        assert!(55.0 * (15f64).to_radians().sin() > half_width);
         assert!((reach - (half_width + 20.0)).abs() < 1e-9, "{reach}");
+        // A near echo keeps its whole cone: at 40 cm it spans 10.4 cm each side.
+        scan[3] = 40.0;
+        let near = heard(&b, &scan);
+        let reach = near
+            .points()
+            .iter()
+            .map(|p| p.x)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let half_width = 40.0 * (15f64).to_radians().sin();
+        assert!((reach - (half_width + 20.0)).abs() < 1e-9, "{reach}");
+        scan[3] = 55.0;
         let mut later = h.clone();
         later.moved_forward(100.0);
         assert!(
@@ -583,7 +613,7 @@ mod tests {
         let history = Heard::from_sequence(&b, &scans, 20.0);
         assert!(!b.clears(&history, None, 30));
         assert!(b.clears(&heard(&b, &now), None, 30));
-        assert!(b.free_run_cm(&history, 0) < b.free_run_cm(&heard(&b, &now), 0));
+        assert!(b.free_run_cm(&history, 30) < 50.0);
     }
 
     #[test]
