@@ -6,7 +6,8 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde_json::{json, Value};
 use sonarmap_core::dataset::Dataset;
-use sonarmap_core::learn::evaluate::{majority_action_accuracy, region_purities};
+use sonarmap_core::evaluate::heldout::majority_action_accuracy;
+use sonarmap_core::evaluate::purity::region_purities;
 use sonarmap_core::learn::isodata::defaults;
 use sonarmap_core::learn::{
     learn, ComponentSelection, IsodataParams, LearnSettings, Map, Normalize,
@@ -69,7 +70,7 @@ pub struct LearnOpts {
     // --- nav (issue 6): automatic ISODATA parameters ---
     /// ISODATA parameters: `manual` (the flags above and the defaults) or `auto` (K and θ_N
     /// chosen by held-out one-step predictive likelihood of the transitions, see
-    /// `sonarmap_core::learn::auto`; the other flags still apply).
+    /// `sonarmap_core::evaluate::auto`; the other flags still apply).
     #[arg(long, default_value = "manual")]
     pub isodata: String,
     // --- end nav ---
@@ -261,7 +262,7 @@ impl LearnOpts {
         dataset: &Dataset,
         settings: &LearnSettings,
     ) -> Result<(sonarmap_core::learn::Learned, Option<Value>)> {
-        use sonarmap_core::learn::auto::{learn_auto, AutoIsodata};
+        use sonarmap_core::evaluate::auto::{learn_auto, AutoIsodata};
         match self.isodata.as_str() {
             "manual" => Ok((learn(dataset, settings).context("learn")?, None)),
             "auto" => {

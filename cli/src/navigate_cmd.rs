@@ -13,15 +13,16 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde_json::{json, Value};
 use sonarmap_core::dataset::Dataset;
+use sonarmap_core::evaluate::purity::heading_bin;
 use sonarmap_core::explore::{ExploreParams, RobotConfig};
-use sonarmap_core::learn::evaluate::heading_bin;
 use sonarmap_core::learn::Map;
+use sonarmap_core::model::BeliefParams;
 use sonarmap_core::nav::experiment::{classify_all, compare_navigation, NavTask};
 use sonarmap_core::nav::goal::DEFAULT_GOAL_THRESHOLD;
 use sonarmap_core::nav::trial::{check_layout, run_trial, DEFAULT_TRIAL_SEED};
 use sonarmap_core::nav::{
-    BeliefParams, Controller, Goal, GoalArea, HistoryParams, NavSettings, Navigator, PlanParams,
-    Planner, PolicyKind, RegionGoal, TrialParams, TrialSummary,
+    Controller, Goal, GoalArea, HistoryParams, NavSettings, Navigator, PlanParams, Planner,
+    PolicyKind, RegionGoal, TrialParams, TrialSummary,
 };
 use sonarmap_core::world::World;
 use std::collections::BTreeMap;

@@ -10,20 +10,20 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde_json::{json, Value};
 use sonarmap_core::dataset::Dataset;
-use sonarmap_core::explore::{AvoidParams, ExploreParams, Explorer, RobotConfig};
-use sonarmap_core::learn::auto::{learn_auto, AutoIsodata};
-use sonarmap_core::learn::{learn, LearnSettings, Learned, Map};
-use sonarmap_core::nav::experiment::{
-    classify_all, compare_navigation, heldout_densities, heldout_next_state, map_controller,
-    region_goal, split_by_episode, NavComparison, NavTask, Split,
+use sonarmap_core::evaluate::auto::{learn_auto, AutoIsodata};
+use sonarmap_core::evaluate::heldout::{
+    heldout_densities, heldout_next_state, split_by_episode, Split,
 };
-use sonarmap_core::nav::hmm::{baum_welch, episodes_of};
+use sonarmap_core::explore::{AvoidParams, ExploreParams, Explorer, RobotConfig};
+use sonarmap_core::learn::{learn, LearnSettings, Learned, Map};
+use sonarmap_core::model::hmm::{baum_welch, episodes_of};
+use sonarmap_core::model::{BeliefParams, ObservationModel, TransitionModel};
+use sonarmap_core::nav::experiment::{
+    classify_all, compare_navigation, map_controller, region_goal, NavComparison, NavTask,
+};
 use sonarmap_core::nav::navigator::requested_model;
 use sonarmap_core::nav::trial::{OraclePlan, PoseGrid};
-use sonarmap_core::nav::{
-    BeliefParams, Controller, NavSettings, Navigator, ObservationModel, PolicyKind, RegionGoal,
-    TransitionModel, TrialParams,
-};
+use sonarmap_core::nav::{Controller, NavSettings, Navigator, PolicyKind, RegionGoal, TrialParams};
 use sonarmap_core::world::World;
 use std::path::PathBuf;
 use std::time::Instant;

@@ -18,9 +18,11 @@
 
 pub mod dataset;
 pub mod digest;
+pub mod evaluate;
 pub mod explore;
 pub mod geom;
 pub mod learn;
+pub mod model;
 pub mod nav;
 pub mod protocol;
 pub mod render;

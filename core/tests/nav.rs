@@ -7,10 +7,10 @@
 use sonarmap_core::dataset::Dataset;
 use sonarmap_core::explore::{ExploreParams, Explorer, RobotConfig};
 use sonarmap_core::learn::{learn, LearnSettings};
+use sonarmap_core::model::{BeliefParams, TransitionModel};
 use sonarmap_core::nav::experiment::{classify_all, compare_navigation, map_controller, NavTask};
 use sonarmap_core::nav::{
-    plan, Belief, BeliefParams, Goal, NavSettings, Navigator, PlanParams, RegionGoal,
-    TransitionModel, TrialParams,
+    plan, Belief, Goal, NavSettings, Navigator, PlanParams, RegionGoal, TrialParams,
 };
 use sonarmap_core::robot::Pose;
 use sonarmap_core::world::World;

@@ -4,8 +4,15 @@
 //!   http://127.0.0.1:PORT.
 //! - `cargo xtask test`: install what is missing, then run every check and test (see `test.rs`).
 //!
+//! - `cargo xtask build-web`: build the site into `www/` without serving it.
+//!
 //! Only the standard library is used, so the task runner builds in seconds on a fresh clone.
+//!
+//! Modules, from the bottom: `util` (the workspace root, running commands) and `http` (the static
+//! file server); `web` (build the site, test it in Chromium) uses them; the commands `serve` and
+//! `test` use `web` and the helpers and never each other.
 
+mod http;
 mod serve;
 mod test;
 mod util;
@@ -18,7 +25,7 @@ fn main() -> ExitCode {
     let result = match args.first().map(String::as_str) {
         Some("serve") => serve::run(&args[1..]),
         Some("test") => test::run(&args[1..]),
-        Some("build-web") => serve::build_site(),
+        Some("build-web") => web::build(),
         _ => {
             eprintln!(
                 "usage: cargo xtask <command>\n\n  serve [--port N] [--no-build]   build the app and serve www/ on 127.0.0.1\n  test [--quick]                  run every check and test (installs what is missing)\n  build-web                       build the site into www/ without serving"

@@ -9,18 +9,8 @@
 //!    handshake and a scripted session checked with the core codec (`firmware/check.sh`);
 //! 7. the browser app (`web.rs`): build, browser tests, wasm-bindgen-test.
 
-use crate::util::{self, output, Result};
-
-pub fn ensure_wasm_target() -> Result<()> {
-    let installed = output("rustup", &["target", "list", "--installed"]).unwrap_or_default();
-    if !installed
-        .lines()
-        .any(|l| l.trim() == "wasm32-unknown-unknown")
-    {
-        util::run("rustup", &["target", "add", "wasm32-unknown-unknown"])?;
-    }
-    Ok(())
-}
+use crate::util::{self, Result};
+use crate::web;
 
 /// Build the reference firmware with Debian's Arduino tool chain (installed when missing), run it
 /// in simavr, and check its handshake and a scripted session with the core codec.
@@ -63,7 +53,7 @@ fn firmware() -> Result<()> {
 
 pub fn run(args: &[String]) -> Result<()> {
     let _quick = args.iter().any(|a| a == "--quick");
-    ensure_wasm_target()?;
+    util::ensure_wasm_target()?;
     util::run("cargo", &["fmt", "--all", "--", "--check"])?;
     util::run(
         "cargo",
@@ -101,7 +91,7 @@ pub fn run(args: &[String]) -> Result<()> {
     )?;
     util::run("cargo", &["test", "--workspace"])?;
     firmware()?;
-    crate::web::test()?;
+    web::test()?;
     eprintln!("\nxtask test: all checks passed");
     Ok(())
 }

@@ -1,4 +1,4 @@
-//! Small helpers: the workspace root, running commands with a visible banner.
+//! Small helpers: the workspace root, running commands with a visible banner, the wasm32 target.
 
 use std::path::PathBuf;
 use std::process::Command;
@@ -52,4 +52,16 @@ pub fn output(program: &str, args: &[&str]) -> Option<String> {
     out.status
         .success()
         .then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+}
+
+/// Install the wasm32 rustup target when it is missing.
+pub fn ensure_wasm_target() -> Result<()> {
+    let installed = output("rustup", &["target", "list", "--installed"]).unwrap_or_default();
+    if !installed
+        .lines()
+        .any(|l| l.trim() == "wasm32-unknown-unknown")
+    {
+        run("rustup", &["target", "add", "wasm32-unknown-unknown"])?;
+    }
+    Ok(())
 }

@@ -12,6 +12,7 @@
 //! native CLI (the reference numbers), a static server on a free port, `node --test tests/`, then
 //! the `wasm-bindgen-test` tests of the bindings in headless Chromium.
 
+use crate::http;
 use crate::util::{self, output, root, Result};
 use std::path::{Path, PathBuf};
 
@@ -73,7 +74,7 @@ pub fn ensure_wasm_bindgen() -> Result<()> {
 
 /// Build the site into `www/pkg/`: the wasm module, its JS glue and the bundled worlds.
 pub fn build() -> Result<()> {
-    crate::test::ensure_wasm_target()?;
+    util::ensure_wasm_target()?;
     ensure_wasm_bindgen()?;
     let root = root();
     util::run(
@@ -226,7 +227,7 @@ pub fn test() -> Result<()> {
     let port = free_port()?;
     let www = root.join("www");
     std::thread::spawn(move || {
-        if let Err(e) = crate::serve::serve_dir(&www, port) {
+        if let Err(e) = http::serve_dir(&www, port) {
             eprintln!("xtask: static server: {e}");
         }
     });

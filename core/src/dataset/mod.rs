@@ -294,6 +294,19 @@ impl Dataset {
         }
         out
     }
+
+    /// A copy with every sequence's episode id replaced by `episode(index, meta)` (for splits
+    /// that need other episode boundaries, e.g. contiguous blocks of one long episode).
+    pub fn relabel_episodes(
+        &self,
+        mut episode: impl FnMut(usize, &SequenceMeta) -> u32,
+    ) -> Dataset {
+        let mut out = self.clone();
+        for (i, m) in out.meta.iter_mut().enumerate() {
+            m.episode = episode(i, m);
+        }
+        out
+    }
 }
 
 /// The simulator's action table: every multiple of 30° in (-180, 180], id = index.
@@ -388,5 +401,26 @@ mod tests {
             d.start_rays(&[2, 0, 9]),
             vec![(DVec2::new(10.0, 20.0), 0.5)]
         );
+    }
+
+    #[test]
+    fn relabel_episodes_changes_only_the_episode_ids() {
+        let mut d = Dataset::new(vec![0.0], 1, 20.0, 250.0, turn_action_table(), "t");
+        for (i, episode) in [4u32, 4, 9].into_iter().enumerate() {
+            let meta = SequenceMeta {
+                episode,
+                action: i as u32,
+                avoid: i == 1,
+                start_pose: None,
+                region: None,
+            };
+            d.push(&[10.0 * i as f64], meta).expect("valid");
+        }
+        let r = d.relabel_episodes(|i, m| m.episode * 10 + i as u32);
+        let episodes: Vec<u32> = r.meta().iter().map(|m| m.episode).collect();
+        assert_eq!(episodes, vec![40, 41, 92]);
+        assert_eq!(r.readings(), &[0.0, 10.0, 20.0]);
+        assert_eq!(r.actions_and_episodes().0, vec![0, 1, 2]);
+        assert!(r.meta()[1].avoid && !r.meta()[2].avoid);
     }
 }

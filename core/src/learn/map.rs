@@ -264,19 +264,7 @@ impl Map {
 
     /// Scores of one sequence (k values), whitened when the map was learned that way.
     pub fn scores(&self, readings_cm: &[f64]) -> Result<Vec<f64>, MapError> {
-        if readings_cm.len() != self.pca.dims as usize {
-            return Err(MapError::WrongLength {
-                expected: self.pca.dims,
-                found: readings_cm.len() as u32,
-            });
-        }
-        let k = self.pca.kept();
-        let mut out = vec![0.0; k];
-        self.pca.scores(readings_cm, &mut out)?;
-        if self.settings.whiten {
-            super::scale_scores(&mut out, k, &self.pca.eigenvalues);
-        }
-        Ok(out)
+        sequence_scores(&self.pca, self.settings.whiten, readings_cm)
     }
 
     /// The nearest state of a sequence.
@@ -305,6 +293,28 @@ impl Map {
             normalize: self.settings.normalize.name().to_string(),
         }
     }
+}
+
+/// Scores of one sequence (k values) on `pca`, divided by `√λ` when `whiten` (what
+/// [`Map::scores`] computes, for a PCA that has no map yet).
+pub fn sequence_scores(
+    pca: &PcaModel,
+    whiten: bool,
+    readings_cm: &[f64],
+) -> Result<Vec<f64>, MapError> {
+    if readings_cm.len() != pca.dims as usize {
+        return Err(MapError::WrongLength {
+            expected: pca.dims,
+            found: readings_cm.len() as u32,
+        });
+    }
+    let k = pca.kept();
+    let mut out = vec![0.0; k];
+    pca.scores(readings_cm, &mut out)?;
+    if whiten {
+        super::scale_scores(&mut out, k, &pca.eigenvalues);
+    }
+    Ok(out)
 }
 
 fn nearest(states: &[State], x: &[f64]) -> u32 {

@@ -1,8 +1,11 @@
 //! Learning a behaviour-based map from sonar sequences: PCA, ISODATA clustering and the
 //! action-conditioned transition graph (paper sections 3-5).
 //!
-//! Every stage takes plain data (row-major `&[f64]` with a row length, `&[u32]` labels), so this
-//! module depends on nothing but the crate's [`SimRng`](crate::rng::SimRng):
+//! Every stage takes plain data (row-major `&[f64]` with a row length, `&[u32]` labels). The
+//! module builds on the [`Dataset`](crate::dataset::Dataset) (what [`learn`] and the map file
+//! read) and the crate's [`SimRng`](crate::rng::SimRng) (the seeded ISODATA draws), and on nothing
+//! above them: choosing ISODATA's parameters automatically, which needs the probabilistic model, is
+//! `evaluate::auto`.
 //!
 //! ```text
 //! sequences (n × p) ─ pca::PcaModel::fit ─> model ─ transform ─> scores (n × k)
@@ -20,8 +23,6 @@
 //! own kernels may use fused multiply-adds natively: eigenvectors can differ between targets in the
 //! last bits (about 1e-16 relative).
 
-pub mod auto;
-pub mod evaluate;
 pub mod graph;
 pub mod isodata;
 mod kernels;
@@ -35,7 +36,9 @@ pub use isodata::{
     assign_and_update, CheckedIsodataParams, Clustering, IsodataError, IsodataParams,
     IterationRecord, PassStats,
 };
-pub use map::{learn, LearnSettings, Learned, Map, MapError, MapLayout, MapSummary, State};
+pub use map::{
+    learn, sequence_scores, LearnSettings, Learned, Map, MapError, MapLayout, MapSummary, State,
+};
 pub use pca::{ComponentSelection, Normalize, PcaAccumulator, PcaError, PcaModel};
 
 /// Divides every score by the square root of its component's eigenvalue (the `--whiten` option),

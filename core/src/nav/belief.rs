@@ -2,67 +2,7 @@
 //! each executed action and corrected with the observation likelihood of each new sequence
 //! (a discrete Bayes filter, i.e. the forward pass of the map read as an HMM).
 
-use super::model::{log_sum_exp, TransitionModel};
-use super::NavError;
-
-/// Filter settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BeliefParams {
-    /// `α`: pseudo-counts of the state frequencies added to every predictive row. Default 1.
-    pub transition_pseudocount: f64,
-    /// After each prediction, mix this much of the state frequencies in (a floor against a belief
-    /// that has ruled out the true state). Default 0.01.
-    pub mix: f64,
-    /// Observation log-likelihoods are divided by this (> 1 flattens them: successive
-    /// sequences are not independent given the state). Default 1.
-    pub temperature: f64,
-    /// Floor of each state's `σ`, as a fraction of the median `σ`. Default 0.5.
-    pub sigma_floor: f64,
-    /// Whether collision avoidance overriding (or not) a requested turn is evidence about the
-    /// state: `P(overridden | s, a) = 1 − c(s, a)` (needs the request model, see
-    /// [`TransitionModel::from_requests`]). Default true.
-    pub avoidance_evidence: bool,
-}
-
-impl Default for BeliefParams {
-    fn default() -> Self {
-        Self {
-            transition_pseudocount: 1.0,
-            mix: 0.01,
-            temperature: 1.0,
-            sigma_floor: super::model::DEFAULT_SIGMA_FLOOR,
-            avoidance_evidence: true,
-        }
-    }
-}
-
-impl BeliefParams {
-    /// Checks every field.
-    pub fn check(&self) -> Result<(), NavError> {
-        super::check_range(
-            "transition_pseudocount",
-            self.transition_pseudocount,
-            0.0,
-            f64::MAX,
-            "a finite number >= 0",
-        )?;
-        super::check_range("mix", self.mix, 0.0, 1.0, "a number in [0, 1]")?;
-        super::check_range(
-            "temperature",
-            self.temperature,
-            1e-6,
-            f64::MAX,
-            "a finite number > 0",
-        )?;
-        super::check_range(
-            "sigma_floor",
-            self.sigma_floor,
-            0.0,
-            1.0,
-            "a number in [0, 1]",
-        )
-    }
-}
+use crate::model::{log_sum_exp, normalized_or_uniform, BeliefParams, TransitionModel};
 
 /// A probability distribution over states.
 #[derive(Debug, Clone, PartialEq)]
@@ -74,7 +14,7 @@ impl Belief {
     /// The given distribution, normalised (uniform if it sums to 0 or is not finite).
     pub fn new(p: &[f64]) -> Belief {
         Belief {
-            p: super::model::normalized_or_uniform(p),
+            p: normalized_or_uniform(p),
         }
     }
 
@@ -129,7 +69,7 @@ impl Belief {
         for (o, pi) in out.iter_mut().zip(model.prior()) {
             *o = (1.0 - mix) * *o + mix * pi;
         }
-        self.p = super::model::normalized_or_uniform(&out);
+        self.p = normalized_or_uniform(&out);
     }
 
     /// Multiplies by a likelihood per state (probabilities, `>= 0`) and renormalises; a

@@ -1,9 +1,8 @@
-//! Building blocks of the experiments in `docs/experiments.md` (`sonarmap sweep`): held-out
-//! splits by episode, held-out likelihoods, and navigation comparisons on one set of trial starts.
+//! Building blocks of the navigation experiments in `docs/experiments.md` (`sonarmap sweep`,
+//! `sonarmap navigate`): every sequence classified, and navigation comparisons on one set of
+//! trial starts (the held-out splits and likelihoods are in `crate::evaluate`).
 
 use super::goal::{Goal, RegionGoal};
-use super::hmm::{episodes_of, forward_log_likelihood, one_step_log_density, LogScore};
-use super::model::{ObservationModel, TransitionModel};
 use super::navigator::{NavSettings, Navigator};
 use super::trial::{
     check_layout, explore_params_for, run_trials, start_poses, Controller, TrialParams, TrialStart,
@@ -12,60 +11,14 @@ use super::trial::{
 use super::NavError;
 use crate::dataset::Dataset;
 use crate::explore::{AvoidParams, ExploreParams, RobotConfig};
-use crate::learn::{LogLikelihood, Map};
+use crate::learn::Map;
 use crate::world::World;
-
-/// Training and held-out sequences.
-#[derive(Debug, Clone)]
-pub struct Split {
-    pub train: Dataset,
-    pub test: Dataset,
-}
-
-/// Episodes `every − 1`, `2·every − 1`, ... (by episode id) are held out; the rest train.
-pub fn split_by_episode(dataset: &Dataset, every: u32) -> Split {
-    let every = every.max(2);
-    Split {
-        train: dataset.filter(|_, m| m.episode % every != every - 1),
-        test: dataset.filter(|_, m| m.episode % every == every - 1),
-    }
-}
 
 /// The nearest state of every sequence.
 pub fn classify_all(map: &Map, dataset: &Dataset) -> Result<Vec<u32>, NavError> {
     (0..dataset.len())
         .map(|i| map.classify(dataset.sequence(i)).map_err(NavError::from))
         .collect()
-}
-
-/// Held-out next-state log-likelihood: `dataset` classified with `map`, its transitions scored
-/// by the map's graph with additive `smoothing` (unknown rows score `1/N`).
-pub fn heldout_next_state(
-    map: &Map,
-    dataset: &Dataset,
-    smoothing: f64,
-) -> Result<LogLikelihood, NavError> {
-    let states = classify_all(map, dataset)?;
-    let (actions, episodes) = dataset.actions_and_episodes();
-    map.graph
-        .log_likelihood(&states, &actions, &episodes, smoothing)
-        .map_err(|e| NavError::Map(e.into()))
-}
-
-/// Held-out likelihoods of the next sequence's scores: the HMM forward log-likelihood (nats per
-/// sequence) and the one-step predictive density (nats per transition), with `model`'s
-/// transitions and the map's Gaussians (`settings` of the filter).
-pub fn heldout_densities(
-    map: &Map,
-    model: &TransitionModel,
-    dataset: &Dataset,
-    settings: &super::BeliefParams,
-) -> Result<(LogScore, LogScore), NavError> {
-    let obs = ObservationModel::from_map(map, settings.sigma_floor)?;
-    let episodes = episodes_of(map, dataset, |_| true)?;
-    let forward = forward_log_likelihood(model, &obs, settings, &episodes)?;
-    let one_step = one_step_log_density(model, &obs, settings.transition_pseudocount, &episodes)?;
-    Ok((forward, one_step))
 }
 
 /// A navigation task: where, which goal, how many trials.

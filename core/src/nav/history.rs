@@ -27,11 +27,11 @@
 //!   may be lost does not know its history). Correction and avoidance evidence use the current
 //!   state's likelihoods. A fresh belief is `π` on the roots.
 
-use super::belief::{Belief, BeliefParams};
+use super::belief::Belief;
 use super::goal::Goal;
-use super::model::TransitionModel;
 use super::plan::{Plan, PlanParams};
 use super::NavError;
+use crate::model::{check_ids, check_range, BeliefParams, TransitionModel};
 
 /// Settings of the history split.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -134,7 +134,7 @@ impl HistoryModel {
         clear: &[f64],
         params: HistoryParams,
     ) -> Result<HistoryModel, NavError> {
-        super::check_range(
+        check_range(
             "history backoff",
             params.backoff,
             0.0,
@@ -155,7 +155,7 @@ impl HistoryModel {
                 });
             }
         }
-        super::check_ids(data.states, n_states, data.actions, requests, n_actions)?;
+        check_ids(data.states, n_states, data.actions, requests, n_actions)?;
         if requests.is_empty() || clear.len() != n_states * n_actions {
             return Err(NavError::LengthMismatch {
                 what: "requests and request success probabilities",

@@ -16,9 +16,11 @@
 //! - **Transitions.** Two sets of counts over the map's states. The *executed-turn* counts
 //!   `n(s, e, s')` of the map's graph (a sequence in `s`, the turn `e` actually executed, the next
 //!   sequence in `s'`) predict the belief, since the robot knows what it executed. The
-//!   *requested-turn* counts ([`TransitionModel::from_requests`], from the training data) are what
-//!   the planner plans with: the robot can only ask for a turn, and collision avoidance may
-//!   override it. Planning adds one virtual outcome, *unexplored*, with `β` pseudo-counts per row
+//!   *requested-turn* counts
+//!   ([`TransitionModel::from_requests`](crate::model::TransitionModel::from_requests), from the
+//!   training data) are what the planner plans with: the robot can only ask for a turn, and
+//!   collision avoidance may override it. Planning adds one virtual outcome, *unexplored*, with
+//!   `β` pseudo-counts per row
 //!   (`P(unexplored | s, a) = β / (n(s, a) + β)`); an unexplored outcome costs as much as giving up
 //!   (`give_up_cost`, default the budget of 100 sequences). So a pair never tried is not assumed
 //!   safe, and a pair tried once is trusted less than one tried 50 times. Localisation predicts
@@ -50,24 +52,22 @@ pub mod belief;
 pub mod experiment;
 pub mod goal;
 pub mod history;
-pub mod hmm;
-pub mod model;
 pub mod navigator;
 pub mod plan;
 pub mod run;
 pub mod trial;
 
 pub use area::{GoalArea, StartRule, TrialStart};
-pub use belief::{Belief, BeliefParams};
+pub use belief::Belief;
 pub use goal::{Goal, RegionGoal};
 pub use history::{HistoryModel, HistoryParams};
-pub use model::{ObservationModel, TransitionModel};
 pub use navigator::{NavSettings, Navigator, Planner, PolicyKind};
 pub use plan::{plan, plan_from_returns, Plan, PlanParams, PlannedPath, TrainingRun};
 pub use trial::{run_trials, wilson_interval, Controller, TrialOutcome, TrialParams, TrialSummary};
 
 use crate::explore::ExploreError;
 use crate::learn::MapError;
+use crate::model::ModelError;
 use thiserror::Error;
 
 /// Errors of planning, localisation and navigation trials.
@@ -142,78 +142,35 @@ pub enum NavError {
     Explore(#[from] ExploreError),
 }
 
-/// Checks that `value` is finite and within `[lo, hi]`.
-pub(crate) fn check_range(
-    field: &'static str,
-    value: f64,
-    lo: f64,
-    hi: f64,
-    expected: &'static str,
-) -> Result<(), NavError> {
-    if value.is_finite() && value >= lo && value <= hi {
-        Ok(())
-    } else {
-        Err(NavError::Invalid {
-            field,
-            expected,
-            found: value.to_string(),
-        })
-    }
-}
-
-/// Checks that every state id is below `n_states` and every action id (of `actions`, then of
-/// `requests`) below `n_actions`: the first one out of range is the error.
-pub(crate) fn check_ids(
-    states: &[u32],
-    n_states: usize,
-    actions: &[u32],
-    requests: &[u32],
-    n_actions: usize,
-) -> Result<(), NavError> {
-    if let Some(&s) = states.iter().find(|&&s| s as usize >= n_states) {
-        return Err(NavError::StateOutOfRange {
-            state: s,
-            n_states: n_states as u32,
-        });
-    }
-    check_actions(actions.iter().chain(requests), n_actions)
-}
-
-/// Checks that every action id is below `n_actions`: the first one out of range is the error.
-pub(crate) fn check_actions<'a>(
-    actions: impl IntoIterator<Item = &'a u32>,
-    n_actions: usize,
-) -> Result<(), NavError> {
-    match actions.into_iter().find(|&&a| a as usize >= n_actions) {
-        Some(&a) => Err(NavError::ActionOutOfRange {
-            action: a,
-            n_actions: n_actions as u32,
-        }),
-        None => Ok(()),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn ids_out_of_range_are_named() {
-        assert!(check_ids(&[0, 2], 3, &[1], &[0, 6], 7).is_ok());
-        assert!(matches!(
-            check_ids(&[0, 3, 4], 3, &[1], &[0], 7),
-            Err(NavError::StateOutOfRange {
-                state: 3,
-                n_states: 3
-            })
-        ));
-        // Executed actions first, then the requests.
-        assert!(matches!(
-            check_ids(&[0], 3, &[1, 2], &[0, 7], 7),
-            Err(NavError::ActionOutOfRange {
-                action: 7,
-                n_actions: 7
-            })
-        ));
+impl From<ModelError> for NavError {
+    /// The model's errors are navigation's errors of the same name (same message).
+    fn from(e: ModelError) -> NavError {
+        match e {
+            ModelError::StateOutOfRange { state, n_states } => {
+                NavError::StateOutOfRange { state, n_states }
+            }
+            ModelError::ActionOutOfRange { action, n_actions } => {
+                NavError::ActionOutOfRange { action, n_actions }
+            }
+            ModelError::LengthMismatch {
+                what,
+                expected,
+                found,
+            } => NavError::LengthMismatch {
+                what,
+                expected,
+                found,
+            },
+            ModelError::Invalid {
+                field,
+                expected,
+                found,
+            } => NavError::Invalid {
+                field,
+                expected,
+                found,
+            },
+            ModelError::Map(e) => NavError::Map(e),
+        }
     }
 }

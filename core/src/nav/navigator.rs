@@ -12,20 +12,20 @@
 //! }
 //! ```
 
-use super::belief::{Belief, BeliefParams};
+use super::belief::Belief;
 use super::goal::Goal;
 use super::history::{HistoryData, HistoryModel, HistoryParams};
-use super::model::{ObservationModel, TransitionModel};
 use super::plan::{plan, plan_from_returns, Plan, PlanParams, PlannedPath, TrainingRun};
 use super::NavError;
 use crate::dataset::SequenceMeta;
 use crate::learn::Map;
+use crate::model::{check_range, BeliefParams, ObservationModel, TransitionModel};
 use crate::rng::SimRng;
 
 /// Fills `settings.plan.action_costs` from `turn_cost_per_90_deg` and the map's turns when
 /// they are empty.
 fn with_turn_costs(map: &Map, mut settings: NavSettings) -> Result<NavSettings, NavError> {
-    super::check_range(
+    check_range(
         "turn_cost_per_90_deg",
         settings.turn_cost_per_90_deg,
         0.0,
@@ -60,7 +60,7 @@ pub fn requested_model(
     let avoided: Vec<bool> = meta.iter().map(|m| m.avoid).collect();
     let episodes: Vec<u32> = meta.iter().map(|m| m.episode).collect();
     let members: Vec<f64> = map.states.iter().map(|s| f64::from(s.members)).collect();
-    TransitionModel::from_requests(
+    Ok(TransitionModel::from_requests(
         assignments,
         &actions,
         &avoided,
@@ -69,7 +69,7 @@ pub fn requested_model(
         map.graph.n_actions() as usize,
         requests,
         &members,
-    )
+    )?)
 }
 
 /// How the navigator picks an action from what it believes.
@@ -279,7 +279,7 @@ impl Navigator {
     }
 
     /// A navigator from explicit models over the map's states (for example counts refined by
-    /// [`baum_welch`](super::hmm::baum_welch)); `clear` as returned by
+    /// [`baum_welch`](crate::model::baum_welch)); `clear` as returned by
     /// [`TransitionModel::from_requests`].
     pub fn with_models(
         map: &Map,
@@ -298,7 +298,7 @@ impl Navigator {
             });
         }
         settings.belief.check()?;
-        super::check_range(
+        check_range(
             "action_temperature",
             settings.action_temperature,
             0.0,

@@ -9,8 +9,8 @@
 //! monotonically to the least fixed point, bounded by `L`.
 
 use super::goal::Goal;
-use super::model::TransitionModel;
 use super::NavError;
+use crate::model::{check_actions, check_ids, check_range, TransitionModel};
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
@@ -83,14 +83,14 @@ pub struct Plan {
 /// Checks the cost parameters of `params`: the unexplored pseudo-count, the give-up cost and
 /// the per-action costs (one per action, finite and at least 0, or none).
 pub(crate) fn check_costs(params: &PlanParams) -> Result<(), NavError> {
-    super::check_range(
+    check_range(
         "unexplored_pseudocount",
         params.unexplored_pseudocount,
         0.0,
         f64::MAX,
         "a finite number >= 0",
     )?;
-    super::check_range(
+    check_range(
         "give_up_cost",
         params.give_up_cost,
         1.0,
@@ -135,7 +135,7 @@ pub fn plan(model: &TransitionModel, goal: &Goal, params: &PlanParams) -> Result
             found: "none".into(),
         });
     }
-    super::check_actions(&params.actions, model.n_actions())?;
+    check_actions(&params.actions, model.n_actions())?;
     check_costs(params)?;
     let extra = |j: usize| params.action_costs.get(j).copied().unwrap_or(0.0);
     let big_l = params.give_up_cost;
@@ -261,8 +261,8 @@ pub fn plan_from_returns(
             found: clear.len() as u64,
         });
     }
-    super::check_ids(run.states, n_states, run.actions, requests, n_actions)?;
-    super::check_range("horizon", horizon, 1.0, f64::MAX, "a finite number >= 1")?;
+    check_ids(run.states, n_states, run.actions, requests, n_actions)?;
+    check_range("horizon", horizon, 1.0, f64::MAX, "a finite number >= 1")?;
     let extra = |j: usize| params.action_costs.get(j).copied().unwrap_or(0.0);
     // Returns, backwards through each episode: steps to the next goal start.
     let mut ret: Vec<Option<f64>> = vec![None; len];

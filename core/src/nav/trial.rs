@@ -14,6 +14,7 @@ use super::navigator::Navigator;
 use super::NavError;
 use crate::explore::{ExploreParams, Explorer, RobotConfig};
 use crate::learn::Map;
+use crate::model::check_range;
 use crate::robot::Pose;
 use crate::world::World;
 
@@ -45,7 +46,7 @@ pub struct PoseGrid {
 impl PoseGrid {
     /// A grid over the world's bounds.
     pub fn new(world: &World, cell_cm: f64, heading_bins: u32) -> Result<PoseGrid, NavError> {
-        super::check_range("cell_cm", cell_cm, 1.0, 1e6, "a number in [1, 1e6]")?;
+        check_range("cell_cm", cell_cm, 1.0, 1e6, "a number in [1, 1e6]")?;
         if heading_bins == 0 {
             return Err(NavError::Invalid {
                 field: "heading_bins",
@@ -118,7 +119,7 @@ impl OraclePlan {
         for &l in &labels {
             visits[l as usize] += 1.0;
         }
-        let (model, _) = super::TransitionModel::from_requests(
+        let (model, _) = crate::model::TransitionModel::from_requests(
             &labels,
             &actions,
             &avoided,

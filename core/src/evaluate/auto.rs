@@ -24,14 +24,16 @@
 //! keep), the two parameters that decide how many states ISODATA ends with and how well each is
 //! supported by data; the others keep the values of the base settings.
 
-use super::isodata::{self, IsodataError, IsodataParams};
-use super::map::{learn, LearnSettings, Learned, MapError};
-use super::pca::PcaModel;
-use super::TransitionGraph;
-use crate::dataset::{Dataset, SequenceMeta};
-use crate::nav::hmm::{marginal_log_density, one_step_log_density, Episode};
-use crate::nav::model::{ObservationModel, TransitionModel, DEFAULT_SIGMA_FLOOR};
-use crate::nav::NavError;
+use super::heldout::split_by_episode;
+use crate::dataset::Dataset;
+use crate::learn::isodata::{self, IsodataError, IsodataParams};
+use crate::learn::{
+    learn, sequence_scores, LearnSettings, Learned, MapError, PcaModel, TransitionGraph,
+};
+use crate::model::{
+    episodes_scored_by, marginal_log_density, one_step_log_density, ModelError, ObservationModel,
+    TransitionModel, DEFAULT_SIGMA_FLOOR,
+};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -43,7 +45,7 @@ pub enum AutoError {
     #[error("ISODATA: {0}")]
     Isodata(#[from] IsodataError),
     #[error("evaluating a candidate: {0}")]
-    Nav(#[from] NavError),
+    Model(#[from] ModelError),
     #[error("automatic ISODATA needs at least {needed} sequences, found {found}")]
     TooSmall { needed: u32, found: u32 },
     #[error("no candidate parameters")]
@@ -138,85 +140,26 @@ impl AutoReport {
     }
 }
 
-/// The episode id used for splitting each sequence: its own, or its contiguous block when there
-/// are fewer than `every` distinct episodes.
-fn split_keys(dataset: &Dataset, every: u32, blocks: u32) -> (Vec<u32>, bool) {
+/// A copy of `dataset` whose episode ids are the keys it is split by: the rank of its own episode
+/// id, or its contiguous block when there are fewer than `every` distinct episodes (then no
+/// transition is counted across a block boundary). The second value says whether blocks stood
+/// in for episodes.
+fn split_keys(dataset: &Dataset, every: u32, blocks: u32) -> (Dataset, bool) {
     let mut ids: Vec<u32> = dataset.meta().iter().map(|m| m.episode).collect();
     ids.sort_unstable();
     ids.dedup();
     if ids.len() as u32 >= every.max(2) {
         // Rank of the episode id, so ids need not be consecutive.
-        let keys = dataset
-            .meta()
-            .iter()
-            .map(|m| ids.binary_search(&m.episode).unwrap_or(0) as u32)
-            .collect();
-        return (keys, false);
+        let keyed =
+            dataset.relabel_episodes(|_, m| ids.binary_search(&m.episode).unwrap_or(0) as u32);
+        return (keyed, false);
     }
     let n = dataset.len().max(1) as u64;
     let b = u64::from(blocks.max(every).max(2));
-    let keys = (0..dataset.len() as u64)
-        .map(|i| (i * b / n) as u32)
-        .collect();
-    (keys, true)
-}
-
-/// A copy of the sequences whose key satisfies `keep`, with the key as the episode (so no
-/// transition is counted across a removed block).
-fn subset(
-    dataset: &Dataset,
-    keys: &[u32],
-    keep: impl Fn(u32) -> bool,
-) -> Result<Dataset, MapError> {
-    let mut out = Dataset::new(
-        dataset.bearings_deg.clone(),
-        dataset.steps,
-        dataset.step_cm,
-        dataset.max_range_cm,
-        dataset.actions.clone(),
-        dataset.source.clone(),
-    );
-    for (i, (m, &k)) in dataset.meta().iter().zip(keys).enumerate() {
-        if keep(k) {
-            let meta = SequenceMeta {
-                episode: k,
-                ..m.clone()
-            };
-            out.push(dataset.sequence(i), meta)
-                .map_err(|e| MapError::Inconsistent(e.to_string()))?;
-        }
-    }
-    Ok(out)
-}
-
-/// Episodes (score space of `pca`) of a dataset, split at episode changes.
-fn scored_episodes(
-    pca: &PcaModel,
-    whiten: bool,
-    dataset: &Dataset,
-) -> Result<Vec<Episode>, MapError> {
-    let k = pca.kept();
-    let mut scores = pca.transform(dataset.readings())?;
-    if whiten {
-        super::scale_scores(&mut scores, k, &pca.eigenvalues);
-    }
-    let mut out: Vec<Episode> = Vec::new();
-    let mut last = None;
-    for (i, m) in dataset.meta().iter().enumerate() {
-        let x = &scores[i * k..(i + 1) * k];
-        match out.last_mut() {
-            Some(e) if last == Some(m.episode) => {
-                e.scores.extend_from_slice(x);
-                e.actions.push(m.action);
-            }
-            _ => out.push(Episode {
-                scores: x.to_vec(),
-                actions: vec![m.action],
-            }),
-        }
-        last = Some(m.episode);
-    }
-    Ok(out)
+    (
+        dataset.relabel_episodes(|i, _| (i as u64 * b / n) as u32),
+        true,
+    )
 }
 
 /// Scores every candidate on a validation split of `dataset` and returns the settings with the
@@ -236,9 +179,9 @@ pub fn choose_isodata(
         return Err(AutoError::NoCandidates);
     }
     let every = auto.validation_every.max(2);
-    let (keys, blocks_as_episodes) = split_keys(dataset, every, auto.blocks);
-    let fit = subset(dataset, &keys, |k| k % every != every - 1)?;
-    let validation = subset(dataset, &keys, |k| k % every == every - 1)?;
+    let (keyed, blocks_as_episodes) = split_keys(dataset, every, auto.blocks);
+    let split = split_by_episode(&keyed, every);
+    let (fit, validation) = (split.train, split.test);
     if fit.is_empty() || validation.is_empty() {
         return Err(AutoError::TooSmall {
             needed: 16,
@@ -248,12 +191,13 @@ pub fn choose_isodata(
     let pca = PcaModel::fit(fit.readings(), fit.dims(), base.normalize, base.selection)
         .map_err(MapError::from)?;
     let k = pca.kept();
-    let fit_episodes = scored_episodes(&pca, base.whiten, &fit)?;
+    let score = |readings: &[f64]| sequence_scores(&pca, base.whiten, readings);
+    let fit_episodes = episodes_scored_by(&fit, |_| true, score)?;
     let fit_scores: Vec<f64> = fit_episodes
         .iter()
         .flat_map(|e| e.scores.iter().copied())
         .collect();
-    let validation_episodes = scored_episodes(&pca, base.whiten, &validation)?;
+    let validation_episodes = episodes_scored_by(&validation, |_| true, score)?;
     let (actions, episodes) = fit.actions_and_episodes();
     let mut candidates = Vec::new();
     let mut best: Option<(f64, usize)> = None;
@@ -336,4 +280,43 @@ pub fn learn_auto(
 pub fn candidate_params(base: &IsodataParams, c: &CandidateScore) -> IsodataParams {
     base.desired_clusters(c.desired_clusters)
         .min_members(c.min_members)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dataset::{turn_action_table, SequenceMeta};
+
+    fn with_episodes(episodes: &[u32]) -> Dataset {
+        let mut d = Dataset::new(vec![0.0], 1, 20.0, 250.0, turn_action_table(), "t");
+        for &episode in episodes {
+            let meta = SequenceMeta {
+                episode,
+                action: 0,
+                avoid: false,
+                start_pose: None,
+                region: None,
+            };
+            d.push(&[1.0], meta).expect("valid");
+        }
+        d
+    }
+
+    fn episodes(d: &Dataset) -> Vec<u32> {
+        d.meta().iter().map(|m| m.episode).collect()
+    }
+
+    #[test]
+    fn split_keys_rank_sparse_episode_ids_and_cut_few_episodes_into_blocks() {
+        let (keyed, blocks) = split_keys(&with_episodes(&[5, 5, 8, 20, 20, 30, 31]), 4, 8);
+        assert!(!blocks);
+        assert_eq!(episodes(&keyed), vec![0, 0, 1, 2, 2, 3, 4]);
+        // Rank 3 (every fourth) validates.
+        let split = split_by_episode(&keyed, 4);
+        assert_eq!((split.train.len(), split.test.len()), (6, 1));
+        // Two episodes, 8 sequences, 8 blocks: one block per sequence.
+        let (keyed, blocks) = split_keys(&with_episodes(&[0, 0, 0, 0, 1, 1, 1, 1]), 4, 8);
+        assert!(blocks);
+        assert_eq!(episodes(&keyed), (0..8).collect::<Vec<u32>>());
+    }
 }

@@ -1,5 +1,5 @@
 //! The map read as a hidden Markov model (states = the map's states, transitions = the learned
-//! counts smoothed as in [`Belief::predict`](super::Belief::predict), emissions = the
+//! counts smoothed and mixed as in the navigation belief's prediction ([`BeliefParams`]), emissions = the
 //! [`ObservationModel`] Gaussians): held-out likelihoods that do not depend on how many states a
 //! clustering has, and Baum-Welch refinement of the transitions (in the spirit of Shatkay &
 //! Kaelbling, *Learning topological maps with weak local odometric information*, 1997) as a
@@ -8,11 +8,9 @@
 //! All densities are of the sequences' PCA scores, so two maps can be compared on them only when
 //! they share the PCA (same training data and settings, different clusterings).
 
-use super::belief::BeliefParams;
-use super::model::{log_sum_exp, ObservationModel, TransitionModel};
-use super::NavError;
+use super::{log_sum_exp, BeliefParams, ModelError, ObservationModel, TransitionModel};
 use crate::dataset::Dataset;
-use crate::learn::Map;
+use crate::learn::{Map, MapError};
 
 /// One episode of a dataset: the scores of its sequences (`T × k`, in the map's score space) and
 /// the action executed after each.
@@ -38,8 +36,20 @@ impl Episode {
 pub fn episodes_of(
     map: &Map,
     dataset: &Dataset,
+    keep: impl FnMut(u32) -> bool,
+) -> Result<Vec<Episode>, ModelError> {
+    Ok(episodes_scored_by(dataset, keep, |readings| {
+        map.scores(readings)
+    })?)
+}
+
+/// [`episodes_of`] with the scores of each sequence's readings from `score` (for a PCA that has
+/// no map yet, see [`crate::learn::sequence_scores`]).
+pub fn episodes_scored_by(
+    dataset: &Dataset,
     mut keep: impl FnMut(u32) -> bool,
-) -> Result<Vec<Episode>, NavError> {
+    mut score: impl FnMut(&[f64]) -> Result<Vec<f64>, MapError>,
+) -> Result<Vec<Episode>, MapError> {
     let mut out: Vec<Episode> = Vec::new();
     let mut current: Option<u32> = None;
     for (i, m) in dataset.meta().iter().enumerate() {
@@ -47,7 +57,7 @@ pub fn episodes_of(
             current = None;
             continue;
         }
-        let x = map.scores(dataset.sequence(i))?;
+        let x = score(dataset.sequence(i))?;
         match (current, out.last_mut()) {
             (Some(e), Some(last)) if e == m.episode => {
                 last.scores.extend_from_slice(&x);
@@ -132,16 +142,16 @@ fn check_episode(
     model: &TransitionModel,
     obs: &ObservationModel,
     ep: &Episode,
-) -> Result<(), NavError> {
+) -> Result<(), ModelError> {
     if model.n_states() != obs.n_states() {
-        return Err(NavError::LengthMismatch {
+        return Err(ModelError::LengthMismatch {
             what: "observation model states",
             expected: model.n_states() as u64,
             found: obs.n_states() as u64,
         });
     }
     if ep.scores.len() != ep.actions.len() * obs.dims() {
-        return Err(NavError::LengthMismatch {
+        return Err(ModelError::LengthMismatch {
             what: "episode scores",
             expected: (ep.actions.len() * obs.dims()) as u64,
             found: ep.scores.len() as u64,
@@ -208,7 +218,7 @@ pub fn forward_log_likelihood(
     obs: &ObservationModel,
     params: &BeliefParams,
     episodes: &[Episode],
-) -> Result<LogScore, NavError> {
+) -> Result<LogScore, ModelError> {
     let matrices = predictive_matrices(model, params);
     let mut score = LogScore {
         total_ln: 0.0,
@@ -233,7 +243,7 @@ pub fn one_step_log_density(
     obs: &ObservationModel,
     alpha: f64,
     episodes: &[Episode],
-) -> Result<LogScore, NavError> {
+) -> Result<LogScore, ModelError> {
     let n = model.n_states();
     let k = obs.dims();
     let mut row = vec![0.0; n];
@@ -265,7 +275,7 @@ pub fn marginal_log_density(
     model: &TransitionModel,
     obs: &ObservationModel,
     episodes: &[Episode],
-) -> Result<LogScore, NavError> {
+) -> Result<LogScore, ModelError> {
     let k = obs.dims();
     let n = model.n_states();
     let ln_prior: Vec<f64> = model.prior().iter().map(|p| ln_or_neg_inf(*p)).collect();
@@ -305,7 +315,7 @@ pub fn baum_welch(
     params: &BeliefParams,
     episodes: &[Episode],
     iterations: u32,
-) -> Result<(TransitionModel, BaumWelchReport), NavError> {
+) -> Result<(TransitionModel, BaumWelchReport), ModelError> {
     params.check()?;
     for ep in episodes {
         check_episode(model, obs, ep)?;

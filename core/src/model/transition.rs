@@ -1,8 +1,8 @@
-//! The models the robot plans and localises with, built from a learned [`Map`]: dense transition
-//! counts ([`TransitionModel`]) and per-state Gaussian observation likelihoods
-//! ([`ObservationModel`]). See the [module docs](super) for the formulas.
+//! Transition counts over a map's states ([`TransitionModel`]): the learned graph's counts, the
+//! model of requested turns, and the smoothed predictive rows localisation predicts with. See the
+//! [module docs](super) for the formulas.
 
-use super::NavError;
+use super::ModelError;
 use crate::learn::{Map, TransitionGraph};
 
 /// Transition counts `n(s, a, s')` (possibly fractional, e.g. expected counts from Baum-Welch)
@@ -21,7 +21,7 @@ pub struct TransitionModel {
 
 impl TransitionModel {
     /// The counts of a map's graph; `π` from the states' member counts.
-    pub fn from_map(map: &Map) -> Result<TransitionModel, NavError> {
+    pub fn from_map(map: &Map) -> Result<TransitionModel, ModelError> {
         let members: Vec<f64> = map.states.iter().map(|s| f64::from(s.members)).collect();
         Self::from_graph(&map.graph, &members)
     }
@@ -30,7 +30,7 @@ impl TransitionModel {
     pub fn from_graph(
         graph: &TransitionGraph,
         prior_weights: &[f64],
-    ) -> Result<TransitionModel, NavError> {
+    ) -> Result<TransitionModel, ModelError> {
         let n = graph.n_states() as usize;
         let a = graph.n_actions() as usize;
         let mut counts = vec![0.0; n * a * n];
@@ -47,30 +47,30 @@ impl TransitionModel {
         n_actions: usize,
         counts: Vec<f64>,
         prior_weights: &[f64],
-    ) -> Result<TransitionModel, NavError> {
+    ) -> Result<TransitionModel, ModelError> {
         if n_states == 0 {
-            return Err(NavError::Invalid {
+            return Err(ModelError::Invalid {
                 field: "n_states",
                 expected: "at least 1",
                 found: "0".into(),
             });
         }
         if counts.len() != n_states * n_actions * n_states {
-            return Err(NavError::LengthMismatch {
+            return Err(ModelError::LengthMismatch {
                 what: "transition counts",
                 expected: (n_states * n_actions * n_states) as u64,
                 found: counts.len() as u64,
             });
         }
         if prior_weights.len() != n_states {
-            return Err(NavError::LengthMismatch {
+            return Err(ModelError::LengthMismatch {
                 what: "state prior",
                 expected: n_states as u64,
                 found: prior_weights.len() as u64,
             });
         }
         if let Some(bad) = counts.iter().find(|c| !(c.is_finite() && **c >= 0.0)) {
-            return Err(NavError::Invalid {
+            return Err(ModelError::Invalid {
                 field: "transition counts",
                 expected: "finite numbers >= 0",
                 found: bad.to_string(),
@@ -113,7 +113,7 @@ impl TransitionModel {
         n_actions: usize,
         requests: &[u32],
         prior_weights: &[f64],
-    ) -> Result<(TransitionModel, Vec<f64>), NavError> {
+    ) -> Result<(TransitionModel, Vec<f64>), ModelError> {
         let len = states.len();
         for (what, found) in [
             ("actions", actions.len()),
@@ -121,7 +121,7 @@ impl TransitionModel {
             ("episodes", episodes.len()),
         ] {
             if found != len {
-                return Err(NavError::LengthMismatch {
+                return Err(ModelError::LengthMismatch {
                     what,
                     expected: len as u64,
                     found: found as u64,
@@ -130,7 +130,7 @@ impl TransitionModel {
         }
         super::check_ids(states, n_states, actions, requests, n_actions)?;
         if requests.is_empty() {
-            return Err(NavError::Invalid {
+            return Err(ModelError::Invalid {
                 field: "requests",
                 expected: "at least one action",
                 found: "none".into(),
@@ -305,121 +305,6 @@ pub(crate) fn normalized_or_uniform(w: &[f64]) -> Vec<f64> {
     }
 }
 
-/// Default floor of a state's `σ`, as a fraction of the median `σ` over the states.
-pub const DEFAULT_SIGMA_FLOOR: f64 = 0.5;
-
-/// Isotropic Gaussian likelihoods of a sequence's scores, one per state.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ObservationModel {
-    k: usize,
-    /// `N × k`, row-major.
-    centres: Vec<f64>,
-    sigma: Vec<f64>,
-}
-
-impl ObservationModel {
-    /// From a map's states: `σ_s = max(spread_s / √k, floor · median_s(spread_s / √k))`.
-    pub fn from_map(map: &Map, sigma_floor: f64) -> Result<ObservationModel, NavError> {
-        let k = map.pca.kept();
-        let centres: Vec<f64> = map
-            .states
-            .iter()
-            .flat_map(|s| s.centre.iter().copied())
-            .collect();
-        let spreads: Vec<f64> = map.states.iter().map(|s| s.spread).collect();
-        Self::new(k, centres, &spreads, sigma_floor)
-    }
-
-    /// From explicit centres (`N × k`) and spreads (RMS distance to the centre, one per state).
-    pub fn new(
-        k: usize,
-        centres: Vec<f64>,
-        spreads: &[f64],
-        sigma_floor: f64,
-    ) -> Result<ObservationModel, NavError> {
-        super::check_range("sigma_floor", sigma_floor, 0.0, 1.0, "a number in [0, 1]")?;
-        if k == 0 || spreads.is_empty() || centres.len() != k * spreads.len() {
-            return Err(NavError::LengthMismatch {
-                what: "state centres",
-                expected: (k * spreads.len()) as u64,
-                found: centres.len() as u64,
-            });
-        }
-        if centres.iter().chain(spreads).any(|v| !v.is_finite()) {
-            return Err(NavError::Invalid {
-                field: "state centres and spreads",
-                expected: "finite numbers",
-                found: "a NaN or infinity".into(),
-            });
-        }
-        let root_k = (k as f64).sqrt();
-        let raw: Vec<f64> = spreads.iter().map(|s| s.max(0.0) / root_k).collect();
-        let mut sorted = raw.clone();
-        sorted.sort_by(f64::total_cmp);
-        let median = sorted[sorted.len() / 2];
-        // Never zero: a state of identical members would give an infinite density.
-        let floor = (sigma_floor * median).max(1e-6);
-        let sigma = raw.iter().map(|s| s.max(floor)).collect();
-        Ok(ObservationModel { k, centres, sigma })
-    }
-
-    pub fn n_states(&self) -> usize {
-        self.sigma.len()
-    }
-
-    /// Score dimensions `k`.
-    pub fn dims(&self) -> usize {
-        self.k
-    }
-
-    /// `σ` per state.
-    pub fn sigma(&self) -> &[f64] {
-        &self.sigma
-    }
-
-    /// `ln N(x; c_s, σ_s² I)` for every state, into `out` (`N` values). `x` has `k` values.
-    pub fn log_likelihoods_into(&self, x: &[f64], out: &mut [f64]) {
-        let half_k_ln_2pi = 0.5 * self.k as f64 * libm::log(2.0 * std::f64::consts::PI);
-        for ((o, c), &sigma) in out
-            .iter_mut()
-            .zip(self.centres.chunks(self.k))
-            .zip(&self.sigma)
-        {
-            let d2: f64 = c.iter().zip(x).map(|(a, b)| (a - b) * (a - b)).sum();
-            *o = -0.5 * d2 / (sigma * sigma) - self.k as f64 * libm::log(sigma) - half_k_ln_2pi;
-        }
-    }
-
-    /// `ln N(x; c_s, σ_s² I)` for every state.
-    pub fn log_likelihoods(&self, x: &[f64]) -> Vec<f64> {
-        let mut out = vec![0.0; self.n_states()];
-        self.log_likelihoods_into(x, &mut out);
-        out
-    }
-
-    /// The state with the nearest centre (plain Euclidean distance, as the map's `classify`;
-    /// lowest id on ties).
-    pub fn nearest(&self, x: &[f64]) -> usize {
-        let mut best = (f64::INFINITY, 0);
-        for (i, c) in self.centres.chunks(self.k).enumerate() {
-            let d2: f64 = c.iter().zip(x).map(|(a, b)| (a - b) * (a - b)).sum();
-            if d2 < best.0 {
-                best = (d2, i);
-            }
-        }
-        best.1
-    }
-}
-
-/// `ln Σ exp(v)`, stable; `-inf` for an empty slice or all `-inf`.
-pub(crate) fn log_sum_exp(v: &[f64]) -> f64 {
-    let m = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    if !m.is_finite() {
-        return m;
-    }
-    m + libm::log(v.iter().map(|x| libm::exp(x - m)).sum::<f64>())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -438,27 +323,6 @@ mod tests {
         assert_eq!(m.observations(1, 0), 0.0);
         assert!(TransitionModel::from_dense(2, 1, vec![1.0; 3], &[1.0, 1.0]).is_err());
         assert!(TransitionModel::from_dense(2, 1, vec![-1.0; 4], &[1.0, 1.0]).is_err());
-    }
-
-    #[test]
-    fn gaussian_log_likelihood_by_hand() {
-        // k = 2; state 0 at (0, 0) with spread √2 (σ = 1); state 1 at (3, 4), spread 2√2 (σ = 2).
-        let obs = ObservationModel::new(
-            2,
-            vec![0.0, 0.0, 3.0, 4.0],
-            &[2f64.sqrt(), 2.0 * 2f64.sqrt()],
-            0.0,
-        )
-        .expect("model");
-        let ll = obs.log_likelihoods(&[0.0, 0.0]);
-        let c = (2.0 * std::f64::consts::PI).ln();
-        assert!((ll[0] - (-c)).abs() < 1e-12);
-        assert!((ll[1] - (-25.0 / 8.0 - 2.0 * 2f64.ln() - c)).abs() < 1e-12);
-        assert_eq!(obs.nearest(&[2.0, 3.0]), 1);
-        // The floor lifts a tiny spread to half the median σ.
-        let floored =
-            ObservationModel::new(1, vec![0.0, 1.0, 2.0], &[0.01, 1.0, 2.0], 0.5).expect("model");
-        assert_eq!(floored.sigma(), &[0.5, 1.0, 2.0]);
     }
 
     #[test]
@@ -500,11 +364,5 @@ mod tests {
         assert_eq!(m.counts_row(0, 0), &[2.0, 0.0]);
         assert_eq!(m.counts_row(0, 1), &[0.0, 2.0]);
         assert_eq!(m.counts_row(1, 0), &[1.0, 0.0]);
-    }
-
-    #[test]
-    fn log_sum_exp_is_stable() {
-        assert!((log_sum_exp(&[1000.0, 1000.0]) - (1000.0 + 2f64.ln())).abs() < 1e-9);
-        assert_eq!(log_sum_exp(&[]), f64::NEG_INFINITY);
     }
 }
