@@ -17,7 +17,7 @@ use sonarmap_core::evaluate::purity::heading_bin;
 use sonarmap_core::explore::{ExploreParams, RobotConfig};
 use sonarmap_core::learn::Map;
 use sonarmap_core::model::BeliefParams;
-use sonarmap_core::nav::experiment::{classify_all, compare_navigation, NavTask};
+use sonarmap_core::nav::experiment::{classify_all, compare_navigation, NavComparison, NavTask};
 use sonarmap_core::nav::goal::DEFAULT_GOAL_THRESHOLD;
 use sonarmap_core::nav::trial::{check_layout, run_trial, DEFAULT_TRIAL_SEED};
 use sonarmap_core::nav::{
@@ -212,19 +212,7 @@ pub fn summary_json(s: &TrialSummary) -> Value {
 pub fn run(a: NavigateArgs) -> Result<String> {
     a.nav.check()?;
     let world = load_world(&a.world)?;
-    let map = Map::from_json(&read_text(&a.map)?).with_context(|| a.map.display().to_string())?;
-    let data_path = match &a.data {
-        Some(p) => p.clone(),
-        None => a
-            .map
-            .parent()
-            .map(|d| d.join("data.csv"))
-            .unwrap_or_else(|| PathBuf::from("data.csv")),
-    };
-    let dataset = load_dataset(&data_path)
-        .with_context(|| "the goal region needs the map's training data (--data)")?;
-    let assignments = classify_all(&map, &dataset)
-        .with_context(|| format!("classifying {} with the map", data_path.display()))?;
+    let (map, dataset, assignments) = load_map_and_data(&a)?;
     let region = RegionGoal::parse(&a.goal_region)?;
     let goal = GoalArea::Region(region.clone()).goal(
         &world,
@@ -258,13 +246,8 @@ pub fn run(a: NavigateArgs) -> Result<String> {
             Navigator::from_training(&map, dataset.meta(), &assignments, goal.clone(), settings)?
         })
     };
-    let policies = [
-        PolicyKind::Qmdp,
-        PolicyKind::Nearest,
-        PolicyKind::MostLikely,
-    ];
     let mut controllers = Vec::new();
-    for policy in policies {
+    for policy in POLICIES {
         let nav = make_nav(policy)?;
         controllers.push((policy.name().to_string(), Controller::Map(Box::new(nav))));
     }
@@ -290,6 +273,51 @@ pub fn run(a: NavigateArgs) -> Result<String> {
         )?;
         write_atomic(path, serde_json::to_string_pretty(&t)?.as_bytes())?;
     }
+    let mut out = comparison_json(&a, chosen, &comparison, &task.region, &goal, &map)?;
+    if let (true, Some(obj)) = (a.nav.history != "off", out.as_object_mut()) {
+        let nav = make_nav(chosen)?;
+        let split = nav.history().map_or(0, |h| h.n_split());
+        obj.insert("history_split_states".into(), json!(split));
+    }
+    Ok(out.to_string())
+}
+
+/// The map policies `navigate` compares.
+const POLICIES: [PolicyKind; 3] = [
+    PolicyKind::Qmdp,
+    PolicyKind::Nearest,
+    PolicyKind::MostLikely,
+];
+
+/// The map (`--map`), its training data (`--data`, default `data.csv` beside the map) and the
+/// state of every training sequence.
+fn load_map_and_data(a: &NavigateArgs) -> Result<(Map, Dataset, Vec<u32>)> {
+    let map = Map::from_json(&read_text(&a.map)?).with_context(|| a.map.display().to_string())?;
+    let data_path = match &a.data {
+        Some(p) => p.clone(),
+        None => a
+            .map
+            .parent()
+            .map(|d| d.join("data.csv"))
+            .unwrap_or_else(|| PathBuf::from("data.csv")),
+    };
+    let dataset = load_dataset(&data_path)
+        .with_context(|| "the goal region needs the map's training data (--data)")?;
+    let assignments = classify_all(&map, &dataset)
+        .with_context(|| format!("classifying {} with the map", data_path.display()))?;
+    Ok((map, dataset, assignments))
+}
+
+/// What `navigate` prints: the chosen policy's summary, the baselines, every map policy and the
+/// goal.
+fn comparison_json(
+    a: &NavigateArgs,
+    chosen: PolicyKind,
+    comparison: &NavComparison,
+    region: &RegionGoal,
+    goal: &Goal,
+    map: &Map,
+) -> Result<Value> {
     let summary = |name: &str| comparison.get(name).context("no result of a controller");
     let main = summary(chosen.name())?;
     let random = summary("random")?;
@@ -307,23 +335,18 @@ pub fn run(a: NavigateArgs) -> Result<String> {
             json!(100.0 * (main.success_rate - random.success_rate)),
         );
         let mut results = serde_json::Map::new();
-        for policy in policies {
+        for policy in POLICIES {
             results.insert(policy.name().into(), summary_json(summary(policy.name())?));
         }
         obj.insert("policies".into(), Value::Object(results));
-        obj.insert("goal".into(), json!(task.region.to_string()));
+        obj.insert("goal".into(), json!(region.to_string()));
         obj.insert("goal_states".into(), json!(goal_states));
         obj.insert("goal_max_weight".into(), json!(goal.max_weight()));
         obj.insert("budget".into(), json!(a.budget));
         obj.insert("min_start_cm".into(), json!(a.min_start_cm));
         obj.insert("states".into(), json!(map.states.len()));
-        if a.nav.history != "off" {
-            let nav = make_nav(chosen)?;
-            let split = nav.history().map_or(0, |h| h.n_split());
-            obj.insert("history_split_states".into(), json!(split));
-        }
     }
-    Ok(out.to_string())
+    Ok(out)
 }
 
 /// Names of the baselines in the comparison.

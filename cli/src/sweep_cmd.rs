@@ -482,81 +482,7 @@ fn navigation_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
             let map = &learned.map;
             let assignments = classify_all(map, &split.train)?;
             let task = cfg.task(&world, &config, goal, &avoid, cfg.budget)?;
-            let hard = region_goal(&task, map, &split.train, &assignments, GOAL_THRESHOLD)?;
-            let soft = region_goal(&task, map, &split.train, &assignments, 0.0)?;
-            let with = |policy: PolicyKind, turn_cost: f64| NavSettings {
-                policy,
-                turn_cost_per_90_deg: turn_cost,
-                ..nav_settings()
-            };
-            let base = nav_settings().turn_cost_per_90_deg;
-            let mut controllers = vec![
-                (
-                    "qmdp".to_string(),
-                    map_controller(
-                        map,
-                        &split.train,
-                        &assignments,
-                        hard.clone(),
-                        with(PolicyKind::Qmdp, base),
-                    )?,
-                ),
-                (
-                    "nearest".to_string(),
-                    map_controller(
-                        map,
-                        &split.train,
-                        &assignments,
-                        hard.clone(),
-                        with(PolicyKind::Nearest, base),
-                    )?,
-                ),
-                (
-                    "qmdp_no_turn_cost".to_string(),
-                    map_controller(
-                        map,
-                        &split.train,
-                        &assignments,
-                        hard.clone(),
-                        with(PolicyKind::Qmdp, 0.0),
-                    )?,
-                ),
-                (
-                    "qmdp_soft_goal".to_string(),
-                    map_controller(
-                        map,
-                        &split.train,
-                        &assignments,
-                        soft,
-                        with(PolicyKind::Qmdp, base),
-                    )?,
-                ),
-                (
-                    "qmdp_executed_model".to_string(),
-                    Controller::Map(Box::new(Navigator::new(
-                        map,
-                        hard.clone(),
-                        with(PolicyKind::Qmdp, base),
-                    )?)),
-                ),
-                ("straight".to_string(), Controller::Fixed(0)),
-            ];
-            let plan_params = nav_settings().plan.with_turn_cost(base, |x| {
-                map.layout.actions.get(x as usize).and_then(|d| d.turn_deg)
-            });
-            let oracle = OraclePlan::from_training(
-                &world,
-                PoseGrid::new(&world, 100.0, 12)?,
-                split.train.meta(),
-                split.train.actions.len(),
-                &task.region,
-                GOAL_THRESHOLD,
-                &plan_params,
-            )?;
-            controllers.push((
-                "oracle_1m".to_string(),
-                Controller::Oracle(Box::new(oracle)),
-            ));
+            let controllers = nav_controllers(&world, map, &split.train, &assignments, &task)?;
             let nav = compare_navigation(&task, map, controllers)?;
             bars.push((format!("{name} m={steps}"), nav.clone()));
             let avoided = split.train.meta().iter().filter(|m| m.avoid).count() as f64
@@ -576,6 +502,88 @@ fn navigation_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
     }
     let png = plot_navigation(&bars)?;
     Ok((Value::Object(out), png))
+}
+
+/// The controllers of the navigation experiment on `map` (learned from `train`): QMDP and
+/// nearest-state with the hard goal, QMDP without turn costs, with the soft goal and with the
+/// executed-turn model, always straight, and the 1 m ground-truth oracle.
+fn nav_controllers(
+    world: &World,
+    map: &Map,
+    train: &Dataset,
+    assignments: &[u32],
+    task: &NavTask<'_>,
+) -> Result<Vec<(String, Controller)>> {
+    let hard = region_goal(task, map, train, assignments, GOAL_THRESHOLD)?;
+    let soft = region_goal(task, map, train, assignments, 0.0)?;
+    let with = |policy: PolicyKind, turn_cost: f64| NavSettings {
+        policy,
+        turn_cost_per_90_deg: turn_cost,
+        ..nav_settings()
+    };
+    let base = nav_settings().turn_cost_per_90_deg;
+    let mut controllers = vec![
+        (
+            "qmdp".to_string(),
+            map_controller(
+                map,
+                train,
+                assignments,
+                hard.clone(),
+                with(PolicyKind::Qmdp, base),
+            )?,
+        ),
+        (
+            "nearest".to_string(),
+            map_controller(
+                map,
+                train,
+                assignments,
+                hard.clone(),
+                with(PolicyKind::Nearest, base),
+            )?,
+        ),
+        (
+            "qmdp_no_turn_cost".to_string(),
+            map_controller(
+                map,
+                train,
+                assignments,
+                hard.clone(),
+                with(PolicyKind::Qmdp, 0.0),
+            )?,
+        ),
+        (
+            "qmdp_soft_goal".to_string(),
+            map_controller(map, train, assignments, soft, with(PolicyKind::Qmdp, base))?,
+        ),
+        (
+            "qmdp_executed_model".to_string(),
+            Controller::Map(Box::new(Navigator::new(
+                map,
+                hard.clone(),
+                with(PolicyKind::Qmdp, base),
+            )?)),
+        ),
+        ("straight".to_string(), Controller::Fixed(0)),
+    ];
+    let plan_params = nav_settings().plan.with_turn_cost(base, |x| {
+        map.layout.actions.get(x as usize).and_then(|d| d.turn_deg)
+    });
+    let oracle = OraclePlan::from_training(
+        world,
+        PoseGrid::new(world, 100.0, 12)?,
+        train.meta(),
+        train.actions.len(),
+        &task.region,
+        GOAL_THRESHOLD,
+        &plan_params,
+    )?;
+    controllers.push((
+        "oracle_1m".to_string(),
+        Controller::Oracle(Box::new(oracle)),
+    ));
+    Ok(controllers)
 }
 
 mod plots;

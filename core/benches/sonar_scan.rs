@@ -179,7 +179,6 @@ fn worlds() -> Vec<BenchWorld> {
 }
 
 fn bench_cast(c: &mut Criterion) {
-    const RAYS: usize = 4096;
     const RANGE_CM: f64 = 250.0;
     let mut group = c.benchmark_group("cast");
     group.throughput(Throughput::Elements(RAYS as u64));
@@ -299,6 +298,9 @@ fn per_cpu_second(per_call: usize, mut f: impl FnMut() -> f64) -> Option<f64> {
     Some((calls * per_call as u64) as f64 / ((now - start) as f64 * 1e-9))
 }
 
+/// Rays per throughput figure (criterion groups and the CPU-time summary).
+const RAYS: usize = 4096;
+
 /// The same figures as the criterion groups, measured in thread CPU time rather than wall time
 /// (so they mean something on a busy machine). Printed before criterion runs.
 fn cpu_time_summary() {
@@ -306,7 +308,6 @@ fn cpu_time_summary() {
         eprintln!("(no /proc/thread-self/schedstat: CPU-time summary skipped)");
         return;
     }
-    const RAYS: usize = 4096;
     eprintln!("CPU-time throughput (one thread):");
     let ring = SonarRing::default_ring(20.0);
     let model = SonarModel::default();
@@ -332,87 +333,99 @@ fn cpu_time_summary() {
             rinf * 1e-6
         );
         if (50..=200).contains(&index.len()) {
-            // A calibration figure: brute force over the first 50 walls (the room and 11.5
-            // blocks), the same rays.
-            let first50 = SegmentIndex::new(index.segments()[..50].to_vec());
-            let brute50 = per_cpu_second(RAYS, || {
-                let mut sum = 0.0;
-                for &(o, d) in &rays {
-                    if let Some(h) = first50.cast_brute(black_box(o), black_box(d), 250.0) {
-                        sum += h.distance_cm;
-                    }
-                }
-                sum
-            })
-            .unwrap_or(0.0);
-            eprintln!(
-                "  {name:>9}: brute force over 50 walls, 250 cm {:6.2} M rays/s",
-                brute50 * 1e-6
-            );
-            // The issue's calibration ("a compiled brute-force loop reaches about 6.6 million
-            // here with 50 walls"): the textbook loop, two divisions per wall, no tolerances.
-            let walls: Vec<[f64; 4]> = index.segments()[..50]
-                .iter()
-                .map(|s| [s.a.x, s.a.y, s.b.x - s.a.x, s.b.y - s.a.y])
-                .collect();
-            let plain50 = per_cpu_second(RAYS, || {
-                let mut sum = 0.0;
-                for &(o, d) in &rays {
-                    let (o, d) = (black_box(o), black_box(d));
-                    let mut best = 250.0f64;
-                    for &[ax, ay, ex, ey] in &walls {
-                        let den = d.x * ey - d.y * ex;
-                        let (qx, qy) = (ax - o.x, ay - o.y);
-                        let t = (qx * ey - qy * ex) / den;
-                        let u = (qx * d.y - qy * d.x) / den;
-                        if t >= 0.0 && t < best && (0.0..=1.0).contains(&u) {
-                            best = t;
-                        }
-                    }
-                    sum += best;
-                }
-                sum
-            })
-            .unwrap_or(0.0);
-            eprintln!(
-                "  {name:>9}: plain brute-force loop over 50 walls (calibration) {:6.2} M rays/s",
-                plain50 * 1e-6
-            );
-            let brute = per_cpu_second(RAYS, || {
-                let mut sum = 0.0;
-                for &(o, d) in &rays {
-                    if let Some(h) = index.cast_brute(black_box(o), black_box(d), 250.0) {
-                        sum += h.distance_cm;
-                    }
-                }
-                sum
-            })
-            .unwrap_or(0.0);
-            eprintln!(
-                "  {name:>9}: brute force 250 cm {:6.2} M rays/s",
-                brute * 1e-6
-            );
+            brute_force_summary(name, index, &rays);
         }
-        let mut rng = SimRng::seed_from_u64(11);
-        let poses: Vec<Pose> = free_points(&bw, 256, 20.0, 3)
-            .into_iter()
-            .map(|p| Pose::new(p.x, p.y, rng.uniform_range(-3.2, 3.2)))
-            .collect();
-        let mut out = [0.0; 12];
-        let mut scan_rng = SimRng::seed_from_u64(1);
-        let scans = per_cpu_second(poses.len(), || {
-            for pose in &poses {
-                model.scan(&ring, index, black_box(pose), &mut scan_rng, &mut out);
-            }
-            out[0]
-        })
-        .unwrap_or(0.0);
-        eprintln!(
-            "  {name:>9}: scan {:8.0} scans/s ({:5.2} M rays/s at 84 rays a scan)",
-            scans,
-            scans * 84.0 * 1e-6
-        );
+        scan_summary(&bw, &ring, &model);
     }
+}
+
+/// Calibration figures on `rays`: brute force over the first 50 walls (the room and 11.5
+/// blocks), the textbook brute-force loop over them, and brute force over every wall.
+fn brute_force_summary(name: &str, index: &SegmentIndex, rays: &[(DVec2, DVec2)]) {
+    // A calibration figure: brute force over the first 50 walls (the room and 11.5
+    // blocks), the same rays.
+    let first50 = SegmentIndex::new(index.segments()[..50].to_vec());
+    let brute50 = per_cpu_second(RAYS, || {
+        let mut sum = 0.0;
+        for &(o, d) in rays {
+            if let Some(h) = first50.cast_brute(black_box(o), black_box(d), 250.0) {
+                sum += h.distance_cm;
+            }
+        }
+        sum
+    })
+    .unwrap_or(0.0);
+    eprintln!(
+        "  {name:>9}: brute force over 50 walls, 250 cm {:6.2} M rays/s",
+        brute50 * 1e-6
+    );
+    // The issue's calibration ("a compiled brute-force loop reaches about 6.6 million
+    // here with 50 walls"): the textbook loop, two divisions per wall, no tolerances.
+    let walls: Vec<[f64; 4]> = index.segments()[..50]
+        .iter()
+        .map(|s| [s.a.x, s.a.y, s.b.x - s.a.x, s.b.y - s.a.y])
+        .collect();
+    let plain50 = per_cpu_second(RAYS, || {
+        let mut sum = 0.0;
+        for &(o, d) in rays {
+            let (o, d) = (black_box(o), black_box(d));
+            let mut best = 250.0f64;
+            for &[ax, ay, ex, ey] in &walls {
+                let den = d.x * ey - d.y * ex;
+                let (qx, qy) = (ax - o.x, ay - o.y);
+                let t = (qx * ey - qy * ex) / den;
+                let u = (qx * d.y - qy * d.x) / den;
+                if t >= 0.0 && t < best && (0.0..=1.0).contains(&u) {
+                    best = t;
+                }
+            }
+            sum += best;
+        }
+        sum
+    })
+    .unwrap_or(0.0);
+    eprintln!(
+        "  {name:>9}: plain brute-force loop over 50 walls (calibration) {:6.2} M rays/s",
+        plain50 * 1e-6
+    );
+    let brute = per_cpu_second(RAYS, || {
+        let mut sum = 0.0;
+        for &(o, d) in rays {
+            if let Some(h) = index.cast_brute(black_box(o), black_box(d), 250.0) {
+                sum += h.distance_cm;
+            }
+        }
+        sum
+    })
+    .unwrap_or(0.0);
+    eprintln!(
+        "  {name:>9}: brute force 250 cm {:6.2} M rays/s",
+        brute * 1e-6
+    );
+}
+
+/// Scans per CPU second of the default ring at 256 free poses of `bw`.
+fn scan_summary(bw: &BenchWorld, ring: &SonarRing, model: &SonarModel) {
+    let (name, index) = (bw.name, &bw.index);
+    let mut rng = SimRng::seed_from_u64(11);
+    let poses: Vec<Pose> = free_points(bw, 256, 20.0, 3)
+        .into_iter()
+        .map(|p| Pose::new(p.x, p.y, rng.uniform_range(-3.2, 3.2)))
+        .collect();
+    let mut out = [0.0; 12];
+    let mut scan_rng = SimRng::seed_from_u64(1);
+    let scans = per_cpu_second(poses.len(), || {
+        for pose in &poses {
+            model.scan(ring, index, black_box(pose), &mut scan_rng, &mut out);
+        }
+        out[0]
+    })
+    .unwrap_or(0.0);
+    eprintln!(
+        "  {name:>9}: scan {:8.0} scans/s ({:5.2} M rays/s at 84 rays a scan)",
+        scans,
+        scans * 84.0 * 1e-6
+    );
 }
 
 criterion_group!(benches, bench_cast, bench_scan);

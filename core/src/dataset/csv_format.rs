@@ -88,8 +88,40 @@ pub(super) fn write(d: &Dataset) -> String {
 }
 
 pub(super) fn read(text: &str) -> Result<Dataset, DatasetError> {
-    let mut lines = text.lines();
-    let first = lines.next().unwrap_or("");
+    let first = text.lines().next().unwrap_or("");
+    let header = read_header(first)?;
+    let mut d = Dataset::new(
+        header.bearings_deg,
+        header.steps,
+        header.step_cm,
+        header.max_range_cm,
+        header.actions,
+        header.source,
+    );
+    let body_start = first.len() + 1;
+    let body = text.get(body_start..).unwrap_or("");
+    let mut rdr = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .flexible(true)
+        .from_reader(body.as_bytes());
+    let names = column_names(&mut rdr, d.dims())?;
+    let mut readings = vec![0.0; d.dims()];
+    for (k, rec) in rdr.records().enumerate() {
+        let line = k as u32 + 3;
+        let rec = rec.map_err(|e| DatasetError::Row {
+            line,
+            column: String::new(),
+            message: e.to_string(),
+        })?;
+        let meta = read_row(&rec, line, &names, &mut readings)?;
+        d.push(&readings, meta)
+            .map_err(|e| push_error(e, line, &names))?;
+    }
+    Ok(d)
+}
+
+/// The header line (line 1): the magic prefix and the JSON layout, checked.
+fn read_header(first: &str) -> Result<Header, DatasetError> {
     let json = first
         .strip_prefix(MAGIC)
         .ok_or_else(|| DatasetError::Header {
@@ -118,21 +150,11 @@ pub(super) fn read(text: &str) -> Result<Dataset, DatasetError> {
             message: "expected a positive max_range_cm".into(),
         });
     }
-    let mut d = Dataset::new(
-        header.bearings_deg,
-        header.steps,
-        header.step_cm,
-        header.max_range_cm,
-        header.actions,
-        header.source,
-    );
-    let p = d.dims();
-    let body_start = first.len() + 1;
-    let body = text.get(body_start..).unwrap_or("");
-    let mut rdr = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .flexible(true)
-        .from_reader(body.as_bytes());
+    Ok(header)
+}
+
+/// The column names (line 2): the fixed columns, then `p` readings.
+fn column_names(rdr: &mut csv::Reader<&[u8]>, p: usize) -> Result<Vec<String>, DatasetError> {
     let names = rdr.headers().map_err(|e| DatasetError::Header {
         line: 2,
         message: e.to_string(),
@@ -149,90 +171,88 @@ pub(super) fn read(text: &str) -> Result<Dataset, DatasetError> {
             ),
         });
     }
-    let names: Vec<String> = names.iter().map(str::to_string).collect();
-    let mut readings = vec![0.0; p];
-    for (k, rec) in rdr.records().enumerate() {
-        let line = k as u32 + 3;
-        let rec = rec.map_err(|e| DatasetError::Row {
+    Ok(names.iter().map(str::to_string).collect())
+}
+
+/// One data row (file line `line`): its metadata, and its readings into `readings`.
+fn read_row(
+    rec: &csv::StringRecord,
+    line: u32,
+    names: &[String],
+    readings: &mut [f64],
+) -> Result<SequenceMeta, DatasetError> {
+    if rec.len() != names.len() {
+        return Err(DatasetError::Row {
             line,
             column: String::new(),
-            message: e.to_string(),
-        })?;
-        if rec.len() != expected_cols {
+            message: format!("expected {} fields, found {}", names.len(), rec.len()),
+        });
+    }
+    let field = |c: usize| rec.get(c).unwrap_or("");
+    let num = |c: usize| -> Result<f64, DatasetError> {
+        field(c)
+            .trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| DatasetError::Row {
+                line,
+                column: names[c].clone(),
+                message: format!("expected a number, found {:?}", field(c)),
+            })
+    };
+    let int = |c: usize| -> Result<u32, DatasetError> {
+        field(c)
+            .trim()
+            .parse::<u32>()
+            .map_err(|_| DatasetError::Row {
+                line,
+                column: names[c].clone(),
+                message: format!("expected a non-negative integer, found {:?}", field(c)),
+            })
+    };
+    let episode = int(0)?;
+    let action = int(1)?;
+    let avoid = match field(2).trim() {
+        "0" => false,
+        "1" => true,
+        other => {
             return Err(DatasetError::Row {
                 line,
-                column: String::new(),
-                message: format!("expected {expected_cols} fields, found {}", rec.len()),
-            });
+                column: "avoid".into(),
+                message: format!("expected 0 or 1, found {other:?}"),
+            })
         }
-        let field = |c: usize| rec.get(c).unwrap_or("");
-        let num = |c: usize| -> Result<f64, DatasetError> {
-            field(c)
-                .trim()
-                .parse::<f64>()
-                .ok()
-                .filter(|v| v.is_finite())
-                .ok_or_else(|| DatasetError::Row {
-                    line,
-                    column: names[c].clone(),
-                    message: format!("expected a number, found {:?}", field(c)),
-                })
-        };
-        let int = |c: usize| -> Result<u32, DatasetError> {
-            field(c)
-                .trim()
-                .parse::<u32>()
-                .map_err(|_| DatasetError::Row {
-                    line,
-                    column: names[c].clone(),
-                    message: format!("expected a non-negative integer, found {:?}", field(c)),
-                })
-        };
-        let episode = int(0)?;
-        let action = int(1)?;
-        let avoid = match field(2).trim() {
-            "0" => false,
-            "1" => true,
-            other => {
-                return Err(DatasetError::Row {
-                    line,
-                    column: "avoid".into(),
-                    message: format!("expected 0 or 1, found {other:?}"),
-                })
-            }
-        };
-        let start_pose = if field(3).is_empty() && field(4).is_empty() && field(5).is_empty() {
-            None
-        } else {
-            Some(Pose::new(num(3)?, num(4)?, num(5)?.to_radians()))
-        };
-        let region = (!field(6).is_empty()).then(|| field(6).to_string());
-        for (j, r) in readings.iter_mut().enumerate() {
-            *r = num(FIXED.len() + j)?;
-        }
-        d.push(
-            &readings,
-            SequenceMeta {
-                episode,
-                action,
-                avoid,
-                start_pose,
-                region,
-            },
-        )
-        .map_err(|e| DatasetError::Row {
-            line,
-            column: match &e {
-                DatasetError::BadReading { index, .. } => {
-                    names[FIXED.len() + *index as usize].clone()
-                }
-                DatasetError::UnknownAction { .. } => "action".into(),
-                _ => String::new(),
-            },
-            message: e.to_string(),
-        })?;
+    };
+    let start_pose = if field(3).is_empty() && field(4).is_empty() && field(5).is_empty() {
+        None
+    } else {
+        Some(Pose::new(num(3)?, num(4)?, num(5)?.to_radians()))
+    };
+    let region = (!field(6).is_empty()).then(|| field(6).to_string());
+    for (j, r) in readings.iter_mut().enumerate() {
+        *r = num(FIXED.len() + j)?;
     }
-    Ok(d)
+    Ok(SequenceMeta {
+        episode,
+        action,
+        avoid,
+        start_pose,
+        region,
+    })
+}
+
+/// A row the dataset refused (line `line`), with the column it is about.
+fn push_error(e: DatasetError, line: u32, names: &[String]) -> DatasetError {
+    DatasetError::Row {
+        line,
+        column: match &e {
+            DatasetError::BadReading { index, .. } => names[FIXED.len() + *index as usize].clone(),
+            DatasetError::UnknownAction { .. } => "action".into(),
+            _ => String::new(),
+        },
+        message: e.to_string(),
+    }
 }
 
 #[cfg(test)]

@@ -147,23 +147,7 @@ fn expand_columns(spec: &str) -> Result<Vec<String>, DatasetError> {
 
 /// Turn a ring log into a dataset.
 pub fn import_ring_log(text: &str, opts: &ImportOptions) -> Result<ImportOutcome, DatasetError> {
-    let opt_err = |what: &str, message: String| DatasetError::Options {
-        what: what.into(),
-        message,
-    };
-    if opts.steps == 0 {
-        return Err(opt_err("steps", "expected at least 1".into()));
-    }
-    let stride = opts.stride.unwrap_or(opts.steps);
-    if stride == 0 {
-        return Err(opt_err("stride", "expected at least 1".into()));
-    }
-    if !(opts.max_range.is_finite() && opts.max_range > 0.0) {
-        return Err(opt_err(
-            "max range",
-            format!("expected a positive number, found {}", opts.max_range),
-        ));
-    }
+    let stride = checked_stride(opts)?;
     let names = expand_columns(&opts.range_columns)?;
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
@@ -173,34 +157,16 @@ pub fn import_ring_log(text: &str, opts: &ImportOptions) -> Result<ImportOutcome
         line: 1,
         message: e.to_string(),
     })?;
-    let find = |name: &str| header.iter().position(|h| h.trim() == name);
-    let mut range_idx = Vec::with_capacity(names.len());
-    for n in &names {
-        range_idx.push(find(n).ok_or_else(|| DatasetError::Header {
-            line: 1,
-            message: format!("no column named {n:?} (range columns)"),
-        })?);
-    }
-    let action_idx = find(&opts.action_column).ok_or_else(|| DatasetError::Header {
-        line: 1,
-        message: format!("no column named {:?} (action column)", opts.action_column),
-    })?;
-
+    let (range_idx, action_idx) = column_indices(header, &names, &opts.action_column)?;
     let scale = opts.range_unit.to_cm();
     let max_range_cm = opts.max_range * scale;
-    let r = names.len();
-    let bearings: Vec<f64> = (0..r)
-        .map(|i| {
-            let b = opts.first_bearing_deg + opts.bearing_step_deg * i as f64;
-            // keep in (-180, 180]
-            let w = (b + 180.0).rem_euclid(360.0) - 180.0;
-            if w == -180.0 {
-                180.0
-            } else {
-                w
-            }
-        })
-        .collect();
+    let bearings = ring_bearings(opts, names.len());
+    let ranges = Ranges {
+        columns: &range_idx,
+        names: &names,
+        scale,
+        max_range_cm,
+    };
 
     let mut actions: Vec<ActionDef> = Vec::new();
     let mut snapshots: Vec<(Vec<f64>, u32)> = Vec::new();
@@ -220,53 +186,20 @@ pub fn import_ring_log(text: &str, opts: &ImportOptions) -> Result<ImportOutcome
                 continue;
             }
         };
-        let mut snap = Vec::with_capacity(r);
-        let mut bad = None;
-        for (&c, name) in range_idx.iter().zip(&names) {
-            let raw = rec.get(c).unwrap_or("").trim();
-            match raw.parse::<f64>() {
-                Ok(v) if v.is_finite() && v >= 0.0 => {
-                    let cm = v * scale;
-                    if cm > max_range_cm {
-                        clamped += 1;
-                        snap.push(max_range_cm);
-                    } else {
-                        snap.push(cm);
-                    }
-                }
-                _ => {
-                    bad = Some(format!(
-                        "column {name}: expected a non-negative number, found {raw:?}"
-                    ));
-                    break;
-                }
-            }
-        }
         let label = rec.get(action_idx).unwrap_or("").trim();
-        if bad.is_none() && label.is_empty() {
-            bad = Some(format!("column {}: empty action", opts.action_column));
+        match ranges.snapshot(&rec, &mut clamped) {
+            Ok(_) if label.is_empty() => skipped.push(SkippedRow {
+                line,
+                reason: format!("column {}: empty action", opts.action_column),
+            }),
+            Ok(snap) => snapshots.push((snap, action_id(&mut actions, label))),
+            Err(reason) => skipped.push(SkippedRow { line, reason }),
         }
-        if let Some(reason) = bad {
-            skipped.push(SkippedRow { line, reason });
-            continue;
-        }
-        let id = match actions.iter().position(|a| a.label == label) {
-            Some(i) => i as u32,
-            None => {
-                actions.push(ActionDef {
-                    id: actions.len() as u32,
-                    label: label.to_string(),
-                    turn_deg: None,
-                });
-                actions.len() as u32 - 1
-            }
-        };
-        snapshots.push((snap, id));
     }
     if snapshots.is_empty() {
         return Err(DatasetError::Empty);
     }
-    let mut d = Dataset::new(
+    let d = Dataset::new(
         bearings,
         opts.steps,
         opts.step_cm,
@@ -274,8 +207,133 @@ pub fn import_ring_log(text: &str, opts: &ImportOptions) -> Result<ImportOutcome
         actions,
         "imported ring log",
     );
-    let m = opts.steps as usize;
-    let mut seq = Vec::with_capacity(r * m);
+    Ok(ImportOutcome {
+        dataset: windows(d, &snapshots, opts.steps as usize, stride as usize)?,
+        rows,
+        skipped,
+        clamped,
+    })
+}
+
+/// Checks the steps, stride and maximum range of `opts`; returns the stride.
+fn checked_stride(opts: &ImportOptions) -> Result<u32, DatasetError> {
+    let opt_err = |what: &str, message: String| DatasetError::Options {
+        what: what.into(),
+        message,
+    };
+    if opts.steps == 0 {
+        return Err(opt_err("steps", "expected at least 1".into()));
+    }
+    let stride = opts.stride.unwrap_or(opts.steps);
+    if stride == 0 {
+        return Err(opt_err("stride", "expected at least 1".into()));
+    }
+    if !(opts.max_range.is_finite() && opts.max_range > 0.0) {
+        return Err(opt_err(
+            "max range",
+            format!("expected a positive number, found {}", opts.max_range),
+        ));
+    }
+    Ok(stride)
+}
+
+/// Positions in the header of the range columns `names` and of the action column.
+fn column_indices(
+    header: &csv::StringRecord,
+    names: &[String],
+    action_column: &str,
+) -> Result<(Vec<usize>, usize), DatasetError> {
+    let find = |name: &str| header.iter().position(|h| h.trim() == name);
+    let mut range_idx = Vec::with_capacity(names.len());
+    for n in names {
+        range_idx.push(find(n).ok_or_else(|| DatasetError::Header {
+            line: 1,
+            message: format!("no column named {n:?} (range columns)"),
+        })?);
+    }
+    let action_idx = find(action_column).ok_or_else(|| DatasetError::Header {
+        line: 1,
+        message: format!("no column named {action_column:?} (action column)"),
+    })?;
+    Ok((range_idx, action_idx))
+}
+
+/// Bearings of `r` sensors from the first bearing and the step, each in (-180, 180].
+fn ring_bearings(opts: &ImportOptions, r: usize) -> Vec<f64> {
+    (0..r)
+        .map(|i| {
+            let b = opts.first_bearing_deg + opts.bearing_step_deg * i as f64;
+            // keep in (-180, 180]
+            let w = (b + 180.0).rem_euclid(360.0) - 180.0;
+            if w == -180.0 {
+                180.0
+            } else {
+                w
+            }
+        })
+        .collect()
+}
+
+/// Where a row's ranges are and how to turn them into centimetres.
+struct Ranges<'a> {
+    columns: &'a [usize],
+    names: &'a [String],
+    scale: f64,
+    max_range_cm: f64,
+}
+
+impl Ranges<'_> {
+    /// The ranges of one row in cm, clamped to the maximum range (each clamp counted in
+    /// `clamped`, up to the first bad value); the reason when a value is not a non-negative number.
+    fn snapshot(&self, rec: &csv::StringRecord, clamped: &mut u64) -> Result<Vec<f64>, String> {
+        let mut snap = Vec::with_capacity(self.columns.len());
+        for (&c, name) in self.columns.iter().zip(self.names) {
+            let raw = rec.get(c).unwrap_or("").trim();
+            match raw.parse::<f64>() {
+                Ok(v) if v.is_finite() && v >= 0.0 => {
+                    let cm = v * self.scale;
+                    if cm > self.max_range_cm {
+                        *clamped += 1;
+                        snap.push(self.max_range_cm);
+                    } else {
+                        snap.push(cm);
+                    }
+                }
+                _ => {
+                    return Err(format!(
+                        "column {name}: expected a non-negative number, found {raw:?}"
+                    ))
+                }
+            }
+        }
+        Ok(snap)
+    }
+}
+
+/// The id of an action label, added to the table when new.
+fn action_id(actions: &mut Vec<ActionDef>, label: &str) -> u32 {
+    match actions.iter().position(|a| a.label == label) {
+        Some(i) => i as u32,
+        None => {
+            actions.push(ActionDef {
+                id: actions.len() as u32,
+                label: label.to_string(),
+                turn_deg: None,
+            });
+            actions.len() as u32 - 1
+        }
+    }
+}
+
+/// `d` with windows of `m` snapshots starting every `stride` snapshots, one episode; a window's
+/// action is that of its last snapshot.
+fn windows(
+    mut d: Dataset,
+    snapshots: &[(Vec<f64>, u32)],
+    m: usize,
+    stride: usize,
+) -> Result<Dataset, DatasetError> {
+    let mut seq = Vec::with_capacity(d.sensors() * m);
     let mut start = 0usize;
     while start + m <= snapshots.len() {
         seq.clear();
@@ -293,14 +351,9 @@ pub fn import_ring_log(text: &str, opts: &ImportOptions) -> Result<ImportOutcome
                 region: None,
             },
         )?;
-        start += stride as usize;
+        start += stride;
     }
-    Ok(ImportOutcome {
-        dataset: d,
-        rows,
-        skipped,
-        clamped,
-    })
+    Ok(d)
 }
 
 #[cfg(test)]

@@ -246,28 +246,39 @@ impl GridShape {
     }
 }
 
-impl SegmentIndex {
-    /// Builds the index (see the module docs for how the cell size is chosen).
-    pub fn new(segments: Vec<Segment>) -> Self {
-        let nan = DVec2::splat(f64::NAN);
-        let data: Vec<SegData> = segments
-            .iter()
-            .map(|s| {
-                if s.is_finite() && (s.b - s.a).is_finite() {
-                    SegData {
-                        a: s.a,
-                        d: s.b - s.a,
-                    }
-                } else {
-                    SegData { a: nan, d: nan }
+/// Exact `(a, b - a)` of every segment; NaN for a segment that is not finite.
+fn seg_data(segments: &[Segment]) -> Vec<SegData> {
+    let nan = DVec2::splat(f64::NAN);
+    segments
+        .iter()
+        .map(|s| {
+            if s.is_finite() && (s.b - s.a).is_finite() {
+                SegData {
+                    a: s.a,
+                    d: s.b - s.a,
                 }
-            })
-            .collect();
-        let finite: Vec<usize> = (0..data.len()).filter(|&i| data[i].a.is_finite()).collect();
+            } else {
+                SegData { a: nan, d: nan }
+            }
+        })
+        .collect()
+}
+
+/// The bounding box of the finite segments (zero when there are none), their total and
+/// largest length.
+struct Extent {
+    min: DVec2,
+    max: DVec2,
+    total_len: f64,
+    max_len: f64,
+}
+
+impl Extent {
+    fn of(data: &[SegData], finite: &[usize]) -> Extent {
         let (mut bmin, mut bmax) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
         let mut total_len = 0.0;
         let mut max_len: f64 = 0.0;
-        for &i in &finite {
+        for &i in finite {
             let s = data[i];
             bmin = bmin.min(s.a).min(s.a + s.d);
             bmax = bmax.max(s.a).max(s.a + s.d);
@@ -279,57 +290,118 @@ impl SegmentIndex {
             bmin = DVec2::ZERO;
             bmax = DVec2::ZERO;
         }
-
-        let extent = (bmax - bmin).max_element();
-        let pad = extent * 1e-6 + 1e-6;
-        let lo = bmin - DVec2::splat(pad);
-        let size = (bmax - bmin) + DVec2::splat(2.0 * pad);
-        let shape_for = |cell: f64| {
-            let nx = ((size.x / cell).ceil() as usize).max(1);
-            let ny = ((size.y / cell).ceil() as usize).max(1);
-            GridShape {
-                lo,
-                cell,
-                nx,
-                ny,
-                margin: 1e-6 * cell + 2.0 * END_SLACK * max_len + 1e-8,
-            }
-        };
-
-        // Pick the cell size by the cost model in the module docs.
-        let n = finite.len();
-        let cell_cap = (16 * n).clamp(4096, MAX_CELLS);
-        let area = size.x * size.y;
-        let free_path = if total_len > 0.0 {
-            std::f64::consts::PI * area / (2.0 * total_len)
-        } else {
-            size.max_element()
-        };
-        let mut best = shape_for(size.max_element());
-        let mut best_cost = f64::INFINITY;
-        if n > 0 {
-            let mut cell = size.max_element();
-            loop {
-                let shape = shape_for(cell);
-                if shape.cells() > cell_cap {
-                    break;
-                }
-                let mut items = 0usize;
-                for &i in &finite {
-                    shape.for_each_cell(data[i].a, data[i].d, |_| items += 1);
-                }
-                let per_cell = items as f64 / shape.cells() as f64;
-                let visited = 1.0 + 4.0 / std::f64::consts::PI * free_path / cell;
-                let cost = visited * (1.0 + per_cell);
-                if cost < best_cost {
-                    best_cost = cost;
-                    best = shape;
-                }
-                cell *= 0.5;
-            }
+        Extent {
+            min: bmin,
+            max: bmax,
+            total_len,
+            max_len,
         }
+    }
+}
 
-        // Fill the CSR arrays (two passes: count, then place).
+/// The grid (before padding) with the lowest cost in the model of the module docs, trying cell
+/// sizes from the whole extent down by halves while the grid stays under the cell cap.
+fn choose_grid(data: &[SegData], finite: &[usize], extent: &Extent) -> GridShape {
+    let (bmin, bmax) = (extent.min, extent.max);
+    let span = (bmax - bmin).max_element();
+    let pad = span * 1e-6 + 1e-6;
+    let lo = bmin - DVec2::splat(pad);
+    let size = (bmax - bmin) + DVec2::splat(2.0 * pad);
+    let shape_for = |cell: f64| {
+        let nx = ((size.x / cell).ceil() as usize).max(1);
+        let ny = ((size.y / cell).ceil() as usize).max(1);
+        GridShape {
+            lo,
+            cell,
+            nx,
+            ny,
+            margin: 1e-6 * cell + 2.0 * END_SLACK * extent.max_len + 1e-8,
+        }
+    };
+    let n = finite.len();
+    let cell_cap = (16 * n).clamp(4096, MAX_CELLS);
+    let area = size.x * size.y;
+    let free_path = if extent.total_len > 0.0 {
+        std::f64::consts::PI * area / (2.0 * extent.total_len)
+    } else {
+        size.max_element()
+    };
+    let mut best = shape_for(size.max_element());
+    let mut best_cost = f64::INFINITY;
+    if n > 0 {
+        let mut cell = size.max_element();
+        loop {
+            let shape = shape_for(cell);
+            if shape.cells() > cell_cap {
+                break;
+            }
+            let mut items = 0usize;
+            for &i in finite {
+                shape.for_each_cell(data[i].a, data[i].d, |_| items += 1);
+            }
+            let per_cell = items as f64 / shape.cells() as f64;
+            let visited = 1.0 + 4.0 / std::f64::consts::PI * free_path / cell;
+            let cost = visited * (1.0 + per_cell);
+            if cost < best_cost {
+                best_cost = cost;
+                best = shape;
+            }
+            cell *= 0.5;
+        }
+    }
+    best
+}
+
+/// The segments of every cell in CSR form: cell `c` holds entries `start[c]..start[c + 1]` of
+/// `items` (and of `ids`, the same segments' indices).
+struct CellLists {
+    start: Vec<u32>,
+    items: Vec<CellItem>,
+    ids: Vec<u32>,
+}
+
+impl CellLists {
+    /// Two passes over the finite segments: count per cell, then place.
+    fn fill(shape: &GridShape, data: &[SegData], ray: &[RayRec], finite: &[usize]) -> CellLists {
+        let mut start = vec![0u32; shape.cells() + 1];
+        for &i in finite {
+            shape.for_each_cell(data[i].a, data[i].d, |c| start[c + 1] += 1);
+        }
+        for c in 0..shape.cells() {
+            start[c + 1] += start[c];
+        }
+        let mut fill: Vec<u32> = start[..shape.cells()].to_vec();
+        let blank = CellItem {
+            a: DVec2::ZERO,
+            d: DVec2::ZERO,
+            id: 0,
+        };
+        let mut items = vec![blank; start[shape.cells()] as usize];
+        let mut ids = vec![0u32; items.len()];
+        for &i in finite {
+            let r = ray[i];
+            shape.for_each_cell(data[i].a, data[i].d, |c| {
+                items[fill[c] as usize] = CellItem {
+                    a: r.a,
+                    d: r.d,
+                    id: i as u32,
+                };
+                ids[fill[c] as usize] = i as u32;
+                fill[c] += 1;
+            });
+        }
+        CellLists { start, items, ids }
+    }
+}
+
+impl SegmentIndex {
+    /// Builds the index (see the module docs for how the cell size is chosen).
+    pub fn new(segments: Vec<Segment>) -> Self {
+        let data = seg_data(&segments);
+        let finite: Vec<usize> = (0..data.len()).filter(|&i| data[i].a.is_finite()).collect();
+        let extent = Extent::of(&data, &finite);
+        let best = choose_grid(&data, &finite, &extent);
+
         // One ring of empty cells around the grid: a walk stops at the exit of the inner cells
         // (see `walk`), and rounding may take it one step further, never out of the array.
         let pad = pad_rings(best.cell, best.cells());
@@ -338,19 +410,6 @@ impl SegmentIndex {
             nx: best.nx + 2 * pad,
             ny: best.ny + 2 * pad,
             ..best
-        };
-        let mut cell_start = vec![0u32; shape.cells() + 1];
-        for &i in &finite {
-            shape.for_each_cell(data[i].a, data[i].d, |c| cell_start[c + 1] += 1);
-        }
-        for c in 0..shape.cells() {
-            cell_start[c + 1] += cell_start[c];
-        }
-        let mut fill: Vec<u32> = cell_start[..shape.cells()].to_vec();
-        let blank = CellItem {
-            a: DVec2::ZERO,
-            d: DVec2::ZERO,
-            id: 0,
         };
         let ray: Vec<RayRec> = data
             .iter()
@@ -364,27 +423,14 @@ impl SegmentIndex {
                 }
             })
             .collect();
-        let mut cell_items = vec![blank; cell_start[shape.cells()] as usize];
-        let mut cell_ids = vec![0u32; cell_items.len()];
-        for &i in &finite {
-            let r = ray[i];
-            shape.for_each_cell(data[i].a, data[i].d, |c| {
-                cell_items[fill[c] as usize] = CellItem {
-                    a: r.a,
-                    d: r.d,
-                    id: i as u32,
-                };
-                cell_ids[fill[c] as usize] = i as u32;
-                fill[c] += 1;
-            });
-        }
+        let cells = CellLists::fill(&shape, &data, &ray, &finite);
 
         Self {
             segments,
             data,
             ray,
-            bounds_min: bmin,
-            bounds_max: bmax,
+            bounds_min: extent.min,
+            bounds_max: extent.max,
             lo: shape.lo,
             hi: shape.lo + DVec2::new(shape.nx as f64, shape.ny as f64) * shape.cell,
             cell_cm: shape.cell,
@@ -395,9 +441,9 @@ impl SegmentIndex {
             inner_lo: pad as f64,
             inner_hi: DVec2::new((shape.nx - pad) as f64, (shape.ny - pad) as f64),
             short_reach: (pad - 1) as f64 * shape.cell,
-            cell_start,
-            cell_items,
-            cell_ids,
+            cell_start: cells.start,
+            cell_items: cells.items,
+            cell_ids: cells.ids,
             sectors: OnceLock::new(),
         }
     }

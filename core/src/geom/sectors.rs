@@ -183,6 +183,112 @@ fn octants_towards(a: DVec2, d: DVec2, lo: DVec2, hi: DVec2, eps: f64) -> u8 {
     bits
 }
 
+/// The cells of the sector lists and how far from a cell a segment is listed.
+struct PairGrid {
+    lo: DVec2,
+    nx: usize,
+    ny: usize,
+    cell_cm: f64,
+    /// Segments up to this far from a cell (its box widened by [`MARGIN_CM`]) are listed.
+    reach: f64,
+}
+
+impl PairGrid {
+    /// `(list index, bound, segment)` for every segment within reach of every cell, in each
+    /// octant of directions from the cell towards it (unsorted); `None` past [`MAX_ENTRIES`].
+    fn pairs(&self, segs: &[(DVec2, DVec2)]) -> Option<Vec<(u32, f32, u32)>> {
+        let (lo, nx, ny, cell_cm, reach) = (self.lo, self.nx, self.ny, self.cell_cm, self.reach);
+        let cell_box = |cx: usize, cy: usize| {
+            let c0 = lo + DVec2::new(cx as f64, cy as f64) * cell_cm;
+            (
+                c0 - DVec2::splat(MARGIN_CM),
+                c0 + DVec2::splat(cell_cm + MARGIN_CM),
+            )
+        };
+        // The column (row) of an offset from `lo`, clamped to the grid.
+        let clamp_col = |x: f64, n: usize| ((x / cell_cm).floor().max(0.0) as usize).min(n - 1);
+        let mut pairs: Vec<(u32, f32, u32)> = Vec::new();
+        for (id, &(a, d)) in segs.iter().enumerate() {
+            if !(a.is_finite() && d.is_finite()) {
+                continue;
+            }
+            let (smin, smax) = (a.min(a + d), a.max(a + d));
+            let x0 = clamp_col(smin.x - reach - lo.x, nx);
+            let x1 = clamp_col(smax.x + reach - lo.x, nx);
+            let y0 = clamp_col(smin.y - reach - lo.y, ny);
+            let y1 = clamp_col(smax.y + reach - lo.y, ny);
+            for cy in y0..=y1 {
+                for cx in x0..=x1 {
+                    let (blo, bhi) = cell_box(cx, cy);
+                    let gap = box_segment_distance(a, d, blo, bhi);
+                    if gap > reach {
+                        continue;
+                    }
+                    // The ray test accepts a parallel segment up to 1e-9 cm off the ray's line,
+                    // so near segments get a wider span (and touching ones every octant).
+                    let bits = if gap < 1e-4 {
+                        0xff
+                    } else {
+                        octants_towards(a, d, blo, bhi, 1e-9 + 1e-7 / gap)
+                    };
+                    let mut bound = gap as f32;
+                    if bound as f64 > gap {
+                        bound = f32::from_bits(bound.to_bits() - 1);
+                    }
+                    let cell = (cy * nx + cx) as u32;
+                    for k in 0..8u32 {
+                        if bits & (1 << k) != 0 {
+                            pairs.push((cell * 8 + k, bound, id as u32));
+                        }
+                    }
+                    if pairs.len() > MAX_ENTRIES {
+                        return None;
+                    }
+                }
+            }
+        }
+        Some(pairs)
+    }
+}
+
+/// The groups (one per cell and octant of `cells` cells) and the overflow of the sorted `pairs`.
+fn grouped(pairs: &[(u32, f32, u32)], cells: usize) -> (Vec<[[u32; 2]; GROUP]>, Vec<[u32; 2]>) {
+    let mut groups = vec![[END; GROUP]; cells * 8];
+    let mut overflow: Vec<[u32; 2]> = Vec::new();
+    let mut rest = pairs;
+    for (slot, group) in groups.iter_mut().enumerate() {
+        // This list's pairs (they are sorted by list index).
+        let n = rest.iter().take_while(|p| p.0 as usize == slot).count();
+        let (list, after) = rest.split_at(n);
+        rest = after;
+        let entry = |p: &(u32, f32, u32)| [p.1.to_bits(), p.2];
+        if list.len() > MAX_LIST {
+            // A long list (clutter) is a stop entry (bound 0, no segment: [`STOP`]), which
+            // sends the cast to the grid walk: the walk stops at the first hit, where a
+            // missing ray would test every entry of the list.
+            group[0] = STOP_ENTRY;
+        } else {
+            // The whole list if it fits, else all but the last slot and a continuation
+            // there, which carries the bound of the first entry it leads to.
+            let inline = if list.len() <= GROUP {
+                list.len()
+            } else {
+                GROUP - 1
+            };
+            for (g, p) in group.iter_mut().zip(&list[..inline]) {
+                *g = entry(p);
+            }
+            if inline < list.len() {
+                let at = overflow.len() as u32; // below CONT: see MAX_ENTRIES
+                group[GROUP - 1] = [list[inline].1.to_bits(), CONT + at];
+                overflow.extend(list[inline..].iter().map(entry));
+                overflow.push(END);
+            }
+        }
+    }
+    (groups, overflow)
+}
+
 /// The lists (see the module docs), built for the segments given in the ray test's form.
 ///
 /// Laid out in groups (see the module docs): entries are the distance bound (`f32` bits, rounded
@@ -243,92 +349,16 @@ impl SectorLists {
         if nx.saturating_mul(ny) > MAX_ENTRIES / (8 * GROUP) || segs.len() >= CONT as usize {
             return None;
         }
-        let reach = range_cm * (1.0 + 1e-9) + MARGIN_CM;
-        let cell_box = |cx: usize, cy: usize| {
-            let c0 = lo + DVec2::new(cx as f64, cy as f64) * cell_cm;
-            (
-                c0 - DVec2::splat(MARGIN_CM),
-                c0 + DVec2::splat(cell_cm + MARGIN_CM),
-            )
+        let grid = PairGrid {
+            lo,
+            nx,
+            ny,
+            cell_cm,
+            reach: range_cm * (1.0 + 1e-9) + MARGIN_CM,
         };
-        // The column (row) of an offset from `lo`, clamped to the grid.
-        let clamp_col = |x: f64, n: usize| ((x / cell_cm).floor().max(0.0) as usize).min(n - 1);
-        // (list index, bound, segment) for every pair, then sorted into the lists.
-        let mut pairs: Vec<(u32, f32, u32)> = Vec::new();
-        for (id, &(a, d)) in segs.iter().enumerate() {
-            if !(a.is_finite() && d.is_finite()) {
-                continue;
-            }
-            let (smin, smax) = (a.min(a + d), a.max(a + d));
-            let x0 = clamp_col(smin.x - reach - lo.x, nx);
-            let x1 = clamp_col(smax.x + reach - lo.x, nx);
-            let y0 = clamp_col(smin.y - reach - lo.y, ny);
-            let y1 = clamp_col(smax.y + reach - lo.y, ny);
-            for cy in y0..=y1 {
-                for cx in x0..=x1 {
-                    let (blo, bhi) = cell_box(cx, cy);
-                    let gap = box_segment_distance(a, d, blo, bhi);
-                    if gap > reach {
-                        continue;
-                    }
-                    // The ray test accepts a parallel segment up to 1e-9 cm off the ray's line,
-                    // so near segments get a wider span (and touching ones every octant).
-                    let bits = if gap < 1e-4 {
-                        0xff
-                    } else {
-                        octants_towards(a, d, blo, bhi, 1e-9 + 1e-7 / gap)
-                    };
-                    let mut bound = gap as f32;
-                    if bound as f64 > gap {
-                        bound = f32::from_bits(bound.to_bits() - 1);
-                    }
-                    let cell = (cy * nx + cx) as u32;
-                    for k in 0..8u32 {
-                        if bits & (1 << k) != 0 {
-                            pairs.push((cell * 8 + k, bound, id as u32));
-                        }
-                    }
-                    if pairs.len() > MAX_ENTRIES {
-                        return None;
-                    }
-                }
-            }
-        }
+        let mut pairs = grid.pairs(segs)?;
         pairs.sort_unstable_by(|p, q| p.0.cmp(&q.0).then(p.1.total_cmp(&q.1)));
-        let cells = nx * ny;
-        let mut groups = vec![[END; GROUP]; cells * 8];
-        let mut overflow: Vec<[u32; 2]> = Vec::new();
-        let mut rest = &pairs[..];
-        for (slot, group) in groups.iter_mut().enumerate() {
-            // This list's pairs (they are sorted by list index).
-            let n = rest.iter().take_while(|p| p.0 as usize == slot).count();
-            let (list, after) = rest.split_at(n);
-            rest = after;
-            let entry = |p: &(u32, f32, u32)| [p.1.to_bits(), p.2];
-            if list.len() > MAX_LIST {
-                // A long list (clutter) is a stop entry (bound 0, no segment: [`STOP`]), which
-                // sends the cast to the grid walk: the walk stops at the first hit, where a
-                // missing ray would test every entry of the list.
-                group[0] = STOP_ENTRY;
-            } else {
-                // The whole list if it fits, else all but the last slot and a continuation
-                // there, which carries the bound of the first entry it leads to.
-                let inline = if list.len() <= GROUP {
-                    list.len()
-                } else {
-                    GROUP - 1
-                };
-                for (g, p) in group.iter_mut().zip(&list[..inline]) {
-                    *g = entry(p);
-                }
-                if inline < list.len() {
-                    let at = overflow.len() as u32; // below CONT: see MAX_ENTRIES
-                    group[GROUP - 1] = [list[inline].1.to_bits(), CONT + at];
-                    overflow.extend(list[inline..].iter().map(entry));
-                    overflow.push(END);
-                }
-            }
-        }
+        let (groups, overflow) = grouped(&pairs, nx * ny);
         let mut stops = vec![0u64; groups.len().div_ceil(64)];
         for (slot, group) in groups.iter().enumerate() {
             if group[0] == STOP_ENTRY {

@@ -218,28 +218,17 @@ pub struct TrainingRun<'a> {
     pub in_goal: &'a [bool],
 }
 
-/// One step of policy improvement over the exploration behaviour, from its observed returns:
-/// `Q(s, a)` = the mean over training transitions from `s` under request `a` of
-/// `1 + C(next sequence)`, where `C(i)` is the number of sequences from `i` until the training
-/// robot next started a sequence in the goal region, capped at `horizon` (`0` inside it). A
-/// transition counts for request `a` with the weights of
-/// [`TransitionModel::from_requests`] (`clear` from there). Sequences whose episode ends before
-/// the goal and before `horizon` have an unknown return and are left out. Unlike value
-/// iteration on the map's first-order model, these returns come from whole trajectories, so
-/// states that look alike in different places cannot chain into shortcuts that do not exist.
-/// Pairs without data cost `horizon + 1`. `goal` weights the states as in [`plan`]; the
-/// `actions` and `action_costs` of `params` are used (the rest is for value iteration).
-pub fn plan_from_returns(
+/// Checks that every per-sequence input of `run` has one value per sequence, that `clear` and
+/// `goal` fit the states, and that the ids are in range.
+fn check_run(
     run: &TrainingRun<'_>,
     n_states: usize,
     n_actions: usize,
-    params: &PlanParams,
+    requests: &[u32],
     clear: &[f64],
     goal: &Goal,
-    horizon: f64,
-) -> Result<Plan, NavError> {
+) -> Result<(), NavError> {
     let len = run.states.len();
-    let requests = &params.actions[..];
     for (what, found) in [
         ("actions", run.actions.len()),
         ("avoided", run.avoided.len()),
@@ -261,9 +250,20 @@ pub fn plan_from_returns(
             found: clear.len() as u64,
         });
     }
-    check_ids(run.states, n_states, run.actions, requests, n_actions)?;
-    check_range("horizon", horizon, 1.0, f64::MAX, "a finite number >= 1")?;
-    let extra = |j: usize| params.action_costs.get(j).copied().unwrap_or(0.0);
+    Ok(check_ids(
+        run.states,
+        n_states,
+        run.actions,
+        requests,
+        n_actions,
+    )?)
+}
+
+/// The return of every sequence of `run`: sequences until the training robot next started one in
+/// the goal region, capped at `horizon` (`0` inside it); `None` where the episode ends first,
+/// unless at least `horizon` sequences of it remain (censored to `horizon`).
+fn returns_to_goal(run: &TrainingRun<'_>, horizon: f64) -> Vec<Option<f64>> {
+    let len = run.states.len();
     // Returns, backwards through each episode: steps to the next goal start.
     let mut ret: Vec<Option<f64>> = vec![None; len];
     let mut next: Option<f64> = None;
@@ -292,6 +292,21 @@ pub fn plan_from_returns(
             ret[i] = Some(horizon);
         }
     }
+    ret
+}
+
+/// Per `(state, request)` (`[s · requests.len() + j]`): the weighted sum of `1 + return of the
+/// next sequence` over the transitions that count for the request, and the summed weights (an
+/// avoided transition is shared among the requests by how often each is blocked, `1 − clear`).
+fn request_returns(
+    run: &TrainingRun<'_>,
+    ret: &[Option<f64>],
+    requests: &[u32],
+    clear: &[f64],
+    n_states: usize,
+    n_actions: usize,
+) -> (Vec<f64>, Vec<f64>) {
+    let len = run.states.len();
     let na = requests.len();
     let mut sum = vec![0.0; n_states * na];
     let mut weight = vec![0.0; n_states * na];
@@ -324,6 +339,36 @@ pub fn plan_from_returns(
             weight[s * na + j] += w;
         }
     }
+    (sum, weight)
+}
+
+/// One step of policy improvement over the exploration behaviour, from its observed returns:
+/// `Q(s, a)` = the mean over training transitions from `s` under request `a` of
+/// `1 + C(next sequence)`, where `C(i)` is the number of sequences from `i` until the training
+/// robot next started a sequence in the goal region, capped at `horizon` (`0` inside it). A
+/// transition counts for request `a` with the weights of
+/// [`TransitionModel::from_requests`] (`clear` from there). Sequences whose episode ends before
+/// the goal and before `horizon` have an unknown return and are left out. Unlike value
+/// iteration on the map's first-order model, these returns come from whole trajectories, so
+/// states that look alike in different places cannot chain into shortcuts that do not exist.
+/// Pairs without data cost `horizon + 1`. `goal` weights the states as in [`plan`]; the
+/// `actions` and `action_costs` of `params` are used (the rest is for value iteration).
+pub fn plan_from_returns(
+    run: &TrainingRun<'_>,
+    n_states: usize,
+    n_actions: usize,
+    params: &PlanParams,
+    clear: &[f64],
+    goal: &Goal,
+    horizon: f64,
+) -> Result<Plan, NavError> {
+    let requests = &params.actions[..];
+    check_run(run, n_states, n_actions, requests, clear, goal)?;
+    check_range("horizon", horizon, 1.0, f64::MAX, "a finite number >= 1")?;
+    let extra = |j: usize| params.action_costs.get(j).copied().unwrap_or(0.0);
+    let ret = returns_to_goal(run, horizon);
+    let na = requests.len();
+    let (sum, weight) = request_returns(run, &ret, requests, clear, n_states, n_actions);
     let q: Vec<f64> = sum
         .iter()
         .zip(&weight)

@@ -67,18 +67,8 @@ pub fn fig5_cumulative(
     let cum = as_percent(cumulative);
     let thr = as_percent(&[threshold]).first().copied().unwrap_or(80.0);
     let p = cum.len();
-    let x_ticks = if p <= 16 {
-        Ticks::Step(1.0)
-    } else {
-        let step = plot::nice_step(p as f64, 10).max(1.0);
-        let mut list = vec![(1.0, "1".to_string())];
-        for t in plot::ticks_with_step(step, p as f64, step) {
-            list.push((t, plot::format_number(t, 1.0)));
-        }
-        Ticks::Custom(list)
-    };
     let x = Axis::new(0.4, p.max(1) as f64 + 0.6, "number of principal components")
-        .with_ticks(x_ticks)
+        .with_ticks(component_ticks(p))
         .with_grid(false);
     let y = Axis::new(0.0, 100.0, "cumulative contribution rate (%)").with_ticks(Ticks::Step(20.0));
     let ax = Axes::new(&mut c, area, x, y);
@@ -86,6 +76,11 @@ pub fn fig5_cumulative(
         c.note(ax.plot, "no principal components");
         return Ok(c.into_pixmap());
     }
+    let style = Fig5Style {
+        bar: [174, 199, 232, 255],
+        threshold: Pen::dashed(draw::RED, 1.5),
+        line: Pen::solid(draw::BLUE, 2.0),
+    };
     // Per-component shares as bars.
     let centers: Vec<f64> = (1..=p).map(|i| i as f64).collect();
     let shares: Vec<Vec<f64>> = cum
@@ -93,12 +88,10 @@ pub fn fig5_cumulative(
         .enumerate()
         .map(|(i, &v)| vec![v - if i == 0 { 0.0 } else { cum[i - 1] }])
         .collect();
-    let bar_color = [174, 199, 232, 255];
-    ax.bars(&mut c, &centers, &shares, 0.8, &[bar_color]);
+    ax.bars(&mut c, &centers, &shares, 0.8, &[style.bar]);
     // Threshold and k.
-    let thr_pen = Pen::dashed(draw::RED, 1.5);
     let thr_label = format!("threshold {} %", plot::format_number(thr, 1.0));
-    ax.hline(&mut c, thr, thr_pen, "");
+    ax.hline(&mut c, thr, style.threshold, "");
     ax.annotate(
         &mut c,
         0.4,
@@ -118,14 +111,43 @@ pub fn fig5_cumulative(
             "",
         );
     }
-    // Cumulative curve: kept components filled, the rest hollow.
+    fig5_curve(&mut c, &ax, &cum, kept, style.line);
+    fig5_legend(&mut c, &ax, &style);
+    Ok(c.into_pixmap())
+}
+
+/// The x ticks of Fig. 5 for `p` components: every component up to 16, else nice steps and 1.
+fn component_ticks(p: usize) -> Ticks {
+    if p <= 16 {
+        Ticks::Step(1.0)
+    } else {
+        let step = plot::nice_step(p as f64, 10).max(1.0);
+        let mut list = vec![(1.0, "1".to_string())];
+        for t in plot::ticks_with_step(step, p as f64, step) {
+            list.push((t, plot::format_number(t, 1.0)));
+        }
+        Ticks::Custom(list)
+    }
+}
+
+/// The colours and pens of Fig. 5 that its legend repeats.
+struct Fig5Style {
+    bar: Rgba,
+    threshold: Pen,
+    line: Pen,
+}
+
+/// Fig. 5's cumulative curve (percent, `cum[i]` for `i + 1` components): kept components
+/// filled, the rest hollow, and the `k` kept marked and labelled.
+fn fig5_curve(c: &mut Canvas, ax: &Axes, cum: &[f64], kept: usize, line_pen: Pen) {
+    let p = cum.len();
+    let k_valid = kept >= 1 && kept <= p;
     let points: Vec<(f64, f64)> = cum
         .iter()
         .enumerate()
         .map(|(i, &v)| ((i + 1) as f64, v))
         .collect();
-    let line_pen = Pen::solid(draw::BLUE, 2.0);
-    ax.line(&mut c, &points, line_pen);
+    ax.line(c, &points, line_pen);
     let size = if p > 30 { 5.5 } else { 7.5 };
     for (i, &pt) in points.iter().enumerate() {
         let m = if k_valid && i < kept {
@@ -138,12 +160,12 @@ pub fn fig5_cumulative(
                 outline: draw::BLUE,
             }
         };
-        ax.scatter(&mut c, &[pt], m);
+        ax.scatter(c, &[pt], m);
     }
     if k_valid {
         let v = cum[kept - 1];
         ax.scatter(
-            &mut c,
+            c,
             &[(kept as f64, v)],
             Marker {
                 shape: MarkerShape::Diamond,
@@ -159,18 +181,21 @@ pub fn fig5_cumulative(
         } else {
             (-10.0, Anchor::TopRight)
         };
-        ax.annotate(&mut c, kept as f64, v, dx, 6.0, &label, draw::TEXT, anchor);
+        ax.annotate(c, kept as f64, v, dx, 6.0, &label, draw::TEXT, anchor);
     }
+}
+
+fn fig5_legend(c: &mut Canvas, ax: &Axes, style: &Fig5Style) {
     ax.legend(
-        &mut c,
+        c,
         Corner::BottomRight,
         &[
             LegendEntry::new(
                 "cumulative",
-                LegendSymbol::LineMarker(line_pen, Marker::circle(draw::BLUE, 7.0)),
+                LegendSymbol::LineMarker(style.line, Marker::circle(draw::BLUE, 7.0)),
             ),
-            LegendEntry::new("per component", LegendSymbol::Swatch(bar_color)),
-            LegendEntry::new("threshold", LegendSymbol::Line(thr_pen)),
+            LegendEntry::new("per component", LegendSymbol::Swatch(style.bar)),
+            LegendEntry::new("threshold", LegendSymbol::Line(style.threshold)),
             LegendEntry::new(
                 "components kept (k)",
                 LegendSymbol::Marker(Marker {
@@ -182,7 +207,6 @@ pub fn fig5_cumulative(
             ),
         ],
     );
-    Ok(c.into_pixmap())
 }
 
 /// Fig. 6: principal component vectors as heatmaps, rows = sensors (labelled by bearing),
@@ -311,15 +335,14 @@ pub fn fig8_transitions(panels: &[TransitionPanel]) -> Result<Pixmap, RenderErro
         .max()
         .unwrap_or(0)
         .max(1);
-    let cell_w = 38.0f32;
-    let cell_h = 24.0f32;
+    let cell = (38.0f32, 24.0f32);
     let label_w = panels
         .iter()
         .flat_map(|p| p.action_labels.iter())
         .map(|s| text::text_width(s, plot::TICK_PX))
         .fold(0.0f32, f32::max);
-    let panel_w = (label_w + 40.0 + cell_w * max_next as f32).max(240.0);
-    let panel_h = 30.0 + cell_h * max_actions as f32 + 50.0;
+    let panel_w = (label_w + 40.0 + cell.0 * max_next as f32).max(240.0);
+    let panel_h = 30.0 + cell.1 * max_actions as f32 + 50.0;
     let (rows, cols) = plot::grid_shape(n.max(1), ((1500.0 / panel_w) as usize).clamp(1, 3));
     let scale = ColorScale::Sequential { max: 1.0 };
     let cb_label = "transition probability";
@@ -338,84 +361,7 @@ pub fn fig8_transitions(panels: &[TransitionPanel]) -> Result<Pixmap, RenderErro
     }
     let cells = plot::grid_cells(panels_area, n, cols, 18.0);
     for (panel, rect) in panels.iter().zip(cells) {
-        let title = format!("State {}", panel.state);
-        let (head, content) = rect.split_top(Canvas::panel_title_height());
-        if panel.next_states.is_empty() && panel.probs.iter().all(|r| r.iter().all(Option::is_none))
-        {
-            c.panel_title_over(head, content, &title);
-            c.note(content, "no transitions observed");
-            continue;
-        }
-        let actions = panel.action_labels.len().max(panel.probs.len());
-        let cols_n = panel.next_states.len();
-        let unknown: Vec<bool> = (0..actions)
-            .map(|a| {
-                panel
-                    .probs
-                    .get(a)
-                    .is_none_or(|row| row.iter().all(Option::is_none))
-            })
-            .collect();
-        let values: Vec<Vec<Option<f64>>> = (0..actions)
-            .map(|a| {
-                (0..cols_n)
-                    .map(|k| {
-                        panel
-                            .probs
-                            .get(a)
-                            .and_then(|row| row.get(k))
-                            .copied()
-                            .flatten()
-                    })
-                    .collect()
-            })
-            .collect();
-        let row_labels: Vec<String> = (0..actions)
-            .map(|a| {
-                panel
-                    .action_labels
-                    .get(a)
-                    .cloned()
-                    .unwrap_or_else(|| format!("a{a}"))
-            })
-            .collect();
-        let col_labels: Vec<String> = panel.next_states.iter().map(u32::to_string).collect();
-        let layout = plot::heatmap(
-            &mut c,
-            content,
-            &Heatmap {
-                values: &values,
-                scale,
-                row_labels: &row_labels,
-                col_labels: &col_labels,
-                x_label: "next state",
-                y_label: "action (turn)",
-                annotate: Some(2),
-                max_cell_px: Some((cell_w, cell_h)),
-            },
-        );
-        let pm = c.pixmap_mut();
-        for (a, _) in unknown.iter().enumerate().filter(|(_, u)| **u) {
-            let r = layout.row(a);
-            draw::fill_rect_crisp(pm, r, UNKNOWN_FILL);
-            let size = text::fit_size("unknown", plot::NOTE_PX, r.w - 4.0, 6.0);
-            let (cx, cy) = r.center();
-            text::draw_text(
-                pm,
-                "unknown",
-                cx,
-                cy,
-                size,
-                draw::TEXT_MUTED,
-                Anchor::Center,
-            );
-        }
-        draw::stroke_rect(
-            pm,
-            plot::snap(layout.cells),
-            Pen::solid([150, 150, 150, 255], 1.0),
-        );
-        c.panel_title_over(head, layout.cells, &title);
+        fig8_panel(&mut c, panel, rect, scale, cell);
     }
     let bar_area = PxRect::new(
         cb_area.x + 6.0,
@@ -425,6 +371,93 @@ pub fn fig8_transitions(panels: &[TransitionPanel]) -> Result<Pixmap, RenderErro
     );
     plot::colorbar(&mut c, bar_area, scale, cb_label);
     Ok(c.into_pixmap())
+}
+
+/// One state's panel of Fig. 8 in `rect`, cells at most `cell` pixels (width, height).
+fn fig8_panel(
+    c: &mut Canvas,
+    panel: &TransitionPanel,
+    rect: PxRect,
+    scale: ColorScale,
+    cell: (f32, f32),
+) {
+    let title = format!("State {}", panel.state);
+    let (head, content) = rect.split_top(Canvas::panel_title_height());
+    if panel.next_states.is_empty() && panel.probs.iter().all(|r| r.iter().all(Option::is_none)) {
+        c.panel_title_over(head, content, &title);
+        c.note(content, "no transitions observed");
+        return;
+    }
+    let actions = panel.action_labels.len().max(panel.probs.len());
+    let cols_n = panel.next_states.len();
+    let unknown: Vec<bool> = (0..actions)
+        .map(|a| {
+            panel
+                .probs
+                .get(a)
+                .is_none_or(|row| row.iter().all(Option::is_none))
+        })
+        .collect();
+    let values: Vec<Vec<Option<f64>>> = (0..actions)
+        .map(|a| {
+            (0..cols_n)
+                .map(|k| {
+                    panel
+                        .probs
+                        .get(a)
+                        .and_then(|row| row.get(k))
+                        .copied()
+                        .flatten()
+                })
+                .collect()
+        })
+        .collect();
+    let row_labels: Vec<String> = (0..actions)
+        .map(|a| {
+            panel
+                .action_labels
+                .get(a)
+                .cloned()
+                .unwrap_or_else(|| format!("a{a}"))
+        })
+        .collect();
+    let col_labels: Vec<String> = panel.next_states.iter().map(u32::to_string).collect();
+    let layout = plot::heatmap(
+        c,
+        content,
+        &Heatmap {
+            values: &values,
+            scale,
+            row_labels: &row_labels,
+            col_labels: &col_labels,
+            x_label: "next state",
+            y_label: "action (turn)",
+            annotate: Some(2),
+            max_cell_px: Some(cell),
+        },
+    );
+    let pm = c.pixmap_mut();
+    for (a, _) in unknown.iter().enumerate().filter(|(_, u)| **u) {
+        let r = layout.row(a);
+        draw::fill_rect_crisp(pm, r, UNKNOWN_FILL);
+        let size = text::fit_size("unknown", plot::NOTE_PX, r.w - 4.0, 6.0);
+        let (cx, cy) = r.center();
+        text::draw_text(
+            pm,
+            "unknown",
+            cx,
+            cy,
+            size,
+            draw::TEXT_MUTED,
+            Anchor::Center,
+        );
+    }
+    draw::stroke_rect(
+        pm,
+        plot::snap(layout.cells),
+        Pen::solid([150, 150, 150, 255], 1.0),
+    );
+    c.panel_title_over(head, layout.cells, &title);
 }
 
 /// A polar ring plot of each state's mean sonar pattern (Fig. 7 when there are no poses, e.g.
@@ -466,19 +499,6 @@ pub fn ring_pattern(
     };
     let circle_step = plot::nice_step(max_range, 4);
     let steps = panels.iter().map(|(_, s)| s.len()).max().unwrap_or(0);
-    let snapshot_style = |t: usize, m: usize| -> (Pen, Rgba) {
-        let f = if m <= 1 {
-            1.0
-        } else {
-            t as f64 / (m - 1) as f64
-        };
-        let color = draw::mix([170, 196, 226, 255], [16, 63, 140, 255], f);
-        let width = if t + 1 == m { 2.2 } else { 1.4 };
-        (
-            Pen::solid(color, width),
-            draw::with_alpha(color, (14.0 + 26.0 * f) as u8),
-        )
-    };
     for ((title, snapshots), rect) in panels
         .iter()
         .zip(plot::grid_cells(grid_area, n, cols, 12.0))
@@ -497,50 +517,72 @@ pub fn ring_pattern(
     }
     // Shared legend for the snapshots, centred under the grid.
     if steps > 0 {
-        let entries: Vec<LegendEntry> = (0..steps)
-            .map(|t| {
-                let (pen, _) = snapshot_style(t, steps);
-                LegendEntry::new(&format!("snapshot {}", t + 1), LegendSymbol::Line(pen))
-            })
-            .collect();
-        let label_w: f32 = entries
-            .iter()
-            .map(|e| text::text_width(&e.label, plot::NOTE_PX) + 46.0)
-            .sum();
-        let scale_note = format!(
-            "range circles every {} cm",
-            plot::format_number(circle_step, circle_step)
-        );
-        let note_w = text::text_width(&scale_note, plot::NOTE_PX) + 20.0;
-        let mut x = legend_area.x + 0.5 * (legend_area.w - label_w - note_w).max(0.0);
-        let cy = legend_area.y + 0.5 * legend_area.h;
-        let pm = c.pixmap_mut();
-        for e in &entries {
-            if let LegendSymbol::Line(pen) = e.symbol {
-                draw::line(pm, x, cy, x + 24.0, cy, pen);
-            }
-            let b = text::draw_text(
-                pm,
-                &e.label,
-                x + 30.0,
-                cy,
-                plot::NOTE_PX,
-                draw::TEXT,
-                Anchor::Left,
-            );
-            x = b.right() + 16.0;
-        }
-        text::draw_text(
-            pm,
-            &scale_note,
-            x + 4.0,
-            cy,
-            plot::NOTE_PX,
-            draw::TEXT_MUTED,
-            Anchor::Left,
-        );
+        snapshot_legend(&mut c, legend_area, steps, circle_step);
     }
     Ok(c.into_pixmap())
+}
+
+/// The pen and fill of snapshot `t` of `m` in [`ring_pattern`]: earlier snapshots fainter, the
+/// last one strongest.
+fn snapshot_style(t: usize, m: usize) -> (Pen, Rgba) {
+    let f = if m <= 1 {
+        1.0
+    } else {
+        t as f64 / (m - 1) as f64
+    };
+    let color = draw::mix([170, 196, 226, 255], [16, 63, 140, 255], f);
+    let width = if t + 1 == m { 2.2 } else { 1.4 };
+    (
+        Pen::solid(color, width),
+        draw::with_alpha(color, (14.0 + 26.0 * f) as u8),
+    )
+}
+
+/// The legend of [`ring_pattern`]'s `steps` snapshots and its range circles, centred in
+/// `legend_area`.
+fn snapshot_legend(c: &mut Canvas, legend_area: PxRect, steps: usize, circle_step: f64) {
+    let entries: Vec<LegendEntry> = (0..steps)
+        .map(|t| {
+            let (pen, _) = snapshot_style(t, steps);
+            LegendEntry::new(&format!("snapshot {}", t + 1), LegendSymbol::Line(pen))
+        })
+        .collect();
+    let label_w: f32 = entries
+        .iter()
+        .map(|e| text::text_width(&e.label, plot::NOTE_PX) + 46.0)
+        .sum();
+    let scale_note = format!(
+        "range circles every {} cm",
+        plot::format_number(circle_step, circle_step)
+    );
+    let note_w = text::text_width(&scale_note, plot::NOTE_PX) + 20.0;
+    let mut x = legend_area.x + 0.5 * (legend_area.w - label_w - note_w).max(0.0);
+    let cy = legend_area.y + 0.5 * legend_area.h;
+    let pm = c.pixmap_mut();
+    for e in &entries {
+        if let LegendSymbol::Line(pen) = e.symbol {
+            draw::line(pm, x, cy, x + 24.0, cy, pen);
+        }
+        let b = text::draw_text(
+            pm,
+            &e.label,
+            x + 30.0,
+            cy,
+            plot::NOTE_PX,
+            draw::TEXT,
+            Anchor::Left,
+        );
+        x = b.right() + 16.0;
+    }
+    text::draw_text(
+        pm,
+        &scale_note,
+        x + 4.0,
+        cy,
+        plot::NOTE_PX,
+        draw::TEXT_MUTED,
+        Anchor::Left,
+    );
 }
 
 #[cfg(test)]

@@ -524,7 +524,6 @@ pub fn fig7_states(
     let n = panels.len();
     let (rows, cols) = plot::grid_shape(n.max(1), if span.x >= 1.5 * span.y { 3 } else { 4 });
     let view_w = 300.0f32;
-    const FOOT_PX: u32 = 20;
     let view_h = (view_w * (span.y / span.x) as f32).clamp(150.0, 450.0) + FOOT_PX as f32;
     let title_h = text::line_height(plot::PANEL_TITLE_PX) + 8.0;
     let legend_h = 30.0;
@@ -550,32 +549,16 @@ pub fn fig7_states(
         .enumerate()
     {
         let content = c.panel(cell, title);
-        let (pw, ph) = (
-            content.w.floor().max(1.0) as u32,
-            content.h.floor().max(1.0) as u32,
-        );
-        let mut pm = new_pixmap(pw, ph, draw::WHITE)?;
-        // The world on top, a strip below it for the scale bar and the count.
-        let view = View::fit(world.0, world.1, pw, ph.saturating_sub(FOOT_PX).max(1), 8.0);
-        draw_walls(&mut pm, &view, walls, obstacles);
         let color = palette.get(i).copied().unwrap_or(draw::BLUE);
-        draw_sequences(&mut pm, &view, starts, sequence_length_cm, color);
-        draw_scale_bar(&mut pm, &view);
-        let count = format!("{} sequences", starts.len());
-        text::draw_text(
-            &mut pm,
-            &count,
-            pw as f32 - 8.0,
-            ph as f32 - 5.0,
-            10.5,
-            draw::TEXT_MUTED,
-            Anchor::BottomRight,
-        );
-        draw::stroke_rect(
-            &mut pm,
-            PxRect::new(0.5, 0.5, pw as f32 - 1.0, ph as f32 - 1.0),
-            Pen::solid([200, 200, 200, 255], 1.0),
-        );
+        let pm = fig7_panel(
+            content,
+            world,
+            walls,
+            obstacles,
+            starts,
+            sequence_length_cm,
+            color,
+        )?;
         c.pixmap_mut().draw_pixmap(
             content.x.round() as i32,
             content.y.round() as i32,
@@ -585,8 +568,53 @@ pub fn fig7_states(
             None,
         );
     }
-    // Legend line: what the marks mean.
-    let pm = c.pixmap_mut();
+    fig7_legend(c.pixmap_mut(), legend_area, sequence_length_cm);
+    Ok(c.into_pixmap())
+}
+
+/// Height of the strip under each panel of Fig. 7 (scale bar and count), pixels.
+const FOOT_PX: u32 = 20;
+
+/// One state's panel of Fig. 7, the size of `content`: the world on top, a strip below it for the
+/// scale bar and the count of sequences.
+fn fig7_panel(
+    content: PxRect,
+    world: (DVec2, DVec2),
+    walls: &[Vec<DVec2>],
+    obstacles: &[Vec<DVec2>],
+    starts: &[(DVec2, f64)],
+    sequence_length_cm: f64,
+    color: Rgba,
+) -> Result<Pixmap, RenderError> {
+    let (pw, ph) = (
+        content.w.floor().max(1.0) as u32,
+        content.h.floor().max(1.0) as u32,
+    );
+    let mut pm = new_pixmap(pw, ph, draw::WHITE)?;
+    let view = View::fit(world.0, world.1, pw, ph.saturating_sub(FOOT_PX).max(1), 8.0);
+    draw_walls(&mut pm, &view, walls, obstacles);
+    draw_sequences(&mut pm, &view, starts, sequence_length_cm, color);
+    draw_scale_bar(&mut pm, &view);
+    let count = format!("{} sequences", starts.len());
+    text::draw_text(
+        &mut pm,
+        &count,
+        pw as f32 - 8.0,
+        ph as f32 - 5.0,
+        10.5,
+        draw::TEXT_MUTED,
+        Anchor::BottomRight,
+    );
+    draw::stroke_rect(
+        &mut pm,
+        PxRect::new(0.5, 0.5, pw as f32 - 1.0, ph as f32 - 1.0),
+        Pen::solid([200, 200, 200, 255], 1.0),
+    );
+    Ok(pm)
+}
+
+/// Fig. 7's legend line, centred in `legend_area`: what the marks mean.
+fn fig7_legend(pm: &mut Pixmap, legend_area: PxRect, sequence_length_cm: f64) {
     let (cx, cy) = legend_area.center();
     let length_label = format!(
         "trajectory of one sequence ({} cm)",
@@ -619,7 +647,6 @@ pub fn fig7_states(
         draw::TEXT,
         Anchor::Left,
     );
-    Ok(c.into_pixmap())
 }
 
 #[cfg(test)]

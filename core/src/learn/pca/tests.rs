@@ -311,8 +311,15 @@ fn normalize_names_round_trip() {
     assert_eq!(json, r#"{"variance":0.8}"#);
 }
 
+/// `sonar_like(200, 4, 1)` with a NaN at row 150, column 2.
+fn data_with_nan() -> Vec<f64> {
+    let mut data = sonar_like(200, 4, 1);
+    data[4 * 150 + 2] = f64::NAN;
+    data
+}
+
 #[test]
-fn bad_input_is_rejected_with_its_position_and_nothing_is_recorded() {
+fn bad_input_is_rejected_with_its_position() {
     let sel = ComponentSelection::default();
     assert_eq!(
         PcaModel::fit(&[], 3, Normalize::Columns, sel),
@@ -326,8 +333,7 @@ fn bad_input_is_rejected_with_its_position_and_nothing_is_recorded() {
         PcaModel::fit(&[1.0; 6], 0, Normalize::Columns, sel),
         Err(PcaError::BadDims { dims: 0 })
     );
-    let mut data = sonar_like(200, 4, 1);
-    data[4 * 150 + 2] = f64::NAN;
+    let data = data_with_nan();
     for normalize in Normalize::ALL {
         let err = PcaModel::fit(&data, 4, normalize, sel).expect_err("NaN");
         assert!(
@@ -342,6 +348,11 @@ fn bad_input_is_rejected_with_its_position_and_nothing_is_recorded() {
             "{err:?}"
         );
     }
+}
+
+#[test]
+fn an_accumulator_records_nothing_of_a_bad_batch_or_row() {
+    let data = data_with_nan();
     let good = sonar_like(10, 4, 2);
     let mut acc = PcaAccumulator::new(4, Normalize::Columns).expect("acc");
     acc.push_rows(&good).expect("push");
@@ -373,6 +384,10 @@ fn bad_input_is_rejected_with_its_position_and_nothing_is_recorded() {
         })
     ));
     assert_eq!(acc.rows(), 10);
+}
+
+#[test]
+fn values_too_large_to_accumulate_are_rejected_with_their_position() {
     let mut far = PcaAccumulator::new(2, Normalize::Columns).expect("acc");
     far.push(&[0.0, -1.0e308]).expect("first row");
     let err = far.push(&[1.0, 1.0e308]).expect_err("overflow");
@@ -402,6 +417,10 @@ fn bad_input_is_rejected_with_its_position_and_nothing_is_recorded() {
         "{err:?}"
     );
     assert_eq!(far.rows(), 1);
+}
+
+#[test]
+fn bad_selections_and_lengths_are_rejected() {
     let data = sonar_like(50, 4, 3);
     for bad in [0.0, -0.1, 1.5, f64::NAN] {
         assert!(matches!(

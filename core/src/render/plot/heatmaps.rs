@@ -2,7 +2,7 @@
 
 use super::super::draw::{self, Pen};
 use super::super::text::{self, Anchor};
-use super::super::{PxRect, Rgba};
+use super::super::{Pixmap, PxRect, Rgba};
 use super::{
     crisp, format_number, nice_step, snap, ticks_with_step, Canvas, LABEL_PX, TICK_GAP, TICK_LEN,
     TICK_PX,
@@ -168,49 +168,79 @@ fn label_stride(max_label: f32, cell: f32) -> usize {
 
 /// Draws a heatmap inside `area` (labels included) and returns where the cells are.
 pub fn heatmap(canvas: &mut Canvas, area: PxRect, h: &Heatmap) -> HeatmapLayout {
-    let rows = h.values.len();
-    let cols = h.values.iter().map(Vec::len).max().unwrap_or(0);
-    let tick_h = text::line_height(TICK_PX);
-    let label_h = text::line_height(LABEL_PX);
-    let row_w = h
-        .row_labels
-        .iter()
-        .map(|s| text::text_width(s, TICK_PX))
-        .fold(0.0f32, f32::max);
-    let left =
-        2.0 + if h.y_label.is_empty() {
-            0.0
-        } else {
-            label_h + 6.0
-        } + row_w
-            + 5.0;
-    let bottom =
-        4.0 + if h.col_labels.is_empty() {
-            0.0
-        } else {
-            tick_h + 4.0
-        } + if h.x_label.is_empty() {
-            0.0
-        } else {
-            label_h + 4.0
-        };
-    let inner = area.inset(left, 2.0, 2.0, bottom);
-    let (mut cw, mut ch) = (inner.w / cols.max(1) as f32, inner.h / rows.max(1) as f32);
-    if let Some((mw, mh)) = h.max_cell_px {
-        cw = cw.min(mw);
-        ch = ch.min(mh);
-    }
-    let gw = cw * cols as f32;
-    let gh = ch * rows as f32;
-    let cells = PxRect::new(
-        (inner.x + 0.5 * (inner.w - gw)).round(),
-        inner.y.round(),
-        gw,
-        gh,
-    );
-    let layout = HeatmapLayout { cells, rows, cols };
+    let grid = HeatmapGrid::fit(area, h);
     let pm = canvas.pixmap_mut();
-    // Cells.
+    draw_heatmap_cells(pm, &grid, h);
+    draw_heatmap_labels(pm, area, &grid, h);
+    grid.layout
+}
+
+/// A heatmap's cells fitted into its area: where they are, the size of one cell, and the width
+/// of the widest row label.
+struct HeatmapGrid {
+    layout: HeatmapLayout,
+    cw: f32,
+    ch: f32,
+    row_w: f32,
+}
+
+impl HeatmapGrid {
+    /// The cells in `area` minus room for the labels, each at most `max_cell_px`.
+    fn fit(area: PxRect, h: &Heatmap) -> HeatmapGrid {
+        let rows = h.values.len();
+        let cols = h.values.iter().map(Vec::len).max().unwrap_or(0);
+        let tick_h = text::line_height(TICK_PX);
+        let label_h = text::line_height(LABEL_PX);
+        let row_w = h
+            .row_labels
+            .iter()
+            .map(|s| text::text_width(s, TICK_PX))
+            .fold(0.0f32, f32::max);
+        let left =
+            2.0 + if h.y_label.is_empty() {
+                0.0
+            } else {
+                label_h + 6.0
+            } + row_w
+                + 5.0;
+        let bottom =
+            4.0 + if h.col_labels.is_empty() {
+                0.0
+            } else {
+                tick_h + 4.0
+            } + if h.x_label.is_empty() {
+                0.0
+            } else {
+                label_h + 4.0
+            };
+        let inner = area.inset(left, 2.0, 2.0, bottom);
+        let (mut cw, mut ch) = (inner.w / cols.max(1) as f32, inner.h / rows.max(1) as f32);
+        if let Some((mw, mh)) = h.max_cell_px {
+            cw = cw.min(mw);
+            ch = ch.min(mh);
+        }
+        let gw = cw * cols as f32;
+        let gh = ch * rows as f32;
+        let cells = PxRect::new(
+            (inner.x + 0.5 * (inner.w - gw)).round(),
+            inner.y.round(),
+            gw,
+            gh,
+        );
+        HeatmapGrid {
+            layout: HeatmapLayout { cells, rows, cols },
+            cw,
+            ch,
+            row_w,
+        }
+    }
+}
+
+/// The cells of a heatmap (with their values when annotated), thin white separators when there
+/// is room, and the frame.
+fn draw_heatmap_cells(pm: &mut Pixmap, grid: &HeatmapGrid, h: &Heatmap) {
+    let layout = &grid.layout;
+    let (rows, cols, cells) = (layout.rows, layout.cols, layout.cells);
     for r in 0..rows {
         for c in 0..cols {
             let v = h
@@ -242,7 +272,7 @@ pub fn heatmap(canvas: &mut Canvas, area: PxRect, h: &Heatmap) -> HeatmapLayout 
         }
     }
     // Thin white separators between cells when there is room.
-    if cw >= 8.0 && ch >= 8.0 {
+    if grid.cw >= 8.0 && grid.ch >= 8.0 {
         let sep = Pen::solid(draw::WHITE, 1.0);
         for c in 1..cols {
             let x = layout.cell(0, c).x.round();
@@ -254,8 +284,16 @@ pub fn heatmap(canvas: &mut Canvas, area: PxRect, h: &Heatmap) -> HeatmapLayout 
         }
     }
     draw::stroke_rect(pm, snap(cells), Pen::solid([150, 150, 150, 255], 1.0));
+}
+
+/// The row and column labels of a heatmap (thinned out to fit) and its axis labels.
+fn draw_heatmap_labels(pm: &mut Pixmap, area: PxRect, grid: &HeatmapGrid, h: &Heatmap) {
+    let layout = &grid.layout;
+    let (rows, cols, cells) = (layout.rows, layout.cols, layout.cells);
+    let tick_h = text::line_height(TICK_PX);
+    let label_h = text::line_height(LABEL_PX);
     // Row labels.
-    let stride = label_stride(tick_h, ch);
+    let stride = label_stride(tick_h, grid.ch);
     for (r, s) in h.row_labels.iter().enumerate().take(rows) {
         if r % stride != 0 {
             continue;
@@ -277,7 +315,7 @@ pub fn heatmap(canvas: &mut Canvas, area: PxRect, h: &Heatmap) -> HeatmapLayout 
         .iter()
         .map(|s| text::text_width(s, TICK_PX))
         .fold(0.0f32, f32::max);
-    let stride = label_stride(col_w, cw);
+    let stride = label_stride(col_w, grid.cw);
     for (c, s) in h.col_labels.iter().enumerate().take(cols) {
         if c % stride != 0 {
             continue;
@@ -299,12 +337,11 @@ pub fn heatmap(canvas: &mut Canvas, area: PxRect, h: &Heatmap) -> HeatmapLayout 
         text::draw_text(pm, h.x_label, cx, y, size, draw::TEXT, Anchor::Top);
     }
     if !h.y_label.is_empty() {
-        let x = cells.x - 5.0 - row_w - 6.0 - 0.5 * label_h;
+        let x = cells.x - 5.0 - grid.row_w - 6.0 - 0.5 * label_h;
         let cy = cells.y + 0.5 * cells.h;
         let size = text::fit_size(h.y_label, LABEL_PX, cells.h.max(area.h * 0.8), 8.0);
         text::draw_text_rotated(pm, h.y_label, x, cy, size, draw::TEXT, Anchor::Center);
     }
-    layout
 }
 
 /// Width a vertical [`colorbar`] needs for this scale and label.
