@@ -1,278 +1,216 @@
-//! Dependencies inside `sonarmap-core` point one way: a module imports only from the layers below
-//! it (the table is [`LAYERS`], the same as in `ARCHITECTURE.md`).
+//! Dependencies inside `sonarmap-core` point one way: a module imports only the modules its row
+//! of [`LAYERS`] allows, and a row allows only modules of lower layers, so no import points up and
+//! none goes round in a circle. `ARCHITECTURE.md` shows the same table.
 //!
-//! Every `.rs` file under `core/src` is read with its comments and string literals blanked out,
-//! and every path into another top-level module is checked against the table: `crate::nav::…`,
-//! `crate::{dataset::Dataset, nav::Goal}`, and `super::…` chains that climb out of the file's
-//! top-level module (inline `mod … { }` blocks counted). A failure names `file:line`, the module
-//! and what it imports.
+//! Every `.rs` file under `core/src` is split into tokens by `proc-macro2` (so comments, doc
+//! comments and string literals are not code), and every path into another top-level module is
+//! checked: `crate::nav::…`, `crate::{dataset::Dataset, nav::Goal}`, and `super::…` chains that
+//! climb out of the file's top-level module (inline `mod … { }` blocks counted), in `use` lines,
+//! in code and inside macro calls. A failure names `file:line`, the module and what it imports.
 
+use proc_macro2::{Delimiter, Spacing, TokenStream, TokenTree};
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-/// `(module, layer)`: a module may import only from modules of a lower layer; modules of the same
-/// layer do not import each other. `protocol` sits beside `learn` (it needs the simulator, not the
-/// statistics); `render` is drawn from anything below it, and only `report` (the figures of a
-/// dataset and its map) and the shells (`cli/`, `wasm/`) use it.
-const LAYERS: &[(&str, u32)] = &[
-    ("rng", 0),
-    ("geom", 1),
-    ("robot", 2),
-    ("world", 3),
-    ("dataset", 3),
-    ("explore", 4),
-    ("learn", 5),
-    ("protocol", 5),
-    ("model", 6),
-    ("digest", 6),
-    ("nav", 7),
-    ("evaluate", 8),
-    ("render", 9),
-    ("report", 10),
-];
-
-fn layer(module: &str) -> Option<u32> {
-    LAYERS.iter().find(|(m, _)| *m == module).map(|(_, l)| *l)
+/// What a module may import.
+#[derive(Debug, Clone, Copy)]
+enum May {
+    /// Only these modules.
+    Only(&'static [&'static str]),
+    /// Any module of a lower layer.
+    AllBelow,
 }
 
-/// One import of a top-level module from another.
+/// `(module, layer, what it may import)`. The same table, with what lives in each module, is in
+/// `ARCHITECTURE.md`.
+const LAYERS: &[(&str, u32, May)] = &[
+    ("rng", 0, May::Only(&[])),
+    ("geom", 1, May::Only(&["rng"])),
+    ("robot", 2, May::Only(&["geom", "rng"])),
+    ("world", 3, May::Only(&["robot", "geom", "rng"])),
+    ("dataset", 3, May::Only(&["robot", "geom", "rng"])),
+    (
+        "explore",
+        4,
+        May::Only(&["dataset", "world", "robot", "geom", "rng"]),
+    ),
+    ("learn", 5, May::Only(&["dataset", "robot", "geom", "rng"])),
+    (
+        "protocol",
+        5,
+        May::Only(&["explore", "dataset", "world", "robot", "geom", "rng"]),
+    ),
+    (
+        "model",
+        6,
+        May::Only(&["learn", "dataset", "robot", "geom", "rng"]),
+    ),
+    (
+        "digest",
+        6,
+        May::Only(&[
+            "learn", "explore", "dataset", "world", "robot", "geom", "rng",
+        ]),
+    ),
+    (
+        "nav",
+        7,
+        May::Only(&[
+            "model", "learn", "explore", "dataset", "world", "robot", "geom", "rng",
+        ]),
+    ),
+    (
+        "evaluate",
+        8,
+        May::Only(&[
+            "nav", "model", "learn", "explore", "dataset", "world", "robot", "geom", "rng",
+        ]),
+    ),
+    ("render", 9, May::AllBelow),
+    ("report", 10, May::AllBelow),
+];
+
+fn row(module: &str) -> Option<(u32, May)> {
+    LAYERS
+        .iter()
+        .find(|(m, _, _)| *m == module)
+        .map(|(_, l, may)| (*l, *may))
+}
+
+/// The modules `module` may import, as the table says.
+fn allowed(module: &str) -> BTreeSet<&'static str> {
+    match row(module) {
+        None => BTreeSet::new(),
+        Some((_, May::Only(list))) => list.iter().copied().collect(),
+        Some((layer, May::AllBelow)) => LAYERS
+            .iter()
+            .filter(|(_, l, _)| *l < layer)
+            .map(|(m, _, _)| *m)
+            .collect(),
+    }
+}
+
+/// One path from a file into a top-level module.
 #[derive(Debug, Clone, PartialEq, Eq)]
 struct Import {
     line: usize,
     module: String,
 }
 
-/// `src` with comments and the contents of string and character literals replaced by spaces
-/// (newlines kept, so line numbers stay right).
-fn blank(src: &str) -> String {
-    let c: Vec<char> = src.chars().collect();
-    let mut out = c.clone();
-    let ident = |ch: char| ch.is_alphanumeric() || ch == '_';
-    let wipe = |out: &mut Vec<char>, from: usize, to: usize| {
-        for ch in out.iter_mut().take(to).skip(from) {
-            if *ch != '\n' {
-                *ch = ' ';
-            }
-        }
-    };
-    let mut i = 0;
-    while i < c.len() {
-        let next = c.get(i + 1).copied();
-        if c[i] == '/' && next == Some('/') {
-            let end = (i..c.len()).find(|&j| c[j] == '\n').unwrap_or(c.len());
-            wipe(&mut out, i, end);
-            i = end;
-        } else if c[i] == '/' && next == Some('*') {
-            let (mut depth, mut j) = (1, i + 2);
-            while j < c.len() && depth > 0 {
-                if c[j] == '/' && c.get(j + 1) == Some(&'*') {
-                    depth += 1;
-                    j += 1;
-                } else if c[j] == '*' && c.get(j + 1) == Some(&'/') {
-                    depth -= 1;
-                    j += 1;
-                }
-                j += 1;
-            }
-            wipe(&mut out, i, j);
-            i = j;
-        } else if c[i] == 'r' && (i == 0 || !ident(c[i - 1]) || c[i - 1] == 'b') && {
-            let hashes = c[i + 1..].iter().take_while(|&&h| h == '#').count();
-            c.get(i + 1 + hashes) == Some(&'"')
-        } {
-            let hashes = c[i + 1..].iter().take_while(|&&h| h == '#').count();
-            let start = i + 2 + hashes;
-            let mut j = start;
-            while j < c.len() && !(c[j] == '"' && c[j + 1..].iter().take(hashes).all(|&h| h == '#'))
-            {
-                j += 1;
-            }
-            wipe(&mut out, start, j);
-            i = j + 1 + hashes;
-        } else if c[i] == '"' {
-            let mut j = i + 1;
-            while j < c.len() && c[j] != '"' {
-                j += if c[j] == '\\' { 2 } else { 1 };
-            }
-            wipe(&mut out, i + 1, j);
-            i = j + 1;
-        } else if c[i] == '\'' && next == Some('\\') {
-            let end = (i + 2..c.len()).find(|&j| c[j] == '\'').unwrap_or(c.len());
-            wipe(&mut out, i + 1, end);
-            i = end + 1;
-        } else if c[i] == '\'' && c.get(i + 2) == Some(&'\'') {
-            wipe(&mut out, i + 1, i + 2);
-            i += 3;
-        } else {
-            i += 1;
-        }
-    }
-    out.into_iter().collect()
+fn is_ident(t: Option<&TokenTree>, name: &str) -> bool {
+    matches!(t, Some(TokenTree::Ident(i)) if i == name)
 }
 
-/// The identifier starting at `i` (empty when there is none).
-fn ident_at(c: &[char], i: usize) -> String {
-    c[i.min(c.len())..]
-        .iter()
-        .take_while(|ch| ch.is_alphanumeric() || **ch == '_')
-        .collect()
+/// Whether `tokens[i..]` starts with `::`.
+fn colons_at(tokens: &[TokenTree], i: usize) -> bool {
+    matches!(
+        (tokens.get(i), tokens.get(i + 1)),
+        (Some(TokenTree::Punct(a)), Some(TokenTree::Punct(b)))
+            if a.as_char() == ':' && a.spacing() == Spacing::Joint && b.as_char() == ':'
+    )
 }
 
-fn skip_space(c: &[char], mut i: usize) -> usize {
-    while i < c.len() && c[i].is_whitespace() {
-        i += 1;
-    }
-    i
-}
-
-/// `i` past a `::` (and the spaces around it), if one starts there.
-fn after_colons(c: &[char], i: usize) -> Option<usize> {
-    let i = skip_space(c, i);
-    (c.get(i) == Some(&':') && c.get(i + 1) == Some(&':')).then(|| skip_space(c, i + 2))
-}
-
-/// Whether the `{` at `i` follows `mod name`.
-fn opens_inline_mod(c: &[char], i: usize) -> bool {
-    let is_ident = |ch: &char| ch.is_alphanumeric() || *ch == '_';
-    let back_space = |mut j: usize| {
-        while j > 0 && c[j - 1].is_whitespace() {
-            j -= 1;
-        }
-        j
-    };
-    let back_ident = |mut j: usize| {
-        while j > 0 && is_ident(&c[j - 1]) {
-            j -= 1;
-        }
-        j
-    };
-    let name_end = back_space(i);
-    let name_start = back_ident(name_end);
-    let kw_end = back_space(name_start);
-    let kw_start = back_ident(kw_end);
-    name_start < name_end
-        && name_start > kw_end
-        && c[kw_start..kw_end]
-            .iter()
-            .eq("mod".chars().collect::<Vec<_>>().iter())
-}
-
-/// The first segment of each entry of the `{ … }` group opening at `i`.
-fn group_heads(c: &[char], i: usize) -> Vec<String> {
-    let mut heads = Vec::new();
-    let (mut depth, mut j, mut entry_start) = (0, i, true);
-    while j < c.len() {
-        match c[j] {
-            '{' => {
-                depth += 1;
-                entry_start = depth == 1;
-            }
-            '}' => {
-                depth -= 1;
-                if depth == 0 {
-                    break;
+/// The top-level module names a path reaches at `tokens[i]`: an identifier, or the first
+/// identifier of each entry of a `{ … }` group.
+fn heads_at(tokens: &[TokenTree], i: usize) -> Vec<String> {
+    match tokens.get(i) {
+        Some(TokenTree::Ident(id)) => vec![id.to_string()],
+        Some(TokenTree::Group(g)) if g.delimiter() == Delimiter::Brace => {
+            let mut heads = Vec::new();
+            let mut entry_start = true;
+            for t in g.stream() {
+                match &t {
+                    TokenTree::Punct(p) if p.as_char() == ',' => entry_start = true,
+                    TokenTree::Ident(id) if entry_start => {
+                        heads.push(id.to_string());
+                        entry_start = false;
+                    }
+                    _ => entry_start = false,
                 }
             }
-            ',' if depth == 1 => entry_start = true,
-            ch if entry_start && depth == 1 && (ch.is_alphanumeric() || ch == '_') => {
-                heads.push(ident_at(c, j));
-                entry_start = false;
+            heads
+        }
+        _ => Vec::new(),
+    }
+}
+
+/// Every `crate::X` and every `super::…::X` that climbs to the crate root, in `stream`, whose
+/// module sits `depth` levels below the crate root.
+fn walk(stream: TokenStream, depth: usize, out: &mut Vec<Import>) {
+    let tokens: Vec<TokenTree> = stream.into_iter().collect();
+    for (i, t) in tokens.iter().enumerate() {
+        let after_path = i >= 2 && colons_at(&tokens, i - 2);
+        match t {
+            TokenTree::Group(g) => {
+                let inline_mod = g.delimiter() == Delimiter::Brace
+                    && i >= 2
+                    && is_ident(tokens.get(i - 2), "mod")
+                    && matches!(tokens.get(i - 1), Some(TokenTree::Ident(_)));
+                walk(g.stream(), depth + usize::from(inline_mod), out);
+            }
+            TokenTree::Ident(id) if id == "crate" && !after_path && colons_at(&tokens, i + 1) => {
+                let line = id.span().start().line;
+                for module in heads_at(&tokens, i + 3) {
+                    out.push(Import { line, module });
+                }
+            }
+            TokenTree::Ident(id) if id == "super" && !after_path => {
+                let (mut climbs, mut j) = (1, i + 1);
+                while colons_at(&tokens, j) && is_ident(tokens.get(j + 2), "super") {
+                    climbs += 1;
+                    j += 3;
+                }
+                if climbs >= depth && colons_at(&tokens, j) {
+                    let line = id.span().start().line;
+                    for module in heads_at(&tokens, j + 2) {
+                        out.push(Import { line, module });
+                    }
+                }
             }
             _ => {}
         }
-        j += 1;
     }
-    heads
 }
 
-/// The top-level modules that the source of a file named `rel` (relative to `core/src`, e.g.
-/// `nav/history/tests.rs`) reaches into, except its own.
-fn imports(rel: &str, src: &str) -> Vec<Import> {
+/// The top-level modules, other than its own, that the source of the file `rel` (relative to
+/// `core/src`, e.g. `nav/history/tests.rs`) reaches into.
+fn imports(rel: &str, src: &str) -> Result<Vec<Import>, String> {
     let parts: Vec<&str> = rel.trim_end_matches(".rs").split('/').collect();
     let own = parts[0];
-    let file_depth = parts.len() - usize::from(parts.last() == Some(&"mod"));
-    let text = blank(src);
-    let c: Vec<char> = text.chars().collect();
-    let is_ident = |ch: char| ch.is_alphanumeric() || ch == '_';
+    let depth = parts.len() - usize::from(parts.last() == Some(&"mod"));
+    let stream: TokenStream = src
+        .parse()
+        .map_err(|e| format!("core/src/{rel}: does not split into Rust tokens: {e}"))?;
     let mut found = Vec::new();
-    // Brace stack: whether each open brace opened an inline `mod name {`.
-    let mut braces: Vec<bool> = Vec::new();
-    let mut line = 1;
-    let mut i = 0;
-    while i < c.len() {
-        let ch = c[i];
-        if ch == '\n' {
-            line += 1;
-        }
-        if ch == '{' {
-            braces.push(opens_inline_mod(&c, i));
-        } else if ch == '}' {
-            braces.pop();
-        }
-        let starts_word = i == 0 || !(is_ident(c[i - 1]) || c[i - 1] == '$' || c[i - 1] == ':');
-        if !(starts_word && is_ident(ch)) {
-            i += 1;
-            continue;
-        }
-        let word = ident_at(&c, i);
-        let mut heads = Vec::new();
-        if word == "crate" {
-            if let Some(j) = after_colons(&c, i + word.len()) {
-                heads = if c.get(j) == Some(&'{') {
-                    group_heads(&c, j)
-                } else {
-                    vec![ident_at(&c, j)]
-                };
-            }
-        } else if word == "super" {
-            let depth = file_depth + braces.iter().filter(|m| **m).count();
-            let (mut climbs, mut j) = (1, i + word.len());
-            while let Some(k) = after_colons(&c, j) {
-                if ident_at(&c, k) == "super" {
-                    climbs += 1;
-                    j = k + "super".len();
-                } else {
-                    if climbs >= depth {
-                        heads = if c.get(k) == Some(&'{') {
-                            group_heads(&c, k)
-                        } else {
-                            vec![ident_at(&c, k)]
-                        };
-                    }
-                    break;
-                }
-            }
-        }
-        for module in heads {
-            if module != own && layer(&module).is_some() {
-                found.push(Import { line, module });
-            }
-        }
-        i += word.len();
-    }
-    found
+    walk(stream, depth, &mut found);
+    found.retain(|imp| imp.module != own && row(&imp.module).is_some());
+    Ok(found)
 }
 
-/// `file:line: what` for every import of a module that is not in a lower layer.
+/// `file:line: what` for every import the table does not allow.
 fn violations(rel: &str, src: &str) -> Vec<String> {
     let own = rel.split('/').next().unwrap_or(rel).trim_end_matches(".rs");
-    let Some(own_layer) = layer(own) else {
+    let Some((own_layer, _)) = row(own) else {
         return vec![format!(
             "{rel}: module `{own}` is not in the layer table of core/tests/layers.rs"
         )];
     };
-    imports(rel, src)
-        .into_iter()
-        .filter_map(|imp| {
-            let theirs = layer(&imp.module)?;
-            (theirs >= own_layer).then(|| {
+    let may = allowed(own);
+    match imports(rel, src) {
+        Err(e) => vec![e],
+        Ok(found) => found
+            .into_iter()
+            .filter(|imp| !may.contains(imp.module.as_str()))
+            .map(|imp| {
+                let theirs = row(&imp.module).map_or(0, |(l, _)| l);
                 format!(
                     "core/src/{rel}:{}: `{own}` (layer {own_layer}) imports `{}` (layer {theirs}), \
-                     which is not below it",
+                     which its row of the layer table does not allow",
                     imp.line, imp.module
                 )
             })
-        })
-        .collect()
+            .collect(),
+    }
 }
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -294,27 +232,38 @@ fn src_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("src")
 }
 
-#[test]
-fn no_module_imports_from_a_layer_above_it() {
+/// Every file under `core/src` except `lib.rs`, as `(path relative to src, text)`.
+fn sources() -> Vec<(String, String)> {
     let src = src_dir();
     let mut files = Vec::new();
     rust_files(&src, &mut files);
-    let mut all = Vec::new();
-    let mut checked = 0;
-    for path in &files {
-        let rel = path
-            .strip_prefix(&src)
-            .expect("under src")
-            .to_string_lossy()
-            .replace('\\', "/");
-        if rel == "lib.rs" {
-            continue;
-        }
-        let text = std::fs::read_to_string(path).expect("source file");
-        all.extend(violations(&rel, &text));
-        checked += 1;
-    }
-    assert!(checked > 50, "only {checked} files under {}", src.display());
+    files
+        .iter()
+        .map(|path| {
+            let rel = path
+                .strip_prefix(&src)
+                .expect("under src")
+                .to_string_lossy()
+                .replace('\\', "/");
+            let text = std::fs::read_to_string(path).expect("source file");
+            (rel, text)
+        })
+        .filter(|(rel, _)| rel != "lib.rs")
+        .collect()
+}
+
+#[test]
+fn no_module_imports_what_its_layer_does_not_allow() {
+    let files = sources();
+    assert!(
+        files.len() > 50,
+        "only {} files under core/src",
+        files.len()
+    );
+    let all: Vec<String> = files
+        .iter()
+        .flat_map(|(rel, text)| violations(rel, text))
+        .collect();
     assert!(
         all.is_empty(),
         "imports against the layer table:\n{}",
@@ -323,7 +272,37 @@ fn no_module_imports_from_a_layer_above_it() {
 }
 
 #[test]
-fn the_table_lists_exactly_the_crates_modules() {
+fn the_checker_sees_the_real_imports() {
+    // Not a check that passes on nothing: known imports of the real files are found.
+    let files = sources();
+    let imports_of = |file: &str| -> BTreeSet<String> {
+        let (rel, text) = files
+            .iter()
+            .find(|(rel, _)| rel == file)
+            .unwrap_or_else(|| panic!("core/src/{file} is gone"));
+        imports(rel, text)
+            .expect("tokens")
+            .into_iter()
+            .map(|i| i.module)
+            .collect()
+    };
+    let set = |names: &[&str]| names.iter().map(|s| s.to_string()).collect::<BTreeSet<_>>();
+    assert!(imports_of("evaluate/auto.rs").is_superset(&set(&["learn", "model"])));
+    assert!(imports_of("nav/run.rs").is_superset(&set(&["learn", "explore", "world"])));
+    assert!(imports_of("protocol/host/mod.rs").contains("explore"));
+    assert!(imports_of("report.rs").contains("render"));
+    assert!(imports_of("digest.rs").is_superset(&set(&["explore", "learn"])));
+    // And an upward import added to a real file fails it.
+    let (_, map_rs) = files
+        .iter()
+        .find(|(rel, _)| rel == "learn/map.rs")
+        .expect("learn/map.rs");
+    let bad = format!("{map_rs}\nfn upward() {{ let _ = crate::nav::Goal::state; }}\n");
+    assert_eq!(violations("learn/map.rs", &bad).len(), 1);
+}
+
+#[test]
+fn the_table_lists_exactly_the_crates_modules_and_allows_only_lower_layers() {
     let lib = std::fs::read_to_string(src_dir().join("lib.rs")).expect("lib.rs");
     let mut declared: Vec<&str> = lib
         .lines()
@@ -331,9 +310,81 @@ fn the_table_lists_exactly_the_crates_modules() {
         .map(|l| l.trim_end_matches(';'))
         .collect();
     declared.sort_unstable();
-    let mut table: Vec<&str> = LAYERS.iter().map(|(m, _)| *m).collect();
+    let mut table: Vec<&str> = LAYERS.iter().map(|(m, _, _)| *m).collect();
     table.sort_unstable();
     assert_eq!(declared, table, "lib.rs modules vs the layer table");
+    for (module, layer, _) in LAYERS {
+        for other in allowed(module) {
+            let theirs = row(other).map(|(l, _)| l);
+            assert!(
+                theirs.is_some_and(|l| l < *layer),
+                "`{module}` (layer {layer}) may import `{other}` (layer {theirs:?}), not below it"
+            );
+        }
+    }
+}
+
+/// The rows of the layer table of `ARCHITECTURE.md`: `(module, layer, may import)`, with
+/// "everything above" read as every module of a lower layer.
+fn architecture_table() -> Vec<(String, u32, BTreeSet<String>)> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../ARCHITECTURE.md");
+    let text = std::fs::read_to_string(&path).expect("ARCHITECTURE.md");
+    let header = "| layer | module | what lives there | may import |";
+    let table: Vec<&str> = text
+        .lines()
+        .skip_while(|l| *l != header)
+        .take_while(|l| l.starts_with('|'))
+        .collect();
+    assert!(
+        !table.is_empty(),
+        "ARCHITECTURE.md has no table headed {header:?}"
+    );
+    let ticked = |cell: &str| -> Vec<String> {
+        cell.split('`')
+            .skip(1)
+            .step_by(2)
+            .map(|s| s.to_string())
+            .collect()
+    };
+    let mut rows: Vec<(String, u32, BTreeSet<String>)> = Vec::new();
+    for line in table {
+        let cells: Vec<&str> = line.trim_matches('|').split('|').map(str::trim).collect();
+        let Ok(layer) = cells[0].parse::<u32>() else {
+            continue; // the header
+        };
+        assert_eq!(
+            cells.len(),
+            4,
+            "ARCHITECTURE.md layer row {line:?}: 4 cells"
+        );
+        let module = ticked(cells[1]).into_iter().next().expect("a `module`");
+        let may: BTreeSet<String> = if cells[3] == "everything above" {
+            rows.iter()
+                .filter(|(_, l, _)| *l < layer)
+                .map(|(m, _, _)| m.clone())
+                .collect()
+        } else {
+            ticked(cells[3]).into_iter().collect()
+        };
+        rows.push((module, layer, may));
+    }
+    rows
+}
+
+#[test]
+fn architecture_md_shows_the_same_table() {
+    let doc = architecture_table();
+    let code: Vec<(String, u32, BTreeSet<String>)> = LAYERS
+        .iter()
+        .map(|(m, l, _)| {
+            let may = allowed(m).into_iter().map(str::to_string).collect();
+            (m.to_string(), *l, may)
+        })
+        .collect();
+    assert_eq!(
+        doc, code,
+        "the layer table of ARCHITECTURE.md vs LAYERS in core/tests/layers.rs (same order)"
+    );
 }
 
 #[test]
@@ -343,19 +394,23 @@ use super::pca::PcaModel;
 use crate::nav::Navigator;
 use crate::{dataset::Dataset, model::{Episode, LogScore}};
 // use crate::evaluate::auto; (a comment)
+/// crate::nav::Goal in a doc comment
 const S: &str = \"crate::evaluate::x\";
 fn f() -> Option<char> { let _c = '{'; crate::nav::plan(); None }
 mod inner {
     use super::super::super::super::nav::Goal;
 }
+fn g<'a>(x: &'a str) -> bool { matches!(x, crate :: explore :: NAME) }
 ";
     let v = violations("learn/isodata/x.rs", src);
-    assert_eq!(v.len(), 4, "{v:#?}");
+    assert_eq!(v.len(), 5, "{v:#?}");
     assert!(v[0].starts_with("core/src/learn/isodata/x.rs:2: `learn` (layer 5) imports `nav`"));
     assert!(v[1].contains(":3: `learn` (layer 5) imports `model` (layer 6)"));
-    assert!(v[2].contains(":6: `learn` (layer 5) imports `nav`"));
-    assert!(v[3].contains(":8: `learn` (layer 5) imports `nav`"));
-    // Imports from below, and `super` within the module, are fine.
+    assert!(v[2].contains(":7: `learn` (layer 5) imports `nav`"));
+    assert!(v[3].contains(":9: `learn` (layer 5) imports `nav`"));
+    // A lower layer that learn's row does not allow is refused too.
+    assert!(v[4].contains(":11: `learn` (layer 5) imports `explore` (layer 4)"));
+    // Imports the row allows, and `super` within the module, are fine.
     let fine =
         "use crate::dataset::Dataset;\nuse super::super::isodata::fit;\nuse crate::rng::SimRng;\n";
     assert_eq!(violations("learn/isodata/x.rs", fine), Vec::<String>::new());
@@ -364,6 +419,7 @@ mod inner {
         violations("protocol/codec.rs", "use crate::learn::Map;\n").len(),
         1
     );
-    // A module missing from the table is an error, not a pass.
+    // A module missing from the table, or a file that is not Rust tokens, is an error, not a pass.
     assert_eq!(violations("planner/mod.rs", "").len(), 1);
+    assert_eq!(violations("learn/x.rs", "fn f() { \"unclosed }").len(), 1);
 }
