@@ -6,7 +6,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use serde_json::{json, Value};
 use sonarmap_core::dataset::Dataset;
-use sonarmap_core::evaluate::heldout::majority_action_accuracy;
+use sonarmap_core::evaluate::heldout::{majority_action_accuracy, split_tail, Split};
 use sonarmap_core::evaluate::purity::region_purities;
 use sonarmap_core::learn::isodata::defaults;
 use sonarmap_core::learn::{
@@ -181,11 +181,8 @@ pub fn learn_cmd(a: LearnArgs) -> Result<String> {
     let full = load_dataset(&a.data)?;
     let (dataset, test) = match a.holdout_fraction {
         Some(f) => {
-            let cut = ((1.0 - f) * full.len() as f64).round() as usize;
-            (
-                full.filter(|i, _| i < cut),
-                Some(full.filter(|i, _| i >= cut)),
-            )
+            let Split { train, test } = split_tail(&full, f);
+            (train, Some(test))
         }
         None => (full, None),
     };

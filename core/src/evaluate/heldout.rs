@@ -28,6 +28,17 @@ pub fn split_by_episode(dataset: &Dataset, every: u32) -> Split {
     }
 }
 
+/// The first `1 − fraction` of the sequences (in recorded order, the cut rounded to the nearest
+/// sequence) train and the rest are held out; a `fraction` outside (0, 1) holds out nothing (at
+/// or below 0) or everything (at or above 1, or not a number).
+pub fn split_tail(dataset: &Dataset, fraction: f64) -> Split {
+    let cut = ((1.0 - fraction) * dataset.len() as f64).round() as usize;
+    Split {
+        train: dataset.filter(|i, _| i < cut),
+        test: dataset.filter(|i, _| i >= cut),
+    }
+}
+
 /// Held-out next-state log-likelihood: `dataset` classified with `map`, its transitions scored
 /// by the map's graph with additive `smoothing` (unknown rows score `1/N`).
 pub fn heldout_next_state(
@@ -108,4 +119,51 @@ pub fn majority_action_accuracy(
         train: train.len() as u32,
         test: test.len() as u32,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dataset::{turn_action_table, SequenceMeta};
+
+    fn ten_sequences() -> Dataset {
+        let mut d = Dataset::new(vec![0.0], 1, 20.0, 250.0, turn_action_table(), "t");
+        for i in 0..10u32 {
+            let meta = SequenceMeta {
+                episode: i / 4,
+                action: 0,
+                avoid: false,
+                start_pose: None,
+                region: None,
+            };
+            d.push(&[f64::from(i)], meta).expect("valid");
+        }
+        d
+    }
+
+    #[test]
+    fn split_tail_holds_out_the_last_fraction_in_order() {
+        let d = ten_sequences();
+        // 0.75 · 10 = 7.5 rounds to 8 training sequences.
+        let s = split_tail(&d, 0.25);
+        assert_eq!(
+            s.train.readings(),
+            &[0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]
+        );
+        assert_eq!(s.test.readings(), &[8.0, 9.0]);
+        assert_eq!(s.test.meta()[0].episode, 2);
+        assert_eq!(split_tail(&d, 0.0).test.len(), 0);
+        assert_eq!(split_tail(&d, f64::NAN).test.len(), 10);
+        assert_eq!(split_tail(&d, 1.0).train.len(), 0);
+    }
+
+    #[test]
+    fn split_by_episode_holds_out_every_nth_episode() {
+        let d = ten_sequences(); // episodes 0 0 0 0 1 1 1 1 2 2
+        let s = split_by_episode(&d, 2);
+        assert_eq!(s.test.readings(), &[4.0, 5.0, 6.0, 7.0]);
+        assert_eq!(s.train.len(), 6);
+        // every < 2 is read as 2.
+        assert_eq!(split_by_episode(&d, 0).test.len(), 4);
+    }
 }
