@@ -132,6 +132,25 @@ test('Explore 3000 + Learn map equals the native run, and the page keeps animati
     assert.equal(components, native.summary.components, 'components');
     assert.equal(states, native.summary.states, 'states');
 
+    // The coverage overlay shades the 50 cm cells holding a sequence start: as many as the
+    // native dataset's start poses fall in, and the picture changes when it is toggled.
+    const cols = native.csv.split('\n').find((l) => l.startsWith('episode,')).split(',');
+    const [ix, iy] = [cols.indexOf('x_cm'), cols.indexOf('y_cm')];
+    const cells = new Set(native.csv.split('\n').filter((l) => /^\d/.test(l)).map((l) => {
+      const f = l.split(',');
+      return `${Math.floor(Number(f[ix]) / 50)},${Math.floor(Number(f[iy]) / 50)}`;
+    }));
+    const before = await page.locator('#world-canvas').screenshot();
+    await page.check('#show-coverage');
+    await page.waitForFunction(() => /coverage: \d+ cells/.test(document.getElementById('status').textContent));
+    const shown = Number((await page.textContent('#status')).match(/coverage: (\d+) cells/)[1]);
+    assert.equal(shown, cells.size, 'coverage cells: page against the native dataset');
+    await page.waitForTimeout(200);
+    await shot(page.locator('#world-canvas'), '02b-world-coverage');
+    const after = await page.locator('#world-canvas').screenshot();
+    assert.notEqual(Buffer.compare(before, after), 0, 'the coverage overlay changes the picture');
+    await page.uncheck('#show-coverage');
+
     // Every main view, drawn and not blank.
     const views = [
       ['summary', '#tab-summary', '03-summary'],

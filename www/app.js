@@ -704,6 +704,12 @@ function wireRunAndView() {
     view.setRegions(e.target.checked);
     state.dirty = true;
   };
+  $('show-coverage').onchange = (e) => {
+    view.setCoverage(e.target.checked);
+    const n = view.coverageCells();
+    if (e.target.checked) status(`coverage: ${n} cells of 50 cm hold a sequence start`);
+    state.dirty = true;
+  };
   $('fit-view').onclick = () => {
     if (state.editor) {
       const s = state.editor.spec;

@@ -7,7 +7,7 @@ use serde_json::json;
 use sonarmap_core::explore::RobotConfig;
 use sonarmap_core::render::encode_png;
 use sonarmap_core::render::world_view::{
-    dataset_trail, draw_world, fit_world, RobotOverlay, WorldOverlay,
+    coverage_cells, dataset_trail, draw_world, fit_world, RobotOverlay, WorldOverlay,
 };
 use std::path::PathBuf;
 
@@ -31,6 +31,9 @@ pub struct RenderArgs {
     /// Draw the labelled ground-truth regions.
     #[arg(long)]
     pub regions: bool,
+    /// Shade the 50 cm cells holding a sequence start of `--data` (the coverage overlay).
+    #[arg(long, requires = "data")]
+    pub coverage: bool,
 }
 
 pub fn run(a: RenderArgs) -> Result<String> {
@@ -45,6 +48,10 @@ pub fn run(a: RenderArgs) -> Result<String> {
     let config = RobotConfig::default();
     let dataset = a.data.as_deref().map(load_dataset).transpose()?;
     let trail = dataset.as_ref().map(dataset_trail).unwrap_or_default();
+    let cells = match &dataset {
+        Some(d) if a.coverage => coverage_cells(d),
+        _ => Vec::new(),
+    };
     // The robot: at the last sequence's start with that sequence's last snapshot readings, or at
     // the world's start with a noiseless scan.
     let (pose, readings, bearings) = match dataset
@@ -87,6 +94,7 @@ pub fn run(a: RenderArgs) -> Result<String> {
                 .unwrap_or(config.sonar.max_range_cm),
         }),
         regions: a.regions,
+        coverage: &cells,
     };
     let pixmap = draw_world(&world, &view, &overlay)?;
     write_atomic(&a.out, &encode_png(&pixmap)?)?;

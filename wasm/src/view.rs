@@ -6,13 +6,15 @@ use crate::explore::{DatasetHandle, ExplorerHandle};
 use crate::learn::MapHandle;
 use crate::navigate::NavRunHandle;
 use crate::world::{from_plain, WorldHandle};
+use sonarmap_core::explore::metrics::Cell;
 use sonarmap_core::explore::{Explorer, RobotConfig};
 use sonarmap_core::geom::DVec2;
 use sonarmap_core::render::draw;
 use sonarmap_core::render::editor::{draw_spec, Selected};
 use sonarmap_core::render::scene::{self, View};
 use sonarmap_core::render::world_view::{
-    dataset_trail, dataset_trail_by_state, draw_world_into, fit_world, RobotPicture, WorldOverlay,
+    coverage_cells, dataset_trail, dataset_trail_by_state, draw_world_into, fit_world,
+    RobotPicture, WorldOverlay,
 };
 use sonarmap_core::render::{encode_png, new_pixmap, Pixmap, Rgba};
 use sonarmap_core::robot::Pose;
@@ -37,6 +39,9 @@ pub struct WorldView {
     highlight_color: Rgba,
     highlight_len_cm: f64,
     regions: bool,
+    /// Whether the coverage overlay is on, and the cells of the trail's sequence starts.
+    coverage: bool,
+    cells: Vec<Cell>,
 }
 
 #[wasm_bindgen]
@@ -60,6 +65,8 @@ impl WorldView {
             highlight_color: draw::RED,
             highlight_len_cm: 60.0,
             regions: false,
+            coverage: false,
+            cells: Vec::new(),
         }
     }
 
@@ -207,6 +214,7 @@ impl WorldView {
     pub fn clear_trail(&mut self) {
         self.trail.clear();
         self.trail_colors = None;
+        self.cells.clear();
     }
 
     /// Mark sequences of `dataset` on the world (Fig. 7 on the world view): a dot at each start
@@ -229,6 +237,18 @@ impl WorldView {
     #[wasm_bindgen(js_name = setRegions)]
     pub fn set_regions(&mut self, on: bool) {
         self.regions = on;
+    }
+
+    /// Shade the 50 cm cells holding a sequence start of the shown dataset or exploration.
+    #[wasm_bindgen(js_name = setCoverage)]
+    pub fn set_coverage(&mut self, on: bool) {
+        self.coverage = on;
+    }
+
+    /// How many cells the coverage overlay shades (whether or not it is on).
+    #[wasm_bindgen(js_name = coverageCells)]
+    pub fn coverage_cells(&self) -> u32 {
+        self.cells.len() as u32
     }
 
     /// Draw the world and everything shown on it; returns the `ImageData` to put on the canvas
@@ -268,6 +288,7 @@ impl WorldView {
         self.trail.clear();
         self.trail.extend_from_slice(e.trail());
         self.trail_colors = None;
+        self.cells = coverage_cells(e.dataset());
         self.robot = Some(RobotPicture::of_config(
             e.pose(),
             e.last_scan().to_vec(),
@@ -277,6 +298,7 @@ impl WorldView {
 
     fn dataset_trail(&mut self, dataset: &DatasetHandle, map: Option<&MapHandle>) {
         let d = &dataset.dataset;
+        self.cells = coverage_cells(d);
         let by_state = map.and_then(|m| {
             let a = m.assignments.as_deref()?;
             dataset_trail_by_state(d, a, m.map.states.len())
@@ -314,6 +336,7 @@ impl WorldView {
             trail_colors: dimmed.as_deref().or(self.trail_colors.as_deref()),
             robot: self.robot.as_ref().map(RobotPicture::overlay),
             regions: self.regions,
+            coverage: if self.coverage { &self.cells } else { &[] },
         };
         draw_world_into(&mut pixmap, &world.world, &self.view, &overlay);
         if !self.highlight.is_empty() {

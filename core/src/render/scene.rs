@@ -227,6 +227,28 @@ pub fn draw_regions(pixmap: &mut Pixmap, view: &View, regions: &[(String, Vec<DV
     }
 }
 
+/// The coverage overlay: each square cell of `cell_cm` (`(i, j)` covers x from `i · cell_cm`,
+/// y from `j · cell_cm`) filled in translucent green, with a thin outline.
+pub fn draw_cells(pixmap: &mut Pixmap, view: &View, cells: &[(i64, i64)], cell_cm: f64) {
+    let fill = draw::with_alpha(draw::GREEN, 60);
+    let edge = Pen::solid(draw::with_alpha(draw::GREEN, 120), 0.8);
+    let mut pb = PathBuilder::new();
+    for &(i, j) in cells {
+        let lo = DVec2::new(i as f64 * cell_cm, j as f64 * cell_cm);
+        let hi = lo + DVec2::splat(cell_cm);
+        let (x0, y0) = view.pt(lo);
+        let (x1, y1) = view.pt(hi);
+        if let Some(r) = tiny_skia::Rect::from_ltrb(x0.min(x1), y0.min(y1), x0.max(x1), y0.max(y1))
+        {
+            pb.push_rect(r);
+        }
+    }
+    if let Some(path) = pb.finish() {
+        draw::fill_path(pixmap, &path, fill);
+        draw::stroke_path(pixmap, &path, edge);
+    }
+}
+
 /// The robot as a disc with a tick from the centre to the rim along its heading.
 pub fn draw_robot(pixmap: &mut Pixmap, view: &View, pose: (DVec2, f64), radius_cm: f64) {
     let (p, heading_rad) = pose;
@@ -761,6 +783,36 @@ mod tests {
             }
         }
         assert_eq!(dark_far, 0);
+        Ok(())
+    }
+
+    #[test]
+    fn coverage_cells_shade_exactly_their_squares() -> Result<(), RenderError> {
+        let mut pm = new_pixmap(200, 200, draw::WHITE)?;
+        // 1 cm per pixel after the 0 px margin: cell (1, 2) is x 50..100, y 100..150.
+        let view = View::fit(DVec2::splat(0.0), DVec2::splat(200.0), 200, 200, 0.0);
+        draw_cells(&mut pm, &view, &[(1, 2)], 50.0);
+        let px = |w: DVec2| {
+            let q = view.world_to_px(w);
+            pm.pixel(q.x as u32, q.y as u32).expect("inside")
+        };
+        let inside = px(DVec2::new(75.0, 125.0));
+        assert!(
+            inside.green() > inside.red() && inside.red() < 255,
+            "{inside:?}"
+        );
+        for outside in [
+            DVec2::new(25.0, 125.0),
+            DVec2::new(75.0, 175.0),
+            DVec2::new(125.0, 60.0),
+        ] {
+            let p = px(outside);
+            assert_eq!(
+                (p.red(), p.green(), p.blue()),
+                (255, 255, 255),
+                "at {outside}"
+            );
+        }
         Ok(())
     }
 

@@ -4,6 +4,7 @@
 use super::scene::{self, View};
 use super::{new_pixmap, RenderError, Rgba};
 use crate::dataset::Dataset;
+use crate::explore::metrics::{starts_per_cell, Cell, COVERAGE_CELL_CM};
 use crate::explore::RobotConfig;
 use crate::geom::DVec2;
 use crate::robot::Pose;
@@ -21,6 +22,9 @@ pub struct WorldOverlay<'a> {
     pub robot: Option<RobotOverlay<'a>>,
     /// Draw the labelled regions.
     pub regions: bool,
+    /// Coverage cells to shade (see [`crate::explore::metrics`]): e.g. the cells holding a
+    /// sequence start, from [`coverage_cells`].
+    pub coverage: &'a [Cell],
 }
 
 /// The robot on the picture.
@@ -67,6 +71,9 @@ pub fn draw_world_into(
             .collect();
         scene::draw_regions(pixmap, view, &regions);
     }
+    if !overlay.coverage.is_empty() {
+        scene::draw_cells(pixmap, view, overlay.coverage, COVERAGE_CELL_CM);
+    }
     scene::draw_walls(pixmap, view, &world.walls, &world.obstacles);
     if !overlay.trail.is_empty() {
         scene::draw_trajectory(pixmap, view, overlay.trail, overlay.trail_colors);
@@ -89,6 +96,11 @@ pub fn draw_world_into(
         );
     }
     scene::draw_scale_bar(pixmap, view);
+}
+
+/// The coverage cells a dataset visits: those holding at least one sequence start.
+pub fn coverage_cells(dataset: &Dataset) -> Vec<Cell> {
+    starts_per_cell(dataset).into_keys().collect()
 }
 
 /// A trail through the sequences of a dataset: each sequence's snapshot positions (start pose and
