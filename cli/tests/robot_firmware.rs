@@ -8,81 +8,16 @@
 //! Needs `make`, `avr-gcc`, Debian's `arduino-mk` and `arduino-core-avr`, `simavr` with
 //! `libsimavr-dev`, and `gcc` (`firmware/check.sh` installs them); without them it prints a
 //! `SKIPPED:` line and what is missing, and checks nothing (in a firmware run, with
-//! `SONARMAP_FIRMWARE_UART` or `SONARMAP_FIRMWARE_SESSION` set, it fails instead).
+//! `SONARMAP_FIRMWARE_REQUIRED`, `SONARMAP_FIRMWARE_UART` or `SONARMAP_FIRMWARE_SESSION` set, it
+//! fails instead; see `core/tests/common/firmware.rs`).
+
+#[path = "../../core/tests/common/firmware.rs"]
+mod firmware;
 
 use serde_json::Value;
-use std::io::{BufRead, BufReader, Write};
-use std::path::{Path, PathBuf};
+use std::io::{BufRead, BufReader};
+use std::path::Path;
 use std::process::{Child, ChildStdin, Command, Output, Stdio};
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
-
-/// What is missing to run the firmware, if anything.
-fn missing_tools() -> Vec<&'static str> {
-    let mut missing = Vec::new();
-    for (tool, arg) in [
-        ("make", "--version"),
-        ("avr-gcc", "--version"),
-        ("gcc", "--version"),
-    ] {
-        let ok = Command::new(tool)
-            .arg(arg)
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .status()
-            .is_ok_and(|s| s.success());
-        if !ok {
-            missing.push(tool);
-        }
-    }
-    for (file, what) in [
-        ("/usr/share/arduino/Arduino.mk", "arduino-mk"),
-        (
-            "/usr/share/arduino/hardware/arduino/avr/cores/arduino/Arduino.h",
-            "arduino-core-avr",
-        ),
-        ("/usr/include/simavr/sim_avr.h", "libsimavr-dev"),
-    ] {
-        if !Path::new(file).exists() {
-            missing.push(what);
-        }
-    }
-    missing
-}
-
-/// Builds the firmware ELF and the terminal harness; returns their paths.
-fn build() -> (PathBuf, PathBuf) {
-    let sketch = root().join("firmware/sonarmap_robot");
-    let made = Command::new("make")
-        .args(["-s", "-C"])
-        .arg(&sketch)
-        .output()
-        .expect("make runs");
-    assert!(
-        made.status.success(),
-        "firmware build failed:\n{}{}",
-        String::from_utf8_lossy(&made.stdout),
-        String::from_utf8_lossy(&made.stderr)
-    );
-    let elf = sketch.join("build-mega-atmega2560/sonarmap_robot_.elf");
-    assert!(elf.exists(), "no {}", elf.display());
-    let harness = Path::new(env!("CARGO_TARGET_TMPDIR")).join("uart_pty");
-    let cc = Command::new("gcc")
-        .args(["-O2", "-Wall", "-Wextra", "-I/usr/include/simavr", "-o"])
-        .arg(&harness)
-        .arg(root().join("firmware/sim/uart_pty.c"))
-        .args(["-lsimavr", "-lutil"])
-        .output()
-        .expect("gcc runs");
-    assert!(
-        cc.status.success(),
-        "harness build failed:\n{}",
-        String::from_utf8_lossy(&cc.stderr)
-    );
-    (elf, harness)
-}
 
 /// The firmware running in simavr behind a pseudo-terminal; stops when dropped.
 struct Firmware {
@@ -143,27 +78,11 @@ fn json_of(out: &Output) -> Value {
 
 #[test]
 fn the_cli_drives_the_reference_firmware_in_simavr() {
-    let missing = missing_tools();
-    if !missing.is_empty() {
-        // A firmware run (`cargo xtask test` sets the capture variables) must not skip.
-        let firmware_run = ["SONARMAP_FIRMWARE_UART", "SONARMAP_FIRMWARE_SESSION"]
-            .iter()
-            .any(|v| std::env::var_os(v).is_some());
-        assert!(
-            !firmware_run,
-            "a firmware run without {}",
-            missing.join(", ")
-        );
-        // Straight to stderr: the test harness would swallow eprintln! of a passing test.
-        let _ = writeln!(
-            std::io::stderr(),
-            "SKIPPED: the_cli_drives_the_reference_firmware_in_simavr: missing {} \
-             (firmware/check.sh installs them)",
-            missing.join(", ")
-        );
+    if !firmware::available("the_cli_drives_the_reference_firmware_in_simavr") {
         return;
     }
-    let (elf, harness) = build();
+    let elf = firmware::elf();
+    let harness = firmware::harness("uart_pty", &["-lutil"]);
     let fw = Firmware::start(&elf, &harness);
 
     let hello = json_of(&fw.robot(&["hello"]));

@@ -10,7 +10,13 @@
 //!   `firmware/check.sh`), the firmware's first line is a valid `HELLO` for a 12-sonar ring; with
 //!   `SONARMAP_FIRMWARE_SESSION=<file>` (the same script played against the firmware in simavr),
 //!   the firmware gives the same answers as the virtual robot. Relative paths are taken from the
-//!   workspace root.
+//!   workspace root;
+//! - the table of host lines `core/tests/data/host_lines.json` gets the answers it lists from the
+//!   codec and from the virtual robot (`core/tests/firmware.rs` holds the firmware to the same
+//!   table).
+
+#[path = "common/host_lines.rs"]
+mod host_lines;
 
 /// In a module so that `cargo test -p sonarmap-core protocol` selects these tests too.
 mod protocol {
@@ -850,6 +856,63 @@ mod protocol {
             capture.extend(robot.take_output());
         }
         check_session_answers(&capture, "the virtual robot");
+    }
+
+    // ---------------------------------------------------------------------------------------------
+    // The table of host lines, against the codec and the virtual robot.
+
+    /// What the codec says a robot answers to `line`.
+    fn codec_answer(line: &[u8]) -> String {
+        let text = std::str::from_utf8(line).expect("ASCII");
+        match decode_line::<HostCommand>(text) {
+            Ok(c) => {
+                let seq = c.seq();
+                match c {
+                    HostCommand::Ping { .. } => format!("PONG {seq}"),
+                    HostCommand::Info { .. } => "HELLO -".to_owned(),
+                    HostCommand::Scan { .. } => format!("SONAR {seq}"),
+                    HostCommand::Stream { .. } | HostCommand::Stop { .. } => format!("OK {seq}"),
+                    HostCommand::Step { .. }
+                    | HostCommand::Turn { .. }
+                    | HostCommand::Drive { .. } => format!("DONE {seq}"),
+                    HostCommand::Keepalive { .. } => "none".to_owned(),
+                }
+            }
+            Err(e) if e.is_echo() => "none".to_owned(),
+            Err(e) => format!(
+                "ERR {} {}",
+                e.seq().map_or("-".to_owned(), |s| s.to_string()),
+                e.error_code().code()
+            ),
+        }
+    }
+
+    #[test]
+    fn host_line_table_against_the_codec() {
+        let cases = crate::host_lines::cases();
+        assert!(cases.len() >= 50);
+        let got: Vec<String> = cases.iter().map(|c| codec_answer(&c.line)).collect();
+        crate::host_lines::check(&got, &cases, "the codec");
+    }
+
+    #[test]
+    fn host_line_table_against_the_virtual_robot() {
+        let cases = crate::host_lines::cases();
+        let script = crate::host_lines::script(&cases);
+        let mut robot = VirtualRobot::new(Idle::default(), VirtualRobotConfig::default());
+        robot.open(0);
+        let mut capture = robot.take_output();
+        let mut next = 0;
+        for t in 0..crate::host_lines::script_ms(&cases) {
+            while next < script.len() && script[next].0 == t {
+                robot.receive(t, &script[next].1);
+                next += 1;
+            }
+            robot.tick(t);
+            capture.extend(robot.take_output());
+        }
+        let got = crate::host_lines::answers(&capture, &cases, "the virtual robot");
+        crate::host_lines::check(&got, &cases, "the virtual robot");
     }
 
     #[test]

@@ -6,7 +6,8 @@
 //
 // Lines are "$BODY*CK\r\n" with CK the CRC-8/SMBUS (poly 0x07, init 0) of BODY in two hex digits.
 // The robot announces HELLO at boot, answers each command once, and stops the motors when no
-// line with a valid checksum has arrived for WATCHDOG_MS.
+// host command it could read (not a bad line, not its own output echoed back) has arrived for
+// WATCHDOG_MS.
 
 #include <Arduino.h>
 
@@ -17,6 +18,7 @@
 #define MAX_BODY_LEN 240
 #define LINE_CONTENT_MAX (MAX_BODY_LEN + 4)  // body, '*', two hex digits, CR
 #define WATCHDOG_MS 1000UL
+#define RX_BYTES_PER_PASS 64  // received bytes handled per pass of loop()
 #define BAUD 115200
 #define MAX_FIELDS 5
 
@@ -360,8 +362,10 @@ static long parseSeq(const char *s) {
   return (n == 0 || v > 65535L) ? -1 : v;
 }
 
-// -?[0-9]{1,7}(.[0-9]{1,3})? within [lo, hi] (tenths); the value in tenths, rounded.
-static bool parseDec(const char *s, long lo, long hi, long *tenths) {
+// -?[0-9]{1,7}(.[0-9]{1,3})? within [lo, hi]: the value in thousandths, exactly. lo and hi are
+// in thousandths too, so the range check is the codec's (`STEP,1,1000.04` is out of range, not
+// rounded into it).
+static bool parseDec(const char *s, long lo, long hi, long *milli) {
   bool negative = (*s == '-');
   if (negative) s++;
   long ip = 0;
@@ -371,26 +375,38 @@ static bool parseDec(const char *s, long lo, long hi, long *tenths) {
     ip = ip * 10 + (*s - '0');
   }
   if (n == 0) return false;
-  long t = ip * 10;
+  long frac = 0;
   if (*s == '.') {
     s++;
     uint8_t f = 0;
-    int extra = 0;
     for (; *s >= '0' && *s <= '9'; s++, f++) {
       if (f >= 3) return false;
-      if (f == 0) t += *s - '0';
-      else if (f == 1) extra = *s - '0';
+      frac = frac * 10 + (*s - '0');
     }
     if (f == 0) return false;
-    if (extra >= 5) t += 1;
+    for (; f < 3; f++) frac *= 10;
   }
   if (*s) return false;
-  if (negative) t = -t;
-  if (t < lo || t > hi) return false;
-  *tenths = t;
+  if (ip > 1000000L) return false;  // outside every range (and ip * 1000 would not fit a long)
+  long v = ip * 1000L + frac;
+  if (negative) v = -v;
+  if (v < lo || v > hi) return false;
+  *milli = v;
   return true;
 }
 
+// Tags of the robot's own messages: a line with one of them is the robot's output coming back
+// (a link that echoes), not a command.
+static bool isRobotTag(const char *tag) {
+  static const char *const TAGS[] = {"HELLO", "PONG", "OK", "SONAR", "DONE", "ODOM", "ERR", "LOG"};
+  for (uint8_t i = 0; i < sizeof TAGS / sizeof TAGS[0]; i++)
+    if (!strcmp(tag, TAGS[i])) return true;
+  return false;
+}
+
+// A body whose checksum verified. Only a line that reads as a host command (known tag, every
+// field present and in range) feeds the watchdog: not the robot's own lines echoed back, not a
+// line answered with ERR 4 or 5.
 static void handleBody(char *body) {
   char *field[MAX_FIELDS];
   uint8_t n = 0;
@@ -406,6 +422,7 @@ static void handleBody(char *body) {
     }
   }
   const char *tag = field[0];
+  if (isRobotTag(tag)) return;  // an echo: no answer (an answer would echo back too)
   long seq = n > 1 ? parseSeq(field[1]) : -1;
   uint8_t args;  // fields after tag and seq
   if (!strcmp(tag, "PING") || !strcmp(tag, "INFO") || !strcmp(tag, "SCAN") || !strcmp(tag, "STOP") ||
@@ -424,7 +441,25 @@ static void handleBody(char *body) {
     sendError(seq, ERR_BAD_ARGUMENT, "wrong number of fields");
     return;
   }
+  // Arguments in thousandths.
   long a = 0, b = 0;
+  if (!strcmp(tag, "STREAM") && !parseDec(field[2], 0, 50000L, &a)) {
+    sendError(seq, ERR_BAD_ARGUMENT, "field rate_hz: expected a rate in Hz from 0 to 50");
+    return;
+  }
+  if (!strcmp(tag, "STEP") && !parseDec(field[2], -1000000L, 1000000L, &a)) {
+    sendError(seq, ERR_BAD_ARGUMENT, "field distance_cm: expected a distance in cm from -1000 to 1000");
+    return;
+  }
+  if (!strcmp(tag, "TURN") && !parseDec(field[2], -360000L, 360000L, &a)) {
+    sendError(seq, ERR_BAD_ARGUMENT, "field angle_deg: expected an angle in degrees from -360 to 360");
+    return;
+  }
+  if (!strcmp(tag, "DRIVE") && (!parseDec(field[2], -500000L, 500000L, &a) || !parseDec(field[3], -500000L, 500000L, &b))) {
+    sendError(seq, ERR_BAD_ARGUMENT, "wheel speeds: expected cm/s from -500 to 500");
+    return;
+  }
+  lastRxMs = millis();  // a live host: feed the watchdog
   if (!strcmp(tag, "PING")) {
     startLine("PONG");
     putUint((unsigned long)seq);
@@ -439,43 +474,27 @@ static void handleBody(char *body) {
     }
     scanQueue[scanQueued++] = seq;
   } else if (!strcmp(tag, "STREAM")) {
-    if (!parseDec(field[2], 0, 500, &a)) {
-      sendError(seq, ERR_BAD_ARGUMENT, "field rate_hz: expected a rate in Hz from 0 to 50");
-      return;
-    }
     startLine("OK");
     putUint((unsigned long)seq);
     send();
     streamSeq = seq;
-    streamPeriodMs = a ? 10000UL / (unsigned long)a : 0;
+    streamPeriodMs = a ? 1000000UL / (unsigned long)a : 0;
     nextStreamMs = millis();
   } else if (!strcmp(tag, "STEP")) {
-    if (!parseDec(field[2], -10000, 10000, &a)) {
-      sendError(seq, ERR_BAD_ARGUMENT, "field distance_cm: expected a distance in cm from -1000 to 1000");
-      return;
-    }
     float v = a < 0 ? -STEP_SPEED_CM_S : STEP_SPEED_CM_S;
-    startMotion(MOTION_STEP, seq, a / 10.0f, v, v);
+    startMotion(MOTION_STEP, seq, a / 1000.0f, v, v);
   } else if (!strcmp(tag, "TURN")) {
-    if (!parseDec(field[2], -3600, 3600, &a)) {
-      sendError(seq, ERR_BAD_ARGUMENT, "field angle_deg: expected an angle in degrees from -360 to 360");
-      return;
-    }
     float v = a < 0 ? -TURN_WHEEL_SPEED_CM_S : TURN_WHEEL_SPEED_CM_S;
-    startMotion(MOTION_TURN, seq, a / 10.0f, -v, v);
+    startMotion(MOTION_TURN, seq, a / 1000.0f, -v, v);
   } else if (!strcmp(tag, "DRIVE")) {
-    if (!parseDec(field[2], -5000, 5000, &a) || !parseDec(field[3], -5000, 5000, &b)) {
-      sendError(seq, ERR_BAD_ARGUMENT, "wheel speeds: expected cm/s from -500 to 500");
-      return;
-    }
-    startMotion(MOTION_DRIVE, seq, 0, a / 10.0f, b / 10.0f);
+    startMotion(MOTION_DRIVE, seq, 0, a / 1000.0f, b / 1000.0f);
   } else if (!strcmp(tag, "STOP")) {
     endMotion('S');
     startLine("OK");
     putUint((unsigned long)seq);
     send();
   }
-  // KEEP: no answer; the watchdog was fed when the checksum verified.
+  // KEEP: no answer; the watchdog was fed above.
 }
 
 static int8_t hexValue(char c) {
@@ -503,7 +522,6 @@ static void handleLine() {
     sendError(-1, ERR_BAD_CHECKSUM, "bad checksum");
     return;
   }
-  lastRxMs = millis();  // a live host: feed the watchdog
   for (uint8_t i = 0; i < star; i++) {
     if (line[i] < 0x20 || line[i] > 0x7E) {
       sendError(-1, ERR_MALFORMED, "expected printable ASCII in the body");
@@ -558,7 +576,10 @@ void setup() {
 }
 
 void loop() {
-  while (Serial.available() > 0) receive((char)Serial.read());
+  // A bounded number of bytes per pass: a flood of lines (each answered with ERR, whose sending
+  // blocks when the transmit buffer is full) cannot keep the watchdog and motion control below
+  // from running.
+  for (uint8_t n = 0; n < RX_BYTES_PER_PASS && Serial.available() > 0; n++) receive((char)Serial.read());
   unsigned long now = millis();
   if (now - lastControlMs >= CONTROL_PERIOD_MS) control(now);
   if (motion != MOTION_NONE && now - lastRxMs >= WATCHDOG_MS) endMotion('W');

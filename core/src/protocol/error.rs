@@ -1,6 +1,6 @@
 //! [`ProtocolError`]: why a line was dropped, with where it was and what was expected.
 
-use super::message::Seq;
+use super::message::{ErrorCode, HostCommand, RobotMessage, Seq};
 
 /// A line the decoder dropped. Offsets count bytes since the decoder was created: `line_offset`
 /// is the offset of the line's `$`, `column` the index within the line (`$` is column 0).
@@ -69,10 +69,26 @@ impl ProtocolError {
         }
     }
 
-    /// Whether the line's checksum verified (only [`ProtocolError::BadField`]): such a line came
-    /// from a live peer, so it counts for the keepalive watchdog.
-    pub fn checksum_verified(&self) -> bool {
-        matches!(self, ProtocolError::BadField { .. })
+    /// Whether the line verified but is a message of the other direction: a robot's own `SONAR`,
+    /// `ODOM`, ... coming back to it over a link that echoes (or a host's own command coming
+    /// back to the host). Such a line gets no answer, which would only echo back too.
+    pub fn is_echo(&self) -> bool {
+        matches!(self, ProtocolError::BadField { field: "tag", found, .. }
+            if RobotMessage::TAGS.contains(&found.as_str())
+                || HostCommand::TAGS.contains(&found.as_str()))
+    }
+
+    /// The code a robot answers this line with (`docs/protocol.md` section 6).
+    pub fn error_code(&self) -> ErrorCode {
+        match self {
+            ProtocolError::BadChecksum { .. } => ErrorCode::BadChecksum,
+            ProtocolError::Overlong { .. } => ErrorCode::Overlong,
+            ProtocolError::Interrupted { .. } | ProtocolError::BadFrame { .. } => {
+                ErrorCode::Malformed
+            }
+            ProtocolError::BadField { field: "tag", .. } => ErrorCode::UnknownCommand,
+            ProtocolError::BadField { .. } => ErrorCode::BadArgument,
+        }
     }
 
     /// The dropped line's sequence id, when it could be read.

@@ -84,6 +84,11 @@ impl HostCommand {
         }
     }
 
+    /// Every host command tag.
+    pub const TAGS: [&'static str; 9] = [
+        "PING", "INFO", "SCAN", "STREAM", "STEP", "TURN", "DRIVE", "STOP", "KEEP",
+    ];
+
     /// The wire tag (`"PING"`, `"STEP"`, ...).
     pub fn tag(&self) -> &'static str {
         match self {
@@ -291,6 +296,10 @@ pub enum RobotMessage {
 }
 
 impl RobotMessage {
+    /// Every robot message tag.
+    pub const TAGS: [&'static str; 8] =
+        ["HELLO", "PONG", "OK", "SONAR", "DONE", "ODOM", "ERR", "LOG"];
+
     /// The wire tag (`"HELLO"`, `"SONAR"`, ...).
     pub fn tag(&self) -> &'static str {
         match self {

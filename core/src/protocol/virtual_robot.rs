@@ -99,7 +99,7 @@ pub struct VirtualRobotConfig {
     pub step_speed_cm_s: f64,
     /// Speed of `TURN` (default 90 °/s); `f64::INFINITY` makes turns instantaneous.
     pub turn_speed_deg_s: f64,
-    /// Motors stop after this long without a line from the host (default [`WATCHDOG_MS`]).
+    /// Motors stop after this long without a host command (default [`WATCHDOG_MS`]).
     pub watchdog_ms: u64,
 }
 
@@ -142,8 +142,10 @@ struct Stream {
 ///
 /// Behaviour (as in `docs/protocol.md`): `HELLO` on [`open`](Self::open); one answer per command
 /// (`PONG`, `HELLO`, `SONAR`, `OK`, or `DONE` when a motion ends; none for `KEEP`; `ERR` for a
-/// line it cannot run); `ODOM` after every `SONAR` and `DONE`; a newer motion or `STOP` ends the
-/// running motion (`DONE ... S`); no line for `watchdog_ms` ends it too (`DONE ... W`).
+/// line it cannot run; none for its own lines echoed back); `ODOM` after every `SONAR` and
+/// `DONE`; a newer motion or `STOP` ends the running motion (`DONE ... S`); no host command for
+/// `watchdog_ms` ends it too (`DONE ... W`): only a line that decodes as a host command feeds the
+/// watchdog, not a bad line, a rejected one or an echo.
 #[derive(Debug)]
 pub struct VirtualRobot<B> {
     body: B,
@@ -243,7 +245,7 @@ impl<B: RobotBody> VirtualRobot<B> {
     }
 
     /// Advances the clock to `now_ms` (earlier times count as the current time): the running
-    /// motion progresses, the watchdog stops it if no line has arrived for `watchdog_ms`, and due
+    /// motion progresses, the watchdog stops it if no host command has arrived for `watchdog_ms`, and due
     /// stream scans are sent. Does nothing while closed.
     pub fn tick(&mut self, now_ms: u64) {
         if !self.is_open {
@@ -365,23 +367,15 @@ impl<B: RobotBody> VirtualRobot<B> {
         }
     }
 
-    /// Answers a line the decoder dropped.
+    /// Answers a line the decoder dropped (it does not feed the watchdog); the robot's own lines
+    /// coming back over a link that echoes get no answer.
     fn reject(&mut self, e: &ProtocolError) {
-        if e.checksum_verified() {
-            self.last_rx_ms = self.now_ms;
+        if e.is_echo() {
+            return;
         }
-        let code = match e {
-            ProtocolError::BadChecksum { .. } => ErrorCode::BadChecksum,
-            ProtocolError::Overlong { .. } => ErrorCode::Overlong,
-            ProtocolError::Interrupted { .. } | ProtocolError::BadFrame { .. } => {
-                ErrorCode::Malformed
-            }
-            ProtocolError::BadField { field: "tag", .. } => ErrorCode::UnknownCommand,
-            ProtocolError::BadField { .. } => ErrorCode::BadArgument,
-        };
         let error = RobotMessage::Error(RobotError {
             seq: e.seq(),
-            code,
+            code: e.error_code(),
             text: e.to_string(),
         });
         self.emit(&error);

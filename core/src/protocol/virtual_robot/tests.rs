@@ -380,7 +380,7 @@ fn slow_ticks_give_one_scan_per_tick_not_bursts() {
 }
 
 #[test]
-fn bad_lines_get_errors_and_only_checksummed_lines_feed_the_watchdog() {
+fn bad_lines_get_errors() {
     let mut r = robot();
     r.open(0);
     let _ = r.take_output();
@@ -409,6 +409,107 @@ fn bad_lines_get_errors_and_only_checksummed_lines_feed_the_watchdog() {
         (stats.bad_checksum, stats.malformed, stats.lines_ok),
         (1, 2, 0)
     );
+}
+
+/// The robot's own lines as a link that echoes would bring them back.
+fn own_lines() -> Vec<u8> {
+    let mut r = robot();
+    r.open(0);
+    send(&mut r, 0, HostCommand::Scan { seq: 9 });
+    send(
+        &mut r,
+        0,
+        HostCommand::Step {
+            seq: 10,
+            distance_cm: 1e3,
+        },
+    );
+    send(&mut r, 0, HostCommand::Stop { seq: 11 });
+    r.receive(0, b"$PING,1*00\n");
+    let out = r.take_output();
+    let tags: Vec<&str> = RobotDecoder::new()
+        .push(&out)
+        .into_iter()
+        .map(|m| m.map(|m| m.tag()).unwrap_or("bad"))
+        .collect();
+    assert_eq!(
+        tags,
+        ["HELLO", "SONAR", "ODOM", "DONE", "ODOM", "OK", "ERR"]
+    );
+    out
+}
+
+#[test]
+fn only_host_commands_feed_the_watchdog() {
+    let echo = own_lines();
+    let noise: Vec<Vec<u8>> = vec![
+        b"$PING,1*00\n".to_vec(),
+        crate::protocol::frame("DANCE,4").into_bytes(),
+        crate::protocol::frame("STEP,5,1000.04").into_bytes(),
+        crate::protocol::frame("").into_bytes(),
+        echo,
+    ];
+    for (i, bad) in noise.iter().enumerate() {
+        let mut r = robot();
+        r.open(0);
+        send(
+            &mut r,
+            0,
+            HostCommand::Drive {
+                seq: 1,
+                left_cm_s: 10.0,
+                right_cm_s: 10.0,
+            },
+        );
+        let _ = r.take_output();
+        for t in (50..1000).step_by(50) {
+            r.receive(t, bad);
+        }
+        r.tick(999);
+        assert!(r.is_moving(), "case {i}");
+        r.tick(1000);
+        assert!(
+            !r.is_moving(),
+            "case {i}: lines that are no host command fed the watchdog"
+        );
+        let d = dones(&replies(&mut r));
+        assert_eq!(
+            d.last().map(|d| (d.seq, d.end)),
+            Some((1, MotionEnd::Watchdog))
+        );
+        assert!((r.body().drive_time_s - 1.0).abs() < 1e-9, "case {i}");
+    }
+    // A command the robot runs does feed it.
+    let mut r = robot();
+    r.open(0);
+    send(
+        &mut r,
+        0,
+        HostCommand::Drive {
+            seq: 1,
+            left_cm_s: 10.0,
+            right_cm_s: 10.0,
+        },
+    );
+    send(&mut r, 900, HostCommand::Ping { seq: 2 });
+    r.tick(1800);
+    assert!(r.is_moving());
+    r.tick(1900);
+    assert!(!r.is_moving());
+}
+
+#[test]
+fn echoed_lines_get_no_answer() {
+    let mut r = robot();
+    r.open(0);
+    let _ = r.take_output();
+    // Everything the robot says, said back to it: nothing comes out, so no echo storm.
+    let echo = own_lines();
+    for t in 0..20 {
+        r.receive(t, &echo);
+    }
+    assert!(r.take_output().is_empty());
+    assert_eq!(r.decoder_stats().lines_ok, 0);
 }
 
 #[test]
