@@ -1,9 +1,12 @@
 //! `cargo xtask test`: everything CI runs, from a fresh Debian machine.
 //!
-//! 1. set-up: the wasm32 rustup target (installed when missing);
+//! 1. set-up: the wasm32 rustup target and the firmware tool chain from Debian (installed when
+//!    missing);
 //! 2. `cargo fmt --check`;
 //! 3. clippy `-D warnings` on the workspace (all targets) and on the wasm32 crates;
-//! 4. every native test (`cargo test --workspace`; dependencies are optimised in dev builds);
+//! 4. every native test (`cargo test --workspace`; dependencies are optimised in dev builds), with
+//!    `SONARMAP_FIRMWARE_REQUIRED=1`, so the tests that run the firmware in simavr
+//!    (`core/tests/firmware.rs`, `cli/tests/robot_firmware.rs`) fail instead of skipping;
 //! 5. `cargo check -p sonarmap-core --target wasm32-unknown-unknown`;
 //! 6. the reference firmware: built with Debian's Arduino tool chain, run in simavr, its
 //!    handshake and a scripted session checked with the core codec (`firmware/check.sh`);
@@ -11,6 +14,38 @@
 
 use crate::util::{self, Result};
 use crate::web;
+
+/// Debian packages that build the reference firmware (arduino-mk), run it (simavr) and build the
+/// test harnesses of `firmware/sim/` (gcc over libsimavr).
+const FIRMWARE_PACKAGES: [&str; 8] = [
+    "make",
+    "gcc",
+    "arduino-mk",
+    "gcc-avr",
+    "avr-libc",
+    "arduino-core-avr",
+    "simavr",
+    "libsimavr-dev",
+];
+
+/// Installs the firmware tool chain when a package is missing (as root on a fresh machine).
+pub fn ensure_firmware_tools() -> Result<()> {
+    let missing: Vec<&str> = FIRMWARE_PACKAGES
+        .into_iter()
+        .filter(|p| {
+            !util::output("dpkg-query", &["-W", "-f=${Status}", p])
+                .is_some_and(|s| s.contains("install ok installed"))
+        })
+        .collect();
+    if missing.is_empty() {
+        return Ok(());
+    }
+    let noninteractive = [("DEBIAN_FRONTEND", "noninteractive")];
+    util::run_env("apt-get", &["update"], &noninteractive)?;
+    let mut args = vec!["install", "-y"];
+    args.extend(missing);
+    util::run_env("apt-get", &args, &noninteractive)
+}
 
 /// Build the reference firmware with Debian's Arduino tool chain (installed when missing), run it
 /// in simavr, and check its handshake and a scripted session with the core codec.
@@ -54,6 +89,7 @@ fn firmware() -> Result<()> {
 pub fn run(args: &[String]) -> Result<()> {
     let _quick = args.iter().any(|a| a == "--quick");
     util::ensure_wasm_target()?;
+    ensure_firmware_tools()?;
     util::run("cargo", &["fmt", "--all", "--", "--check"])?;
     util::run(
         "cargo",
@@ -89,7 +125,11 @@ pub fn run(args: &[String]) -> Result<()> {
             "wasm32-unknown-unknown",
         ],
     )?;
-    util::run("cargo", &["test", "--workspace"])?;
+    util::run_env(
+        "cargo",
+        &["test", "--workspace"],
+        &[("SONARMAP_FIRMWARE_REQUIRED", "1")],
+    )?;
     firmware()?;
     web::test()?;
     eprintln!("\nxtask test: all checks passed");
