@@ -260,6 +260,9 @@ test('robot panel over an injected serial port: hello, teleop, garbage, explore,
     await page.evaluate(() => window.sonarmap.state.robot.idle());
     assert.equal(await sequencesOnPage(page), 50);
     assert.equal(await page.textContent('#robot-timeouts'), '0');
+    // Keepalives kept every motion going: none was cut short, none said so.
+    assert.equal(await page.textContent('#robot-cut-short'), '0');
+    assert.doesNotMatch(await page.textContent('#robot-explore-state'), /cut short/);
     const s = await page.evaluate(() => window.sonarmap.state.dataset.summary());
     // Each explore run starts an episode, and so does a sequence recorded after one was ended
     // early and dropped (as in the simulator): the episode column never goes back, and the two

@@ -227,10 +227,14 @@ function updateAll() {
   $('robot-dropped').title = `${c.bad_checksum} bad checksum · ${c.malformed} malformed · ${c.overlong} overlong · ${c.bytes_discarded} bytes discarded`;
   $('robot-timeouts').textContent = String(c.commands_timed_out);
   $('robot-errors').textContent = String(c.robot_errors);
+  $('robot-cut-short').textContent = String(c.motions_cut_short);
+  $('robot-cut-short').title = `${c.sequences_dropped} partial sequences dropped${s.cut_short ? ` · last: ${s.cut_short}` : ''}`;
   $('robot-log').textContent = s.recent.join('\n');
   const ex = $('robot-explore-state');
-  if (s.exploring) ex.textContent = `exploring on the robot: ${s.explore_recorded} of ${s.explore_target} sequences`;
-  else if (kept) ex.textContent = `${kept} robot sequences in the dataset`;
+  // A motion the robot cut short drops the sequence being recorded: say so while it matters.
+  const cut = s.cut_short ? ` · ${s.cut_short}` : '';
+  if (s.exploring) ex.textContent = `exploring on the robot: ${s.explore_recorded} of ${s.explore_target} sequences${cut}`;
+  else if (kept) ex.textContent = `${kept} robot sequences in the dataset${cut}`;
   else ex.textContent = '';
   panel.dataset.exploring = s.exploring ? '1' : '0';
   updateControls(s);

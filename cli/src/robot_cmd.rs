@@ -303,6 +303,8 @@ fn explore<T: Transport>(link: &mut Link<T>, a: &RobotExploreArgs) -> Result<Str
         "source": s.source,
         "commands_timed_out": link.session.counters().commands_timed_out,
         "lines_dropped": link.session.counters().lines_dropped,
+        "motions_cut_short": link.session.counters().motions_cut_short,
+        "sequences_dropped": link.session.counters().sequences_dropped,
     })
     .to_string())
 }

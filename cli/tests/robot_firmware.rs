@@ -115,6 +115,7 @@ fn the_cli_drives_the_reference_firmware_in_simavr() {
     assert_eq!(explored["sequences"], 2);
     assert_eq!(explored["commands_timed_out"], 0);
     assert_eq!(explored["lines_dropped"], 0);
+    assert_eq!(explored["motions_cut_short"], 0);
     assert_eq!(
         explored["source"],
         "robot sonarmap-mega firmware sonarmap-fw-0.1.0"

@@ -15,6 +15,9 @@ struct Virtual {
     pending: VecDeque<u8>,
     /// Whether the robot answers at all.
     answers: bool,
+    /// A `STOP` from elsewhere reaches the robot right after the host's STEP number `n` (from 1).
+    stop_step: Option<u32>,
+    steps_seen: u32,
 }
 
 impl Virtual {
@@ -34,6 +37,8 @@ impl Virtual {
             start: Instant::now(),
             pending: VecDeque::new(),
             answers,
+            stop_step: None,
+            steps_seen: 0,
         }
     }
 
@@ -60,6 +65,11 @@ impl Transport for Virtual {
     fn write_all_bytes(&mut self, bytes: &[u8]) -> std::io::Result<()> {
         let now = self.clock();
         self.robot.receive(now, bytes);
+        self.steps_seen += bytes.windows(5).filter(|w| w == b"$STEP").count() as u32;
+        if self.stop_step.is_some_and(|n| n <= self.steps_seen) {
+            self.stop_step = None;
+            self.robot.receive(now, b"$STOP,60000*57\n");
+        }
         Ok(())
     }
 }
@@ -105,6 +115,8 @@ fn explore_writes_the_recorded_sequences_as_a_dataset() {
             .expect("json");
     assert_eq!(json["sequences"], 4);
     assert_eq!(json["commands_timed_out"], 0);
+    assert_eq!(json["motions_cut_short"], 0);
+    assert_eq!(json["sequences_dropped"], 0);
     let d = Dataset::from_csv(&std::fs::read_to_string(&out).expect("csv")).expect("dataset");
     assert_eq!((d.len(), d.steps, d.sensors()), (4, 3, 12));
     assert!(
@@ -116,6 +128,31 @@ fn explore_writes_the_recorded_sequences_as_a_dataset() {
         .meta()
         .iter()
         .all(|m| m.episode == 0 && m.start_pose.is_none()));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn explore_counts_a_motion_cut_short_and_the_sequence_it_dropped() {
+    let dir = std::env::temp_dir().join(format!("sonarmap-robot-cut-{}", std::process::id()));
+    let out = dir.join("robot.csv");
+    let mut robot = Virtual::new(20.0, true);
+    robot.stop_step = Some(3);
+    let mut link = Link::new(robot);
+    let args = RobotExploreArgs {
+        sequences: 4,
+        steps: 3,
+        step_cm: 20.0,
+        seed: 7,
+        out: out.clone(),
+    };
+    let json: serde_json::Value =
+        serde_json::from_str(&command(&mut link, &RobotAction::Explore(args)).expect("explore"))
+            .expect("json");
+    assert_eq!(json["sequences"], 4);
+    assert_eq!(json["motions_cut_short"], 1);
+    assert_eq!(json["sequences_dropped"], 1);
+    let d = Dataset::from_csv(&std::fs::read_to_string(&out).expect("csv")).expect("dataset");
+    assert_eq!(d.len(), 4);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -9,6 +9,9 @@ use super::{
     RobotSequence, SessionEvent,
 };
 
+/// An explore run ends when this many of its motions in a row were cut short.
+pub const MAX_CUTS_IN_A_ROW: u32 = 3;
+
 impl HostSession {
     /// Start an explore run of `settings.sequences` sequences with the simulator's behaviour.
     /// Its sequences go into a new episode of the dataset they are taken into, even when it
@@ -42,7 +45,10 @@ impl HostSession {
             want_start_pose: false,
             start_pose: None,
             stop_requested: false,
+            after_cut: false,
+            cuts_in_a_row: 0,
         });
+        self.cut_short = None;
         self.explore_settings = settings;
         self.advance_explore(now_ms);
         Ok(())
@@ -78,20 +84,74 @@ impl HostSession {
         self.advance_explore(now_ms);
     }
 
-    pub(super) fn explore_moved(&mut self, now_ms: f64, done: &Done) {
+    pub(super) fn explore_moved(&mut self, now_ms: f64, command: &HostCommand, done: &Done) {
         let Some(run) = self.explore.as_mut() else {
             return;
         };
+        if matches!(done.end, MotionEnd::Watchdog | MotionEnd::Stopped) {
+            self.explore_cut_short(now_ms, command, done);
+            return;
+        }
+        run.cuts_in_a_row = 0;
         if let Err(e) = run.controller.moved(done.distance_cm, done.bumped()) {
             self.end_explore_with_error(format!("explore: {e}"));
             return;
         }
-        if done.end == MotionEnd::Watchdog {
-            self.note(format!(
-                "the robot's watchdog ended motion {} (keepalives late?)",
-                done.seq
-            ));
+        self.advance_explore(now_ms);
+    }
+
+    /// An explore motion the robot ended before its end (`DONE ... W` or `S`): the step or turn
+    /// did not happen as the behaviour asked, so the sequence being recorded (which a turn after
+    /// its snapshots still belongs to) ends early by the one rule of `docs/formats.md`: it is
+    /// dropped, the robot looks around again where it stands, and the next sequence starts a new
+    /// episode. After [`MAX_CUTS_IN_A_ROW`] in a row the run ends.
+    fn explore_cut_short(&mut self, now_ms: f64, command: &HostCommand, done: &Done) {
+        let Some(run) = self.explore.as_mut() else {
+            return;
+        };
+        let dropped = !run.controller.partial_readings().is_empty();
+        run.controller.begin_at_new_place();
+        run.want_start_pose = false;
+        run.start_pose = None;
+        run.after_cut = true;
+        run.cuts_in_a_row += 1;
+        let in_a_row = run.cuts_in_a_row;
+        self.counters.motions_cut_short += 1;
+        if dropped {
+            self.counters.sequences_dropped += 1;
         }
+        let why = match done.end {
+            MotionEnd::Watchdog => "the robot's watchdog (no line from the host for 1 s)",
+            _ => "a stop",
+        };
+        let did = match *command {
+            HostCommand::Step { distance_cm, .. } => {
+                format!("{:.1} of {distance_cm:.1} cm", done.distance_cm)
+            }
+            HostCommand::Turn { angle_deg, .. } => {
+                format!("{:.1} of {angle_deg:.1}°", done.angle_deg)
+            }
+            _ => format!("{:.1} cm, {:.1}°", done.distance_cm, done.angle_deg),
+        };
+        let what = if dropped {
+            "the sequence being recorded was dropped and the next one starts a new episode"
+        } else {
+            "no sequence was being recorded"
+        };
+        let text = format!(
+            "{} {} was cut short by {why} after {did}: {what}",
+            command.tag(),
+            done.seq
+        );
+        self.note(text.clone());
+        self.cut_short = Some(text.clone());
+        if in_a_row >= MAX_CUTS_IN_A_ROW {
+            self.end_explore_with_error(format!(
+                "{in_a_row} motions in a row were cut short (the last: {text})"
+            ));
+            return;
+        }
+        self.message(text, false);
         self.advance_explore(now_ms);
     }
 
@@ -124,7 +184,8 @@ impl HostSession {
                     continue;
                 }
                 Action::Finished => {
-                    if let Some(recorded) = run.controller.take_sequence() {
+                    if let Some(mut recorded) = run.controller.take_sequence() {
+                        recorded.after_break |= std::mem::take(&mut run.after_cut);
                         let start_pose = run.start_pose.take();
                         run.recorded += 1;
                         self.sequences.push(RobotSequence {

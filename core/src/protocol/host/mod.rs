@@ -22,6 +22,7 @@ use crate::robot::Pose;
 use std::collections::VecDeque;
 
 pub use error::HostError;
+pub use explore::MAX_CUTS_IN_A_ROW;
 pub use layout::{append_sequences, clean_bearing_deg};
 pub use status::{DoneStatus, HelloStatus, SessionStatus};
 pub use virtual_link::{catch_up, clock_ms, exchange, VirtualRobotOptions};
@@ -81,6 +82,10 @@ pub struct Counters {
     pub robot_errors: u64,
     /// Commands sent (keepalives not included).
     pub commands_sent: u64,
+    /// Explore motions the robot cut short (`DONE ... W` by its watchdog, `... S` stopped).
+    pub motions_cut_short: u64,
+    /// Partial sequences dropped because a motion of theirs was cut short.
+    pub sequences_dropped: u64,
 }
 
 /// Who asked for the command in flight.
@@ -139,6 +144,11 @@ struct ExploreRun {
     want_start_pose: bool,
     start_pose: Option<Pose>,
     stop_requested: bool,
+    /// A motion was cut short since the last recorded sequence: the next one starts a new
+    /// episode (the rule for sequences ended early in `docs/formats.md`).
+    after_cut: bool,
+    /// Motions cut short in a row (a completed or bumped one resets it).
+    cuts_in_a_row: u32,
 }
 
 /// Settings of an explore run on the robot (defaults as the simulator's; every key optional in a
@@ -197,6 +207,8 @@ pub struct HostSession {
     /// The dataset episode of the current explore run's sequences, fixed when the first of them
     /// is taken ([`HostSession::take_sequences_into`]).
     episode: Option<u32>,
+    /// What the latest explore motion cut short did to its run (for the panel).
+    cut_short: Option<String>,
     open: bool,
 }
 
@@ -232,6 +244,7 @@ impl HostSession {
             explore_settings: RobotExploreSettings::default(),
             sequences: Vec::new(),
             episode: None,
+            cut_short: None,
             open: false,
         }
     }
@@ -312,6 +325,13 @@ impl HostSession {
             bytes_discarded: self.counters.bytes_discarded + s.bytes_discarded,
             ..self.counters
         }
+    }
+
+    /// What the latest explore motion the robot cut short (`DONE ... W` or `S`) did to the run:
+    /// which motion, how far it got, and that its partial sequence was dropped. Cleared when an
+    /// explore run starts.
+    pub fn cut_short(&self) -> Option<&str> {
+        self.cut_short.as_deref()
     }
 
     /// Recent `LOG` and `ERR` texts from the robot, oldest first.
@@ -720,9 +740,9 @@ impl HostSession {
         let answered = self.answer(done.seq);
         self.last_done = Some(done.clone());
         self.events.push(SessionEvent::Done(done.clone()));
-        match answered.map(|p| p.origin) {
-            Some(Origin::Explore) => self.explore_moved(now_ms, &done),
-            Some(Origin::Teleop) if self.scan_after_motion => {
+        match answered.map(|p| (p.origin, p.command)) {
+            Some((Origin::Explore, command)) => self.explore_moved(now_ms, &command, &done),
+            Some((Origin::Teleop, _)) if self.scan_after_motion => {
                 let seq = self.fresh_seq();
                 self.send(now_ms, HostCommand::Scan { seq }, Origin::Teleop);
             }

@@ -55,6 +55,10 @@ pub struct SessionStatus<'a> {
     pub odometry_is_world: bool,
     /// Recent `LOG` and `ERR` texts, oldest first.
     pub recent: Vec<&'a str>,
+    /// What the latest explore motion the robot cut short did to the run
+    /// ([`HostSession::cut_short`]); the counts are `counters.motions_cut_short` and
+    /// `counters.sequences_dropped`.
+    pub cut_short: Option<&'a str>,
 }
 
 impl<'a> From<&'a Hello> for HelloStatus<'a> {
@@ -90,6 +94,7 @@ impl HostSession {
                 .map(|o| [o.x_cm, o.y_cm, o.heading_deg]),
             odometry_is_world: self.odometry_is_world,
             recent: self.recent_lines().collect(),
+            cut_short: self.cut_short(),
         }
     }
 }

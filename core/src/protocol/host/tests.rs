@@ -356,3 +356,147 @@ fn a_sequence_after_a_break_starts_a_new_episode_once_the_current_one_has_sequen
     let episodes: Vec<u32> = d.meta().iter().map(|m| m.episode).collect();
     assert_eq!(episodes, [4, 4, 5, 5, 5, 6]);
 }
+
+/// Like [`run`], with `tamper` deciding every tick, after the host polled, whether the host's
+/// bytes reach the robot (it may also give the robot bytes of its own).
+fn run_tampered(
+    s: &mut HostSession,
+    r: &mut VirtualRobot<SimBody>,
+    t: &mut f64,
+    limit_ms: f64,
+    mut done: impl FnMut(&HostSession) -> bool,
+    mut tamper: impl FnMut(&HostSession, f64, &mut VirtualRobot<SimBody>) -> bool,
+) -> bool {
+    let end = *t + limit_ms;
+    while *t < end {
+        *t += TICK;
+        r.tick(*t as u64);
+        s.receive(*t, &r.take_output());
+        s.poll(*t);
+        let out = s.take_output();
+        if tamper(s, *t, r) {
+            r.receive(*t as u64, &out);
+        }
+        if done(s) {
+            return true;
+        }
+    }
+    false
+}
+
+/// The sequences of a finished run in a fresh dataset: their episodes.
+fn episodes_of(s: &mut HostSession) -> Vec<u32> {
+    let mut d = s.new_dataset("test").expect("layout");
+    let (n, err) = s.take_sequences_into(&mut d, |_| None).expect("fits");
+    assert_eq!(err, None);
+    assert_eq!(n as usize, d.len());
+    d.meta().iter().map(|m| m.episode).collect()
+}
+
+#[test]
+fn a_step_cut_short_by_the_watchdog_drops_its_sequence_and_the_next_starts_a_new_episode() {
+    // Half speed: a 20 cm step takes 2 s, so the watchdog ends it when the host goes quiet.
+    let (mut s, mut r, mut t) = connected(0.5, 5);
+    s.start_explore(
+        t,
+        RobotExploreSettings {
+            sequences: 5,
+            ..RobotExploreSettings::default()
+        },
+    )
+    .expect("explore");
+    // Once two sequences are recorded, the host's bytes stop reaching the robot after the next
+    // STEP went out (a throttled tab), until that STEP is answered.
+    let mut phase = 0;
+    let mut recorded_before = 0;
+    let finished = run_tampered(
+        &mut s,
+        &mut r,
+        &mut t,
+        600_000.0,
+        |s| !s.exploring(),
+        |s, _, _| match phase {
+            0 if s.busy_with() == Some("STEP") && s.sequences_waiting() >= 2 => {
+                recorded_before = s.sequences_waiting();
+                phase = 1;
+                true
+            }
+            1 if s.busy_with() == Some("STEP") => false,
+            1 => {
+                phase = 2;
+                true
+            }
+            _ => true,
+        },
+    );
+    assert!(finished && phase == 2);
+    assert_eq!(r.watchdog_trips(), 1);
+    let events = s.take_events();
+    assert!(
+        events
+            .iter()
+            .any(|e| matches!(e, SessionEvent::ExploreEnded { error: false, .. })),
+        "{events:?}"
+    );
+    let c = s.counters();
+    assert_eq!((c.motions_cut_short, c.sequences_dropped), (1, 1));
+    assert_eq!(c.commands_timed_out, 0);
+    let text = s.status().cut_short.expect("said in the status").to_owned();
+    assert!(
+        text.contains("STEP") && text.contains("watchdog") && text.contains("dropped"),
+        "{text}"
+    );
+    assert!(events
+        .iter()
+        .any(|e| matches!(e, SessionEvent::Message { text: m, error: false } if *m == text)));
+    // Five complete sequences: the ones before the cut in one episode, the rest in the next.
+    let episodes = episodes_of(&mut s);
+    let mut expected = vec![0; recorded_before];
+    expected.resize(5, 1);
+    assert_eq!(episodes, expected);
+}
+
+#[test]
+fn motions_stopped_from_elsewhere_are_cut_short_and_three_in_a_row_end_the_run() {
+    let (mut s, mut r, mut t) = connected(1.0, 5);
+    s.start_explore(t, RobotExploreSettings::default())
+        .expect("explore");
+    // Once a sequence is recorded, a STOP from elsewhere ends every motion the host starts.
+    let mut stops = 0u16;
+    let ended = run_tampered(
+        &mut s,
+        &mut r,
+        &mut t,
+        600_000.0,
+        |s| !s.exploring(),
+        |s, now, r| {
+            let moving = matches!(s.busy_with(), Some("STEP" | "TURN"));
+            if moving && s.sequences_waiting() >= 1 && r.is_moving() {
+                stops += 1;
+                let stop = encode_command(&HostCommand::Stop {
+                    seq: 60_000 + stops,
+                });
+                r.receive(now as u64, stop.as_bytes());
+            }
+            true
+        },
+    );
+    assert!(ended);
+    assert_eq!(stops, MAX_CUTS_IN_A_ROW as u16);
+    let c = s.counters();
+    assert_eq!(c.motions_cut_short, u64::from(MAX_CUTS_IN_A_ROW));
+    assert!(c.sequences_dropped <= 1, "{c:?}");
+    let events = s.take_events();
+    let text = events
+        .iter()
+        .find_map(|e| match e {
+            SessionEvent::ExploreEnded { text, error: true } => Some(text.clone()),
+            _ => None,
+        })
+        .expect("the run ends with an error");
+    assert!(text.contains("3 motions in a row were cut short"), "{text}");
+    assert!(text.contains("a stop"), "{text}");
+    // What was recorded before is kept, in one episode.
+    let episodes = episodes_of(&mut s);
+    assert!(!episodes.is_empty() && episodes.iter().all(|&e| e == 0));
+}
