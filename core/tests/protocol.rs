@@ -216,6 +216,33 @@ mod protocol {
         assert!(checked >= 4);
     }
 
+    #[test]
+    fn two_bit_errors_of_the_sonar_example_that_get_through_the_crc8() {
+        // docs/protocol.md, "How often a bad line gets through": every two-bit error of the
+        // section 8 example, through the decoder.
+        let line = "$SONAR,13,48210,102.4,250,250,87,45.5,60,250,250,250,250,131,98.2*1A\n";
+        let sent = decode_line::<RobotMessage>(line).expect("the example decodes");
+        let bits = line.len() * 8;
+        let mut bytes = line.as_bytes().to_vec();
+        let (mut tried, mut through) = (0, 0);
+        for i in 0..bits {
+            bytes[i / 8] ^= 1 << (i % 8);
+            for j in i + 1..bits {
+                bytes[j / 8] ^= 1 << (j % 8);
+                tried += 1;
+                let wrong = RobotDecoder::new()
+                    .push(&bytes)
+                    .into_iter()
+                    .any(|m| m.is_ok_and(|m| m != sent));
+                through += usize::from(wrong);
+                bytes[j / 8] ^= 1 << (j % 8);
+            }
+            bytes[i / 8] ^= 1 << (i % 8);
+        }
+        assert_eq!((through, tried), (87, 152_076));
+        assert!(DOC.contains("87 of the\n152,076 two-bit errors"));
+    }
+
     // ---------------------------------------------------------------------------------------------
     // Round trips
 
