@@ -139,7 +139,7 @@ async function openPanel(page) {
 }
 
 async function waitHello(page) {
-  await page.waitForSelector('#robot-hello[data-version="1"]', { timeout: 20000 });
+  await page.waitForSelector('#robot-hello[data-version="2"]', { timeout: 20000 });
   assert.equal(await page.getAttribute('#robot-hello', 'data-sonars'), '12');
 }
 

@@ -89,6 +89,10 @@ fn the_cli_drives_the_reference_firmware_in_simavr() {
     assert_eq!(hello["name"], "sonarmap-mega");
     assert_eq!(hello["firmware"], "sonarmap-fw-0.1.0");
     assert_eq!(hello["sonars"], 12);
+    assert_eq!(
+        hello["version"], 2,
+        "asked with VERSION, the firmware speaks version 2"
+    );
     assert_eq!(hello["bearings_deg"][7], -150.0);
 
     // A second program on the same port: no boot HELLO this time, INFO brings it.

@@ -20,12 +20,13 @@
 //! n the line's data bits, averaged over the lines; weights of 7 and more add at most P(W >= 7).
 //! Lines go through the codec's own `RobotDecoder` (CRC-8), or through a decoder of the same rules
 //! with a 4-hex-digit CRC-16/XMODEM (polynomial 0x1021, init 0, no reflection, no final XOR; the
-//! same body parser); the two are checked to agree on every CRC-8 pattern of weight 1 and 2 of
-//! the first lines. A direct simulation of a long stream at BER 1e-4 through `RobotDecoder`
+//! same body parser); both are checked against the codec's decoder (which reads version 2 lines
+//! too) on every pattern of weight 1 and 2 of the first two lines. A direct simulation of a long stream at BER 1e-4 through `RobotDecoder`
 //! checks the sum.
 
 use sonarmap_core::protocol::{
-    crc8, decode_line, encode_message, frame, RobotDecoder, RobotMessage, Scan, MAX_BODY_LEN,
+    crc16, crc8, decode_line, encode_message, frame, Framing, RobotDecoder, RobotMessage, Scan,
+    MAX_BODY_LEN,
 };
 use sonarmap_core::rng::SimRng;
 use std::collections::HashSet;
@@ -48,20 +49,10 @@ fn crc8_of(body: &[u8]) -> u32 {
     u32::from(crc8(body))
 }
 
-/// CRC-16/XMODEM: polynomial 0x1021, init 0, MSB first, no final XOR (check value 0x31C3).
+/// CRC-16/XMODEM: polynomial 0x1021, init 0, MSB first, no final XOR (check value 0x31C3), the
+/// checksum of protocol version 2.
 fn crc16_of(body: &[u8]) -> u32 {
-    let mut crc: u16 = 0;
-    for &b in body {
-        crc ^= u16::from(b) << 8;
-        for _ in 0..8 {
-            crc = if crc & 0x8000 != 0 {
-                (crc << 1) ^ 0x1021
-            } else {
-                crc << 1
-            };
-        }
-    }
-    u32::from(crc)
+    u32::from(crc16(body))
 }
 
 const CRC8: Check = Check {
@@ -70,7 +61,7 @@ const CRC8: Check = Check {
     crc: crc8_of,
 };
 const CRC16: Check = Check {
-    name: "CRC-16/XMODEM, 4 hex digits (a v2)",
+    name: "CRC-16/XMODEM, 4 hex digits (protocol v2)",
     digits: 4,
     crc: crc16_of,
 };
@@ -184,12 +175,14 @@ impl Case {
         scratch.iter().filter(|m| !self.sent.contains(m)).count()
     }
 
-    fn wrong_by_the_codec(&self) -> usize {
+    /// The same through the codec's decoder, counting the lines of `framing` (a host speaking
+    /// version 2 acts on version 2 lines only).
+    fn wrong_by_the_codec(&self, framing: Framing) -> usize {
         RobotDecoder::new()
-            .push(&self.stream)
+            .push_framed(&self.stream)
             .into_iter()
             .filter_map(Result::ok)
-            .filter(|m| !self.sent.contains(m))
+            .filter(|(m, f)| *f == framing && !self.sent.contains(m))
             .count()
     }
 }
@@ -219,6 +212,11 @@ fn analyse(
     rng: &mut SimRng,
     cross_check: bool,
 ) -> LineResult {
+    let framing = if check.digits == 2 {
+        Framing::V1
+    } else {
+        Framing::V2
+    };
     let n = case.bits;
     let mut scratch = Vec::new();
     let mut fraction = [0.0; 7];
@@ -229,7 +227,11 @@ fn analyse(
         flip(&mut case.stream, i);
         let w = case.wrong(check, &mut scratch);
         if cross_check {
-            assert_eq!(w, case.wrong_by_the_codec(), "decoders disagree at bit {i}");
+            assert_eq!(
+                w,
+                case.wrong_by_the_codec(framing),
+                "decoders disagree at bit {i}"
+            );
         }
         one += usize::from(w > 0);
         for j in i + 1..n {
@@ -238,7 +240,7 @@ fn analyse(
             if cross_check {
                 assert_eq!(
                     w,
-                    case.wrong_by_the_codec(),
+                    case.wrong_by_the_codec(framing),
                     "decoders disagree at bits {i}, {j}"
                 );
             }
@@ -386,7 +388,7 @@ fn main() {
         for j in i + 1..spec.bits {
             flip(&mut spec.stream, i);
             flip(&mut spec.stream, j);
-            spec_two += usize::from(spec.wrong_by_the_codec() > 0);
+            spec_two += usize::from(spec.wrong_by_the_codec(Framing::V1) > 0);
             flip(&mut spec.stream, i);
             flip(&mut spec.stream, j);
         }
@@ -404,7 +406,7 @@ fn main() {
         for k in 0..a.lines {
             let mut case = Case::new(&check, &lines[k], &lines[k + 1]);
             bytes += case.bits / 8;
-            let cross = check.digits == 2 && k < 2;
+            let cross = k < 2;
             results.push(analyse(&check, &mut case, a.samples, &mut rng, cross));
         }
         let mean_bytes = bytes as f64 / a.lines as f64;

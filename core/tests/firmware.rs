@@ -5,7 +5,9 @@
 //! - on a link that echoes the robot's own lines back, those lines neither feed the watchdog nor
 //!   get an answer (no echo storm);
 //! - the table of host lines `core/tests/data/host_lines.json` gets the answers it lists, as from
-//!   the codec and the virtual robot (`core/tests/protocol.rs`).
+//!   the codec and the virtual robot (`core/tests/protocol.rs`);
+//! - asked with `VERSION`, it speaks protocol version 2 (CRC-16 lines) exactly as the virtual
+//!   robot does, and a version 1 command brings it back to version 1.
 //!
 //! Motion is measured from the driver's inputs: each wheel turns at its PWM duty / 255 times the
 //! sketch's `MAX_WHEEL_SPEED_CM_S`. Needs the tools `firmware/check.sh` installs; without them each
@@ -17,7 +19,9 @@ mod firmware;
 mod host_lines;
 
 use firmware::{available, session, sketch_define, MotorSample, Session};
-use sonarmap_core::protocol::{frame, MotionEnd, RobotDecoder, RobotMessage};
+use sonarmap_core::protocol::{
+    frame, frame_as, MotionEnd, RobotDecoder, RobotMessage, VirtualRobot, VirtualRobotConfig,
+};
 
 /// A host line for the script.
 fn host(body: &str) -> String {
@@ -178,4 +182,125 @@ fn the_firmware_answers_the_table_of_host_lines() {
     let s = session("host_lines", &script, host_lines::script_ms(&cases));
     let got = host_lines::answers(&s.capture, &cases, "the firmware");
     host_lines::check(&got, &cases, "the firmware");
+}
+
+/// A robot body for the virtual robot: 12 sonars that hear nothing, moves that always succeed.
+#[derive(Debug, Default)]
+struct Open {
+    x_cm: f64,
+}
+
+impl sonarmap_core::protocol::RobotBody for Open {
+    fn layout(&self) -> sonarmap_core::protocol::BodyLayout {
+        sonarmap_core::protocol::BodyLayout {
+            bearings_deg: (0..12).map(|i| f64::from(i) * 30.0).collect(),
+            max_range_cm: 250.0,
+            wheel_base_cm: 30.0,
+        }
+    }
+    fn scan(&mut self, ranges_cm: &mut [f64]) {
+        ranges_cm.fill(250.0);
+    }
+    fn step(&mut self, distance_cm: f64) -> sonarmap_core::protocol::Moved {
+        self.x_cm += distance_cm;
+        sonarmap_core::protocol::Moved {
+            distance_cm,
+            ..Default::default()
+        }
+    }
+    fn turn(&mut self, angle_deg: f64) -> sonarmap_core::protocol::Moved {
+        sonarmap_core::protocol::Moved {
+            angle_deg,
+            ..Default::default()
+        }
+    }
+    fn drive(&mut self, l: f64, r: f64, dt_s: f64) -> sonarmap_core::protocol::Moved {
+        self.step(0.5 * (l + r) * dt_s)
+    }
+    fn pose(&self) -> sonarmap_core::robot::Pose {
+        sonarmap_core::robot::Pose::new(self.x_cm, 0.0, 0.0)
+    }
+}
+
+/// A session in protocol version 2: asked for with VERSION, commands in version 2, a bad checksum
+/// and an unknown version refused, a version 1 command back to version 1, where a version 2 line
+/// is malformed, then version 2 again and a version 1 INFO.
+fn version_script() -> Vec<(u64, String)> {
+    use sonarmap_core::protocol::Framing::{V1, V2};
+    let line = |f, body: &str| frame_as(f, body).trim_end().to_owned();
+    vec![
+        (100, line(V1, "PING,1")),
+        (200, line(V1, "VERSION,2,2")),
+        (300, line(V2, "PING,3")),
+        (400, line(V2, "STEP,4,10")),
+        (700, line(V2, "KEEP,5")),
+        (1000, "$PING,7*0000".to_owned()),
+        (1100, line(V2, "VERSION,8,3")),
+        (1200, line(V1, "PING,9")),
+        (1300, line(V2, "PING,10")),
+        (1400, line(V1, "VERSION,11,2")),
+        (1500, line(V1, "INFO,12")),
+    ]
+}
+
+/// `"TAG seq vN"` of every line but ODOM.
+fn framed_answers(capture: &[u8], who: &str) -> Vec<String> {
+    RobotDecoder::new()
+        .push_framed(capture)
+        .into_iter()
+        .map(|r| r.unwrap_or_else(|e| panic!("{who} sent a bad line: {e}")))
+        .filter(|(m, _)| !matches!(m, RobotMessage::Odometry(_)))
+        .map(|(m, f)| format!("{} v{}", host_lines::key(&m), f.version()))
+        .collect()
+}
+
+const VERSION_ANSWERS: [&str; 11] = [
+    "HELLO - v1",
+    "PONG 1 v1",
+    "HELLO - v2",
+    "PONG 3 v2",
+    "DONE 4 v2",
+    "ERR - 1 v2",
+    "ERR 8 8 v2",
+    "PONG 9 v1",
+    "ERR - 2 v1",
+    "HELLO - v2",
+    "HELLO - v1",
+];
+
+#[test]
+fn the_virtual_robot_speaks_version_2_when_asked() {
+    let mut robot = VirtualRobot::new(Open::default(), VirtualRobotConfig::default());
+    robot.open(0);
+    let script = version_script();
+    let mut capture = robot.take_output();
+    let mut next = 0;
+    for t in 0..2000 {
+        while next < script.len() && script[next].0 == t {
+            robot.receive(t, format!("{}\n", script[next].1).as_bytes());
+            next += 1;
+        }
+        robot.tick(t);
+        capture.extend(robot.take_output());
+    }
+    assert_eq!(
+        framed_answers(&capture, "the virtual robot"),
+        VERSION_ANSWERS
+    );
+}
+
+#[test]
+fn the_firmware_speaks_version_2_when_asked() {
+    if !available("the_firmware_speaks_version_2_when_asked") {
+        return;
+    }
+    let script: String = version_script()
+        .into_iter()
+        .map(|(ms, line)| format!("{ms} {line}\n"))
+        .collect();
+    let s = session("version_2", &script, 2000);
+    assert_eq!(framed_answers(&s.capture, "the firmware"), VERSION_ANSWERS);
+    // The step in version 2 drove its 10 cm.
+    let driven = distance_cm(&s.motors);
+    assert!((driven - 10.0).abs() <= 1.0, "{driven:.1} cm");
 }

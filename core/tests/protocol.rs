@@ -91,12 +91,16 @@ mod protocol {
         assert_eq!(register, ["B7", "F4", "2F", "1F", "99", "51"]);
     }
 
-    /// `(mark, line)` for every `H:`/`R:`/`X:` example line in a code block of the document.
+    /// `(mark, line)` for every `H:`/`R:`/`X:` example line in a code block of the document; a
+    /// `('-', "")` ends each block.
     fn doc_example_lines() -> Vec<(char, &'static str)> {
         let mut out = Vec::new();
         let mut in_block = false;
         for line in DOC.lines() {
             if line.starts_with("```") {
+                if in_block {
+                    out.push(('-', ""));
+                }
                 in_block = !in_block;
                 continue;
             }
@@ -120,19 +124,22 @@ mod protocol {
             "found only {} example lines",
             lines.len()
         );
+        // Lines of either version (section 12 has version 2 lines).
+        let both = [Framing::V1, Framing::V2];
         for (mark, line) in lines {
             let canonical = format!("{line}\n");
             match mark {
                 'H' => {
-                    let c =
-                        decode_line::<HostCommand>(line).unwrap_or_else(|e| panic!("{line}: {e}"));
-                    assert_eq!(encode_command(&c), canonical);
+                    let (c, f) = decode_line_as::<HostCommand>(&both, line)
+                        .unwrap_or_else(|e| panic!("{line}: {e}"));
+                    assert_eq!(encode_command_as(f, &c), canonical);
                 }
                 'R' => {
-                    let m =
-                        decode_line::<RobotMessage>(line).unwrap_or_else(|e| panic!("{line}: {e}"));
-                    assert_eq!(encode_message(&m), canonical);
+                    let (m, f) = decode_line_as::<RobotMessage>(&both, line)
+                        .unwrap_or_else(|e| panic!("{line}: {e}"));
+                    assert_eq!(encode_message_as(f, &m), canonical);
                 }
+                '-' => {}
                 _ => assert!(
                     decode_line::<HostCommand>(line).is_err(),
                     "{line} is marked bad but decodes"
@@ -267,6 +274,7 @@ mod protocol {
             seq.prop_map(|seq| HostCommand::Scan { seq }),
             seq.prop_map(|seq| HostCommand::Stop { seq }),
             seq.prop_map(|seq| HostCommand::Keepalive { seq }),
+            (seq, any::<u16>()).prop_map(|(seq, version)| HostCommand::Version { seq, version }),
             (seq, grid(0.0, 50.0)).prop_map(|(seq, rate_hz)| HostCommand::Stream { seq, rate_hz }),
             (seq, grid(-1000.0, 1000.0))
                 .prop_map(|(seq, distance_cm)| HostCommand::Step { seq, distance_cm }),
@@ -459,7 +467,7 @@ mod protocol {
                 got.extend(decoder.push(chunk).into_iter().filter_map(Result::ok));
             }
             prop_assert!(is_subsequence(&commands, &got), "lost lines: sent {:?}, got {:?}", commands, got);
-            prop_assert!(decoder.buffered() <= MAX_LINE_LEN);
+            prop_assert!(decoder.buffered() <= Framing::V2.max_line_len());
         }
 
         #[test]
@@ -475,7 +483,7 @@ mod protocol {
             }
             let s = decoder.stats();
             prop_assert_eq!(s.bytes_received, pending);
-            prop_assert!(decoder.buffered() <= MAX_LINE_LEN);
+            prop_assert!(decoder.buffered() <= Framing::V2.max_line_len());
             // Random bytes almost never form a valid line; when they do, the sum still holds with
             // the ok lines' bytes, which are at least 4 each.
             prop_assert!(s.bytes_discarded + decoder.buffered() as u64 + 4 * s.lines_ok <= s.bytes_received);
@@ -554,7 +562,7 @@ mod protocol {
         wire.extend(std::iter::repeat_n(b'7', 100_000));
         let got = d.push(&wire);
         assert_eq!(got.len(), 1);
-        assert!(d.buffered() <= MAX_LINE_LEN);
+        assert!(d.buffered() <= Framing::V2.max_line_len());
         let got = d.push(encode_message(&RobotMessage::Ok { seq: 1 }).as_bytes());
         assert_eq!(got, vec![Ok(RobotMessage::Ok { seq: 1 })]);
         let s = d.stats();
@@ -693,7 +701,7 @@ mod protocol {
         let RobotMessage::Hello(h) = hello else {
             panic!("not a HELLO: {hello:?}")
         };
-        assert_eq!(h.version, PROTOCOL_VERSION);
+        assert_eq!(h.version, 1, "robots boot in protocol version 1");
         assert_eq!(h.bearings_deg.len(), 12, "{h:?}");
         assert!(h.max_range_cm > 0.0 && h.wheel_base_cm > 0.0);
         // Everything else the firmware printed is valid protocol too.
@@ -719,14 +727,13 @@ mod protocol {
     /// Without a capture: the sketch announces the same limits and checksum as this crate.
     fn firmware_source_speaks_this_protocol() {
         const SKETCH: &str = include_str!("../../firmware/sonarmap_robot/sonarmap_robot.ino");
-        assert!(SKETCH.contains("PROTOCOL_VERSION 1"));
+        assert!(SKETCH.contains(&format!("PROTOCOL_VERSION {PROTOCOL_VERSION}")));
         assert!(SKETCH.contains("0x07"), "CRC-8 polynomial");
+        assert!(SKETCH.contains("0x1021"), "CRC-16 polynomial");
         assert!(SKETCH.contains(&format!("MAX_BODY_LEN {MAX_BODY_LEN}")));
         assert!(SKETCH.contains(&format!("WATCHDOG_MS {WATCHDOG_MS}")));
         assert!(SKETCH.contains(&format!("{DEFAULT_BAUD}")));
-        for tag in [
-            "PING", "INFO", "SCAN", "STREAM", "STEP", "TURN", "DRIVE", "STOP", "KEEP",
-        ] {
+        for tag in HostCommand::TAGS {
             assert!(
                 SKETCH.contains(&format!("\"{tag}\"")),
                 "firmware misses {tag}"
@@ -903,6 +910,9 @@ mod protocol {
                     | HostCommand::Turn { .. }
                     | HostCommand::Drive { .. } => format!("DONE {seq}"),
                     HostCommand::Keepalive { .. } => "none".to_owned(),
+                    // The table's robots speak versions 1 and 2.
+                    HostCommand::Version { version: 1 | 2, .. } => "HELLO -".to_owned(),
+                    HostCommand::Version { .. } => format!("ERR {seq} 8"),
                 }
             }
             Err(e) if e.is_echo() => "none".to_owned(),

@@ -4,7 +4,9 @@
 // optional single-channel wheel encoders and an optional bumper switch. See firmware/README.md
 // for the wiring table. Everything a builder may change is in the "Robot description" block.
 //
-// Lines are "$BODY*CK\r\n" with CK the CRC-8/SMBUS (poly 0x07, init 0) of BODY in two hex digits.
+// Lines are "$BODY*CK\r\n" with CK the CRC-8/SMBUS (poly 0x07, init 0) of BODY in two hex digits
+// (protocol version 1, spoken from boot), or after the host asked for version 2 with VERSION, the
+// CRC-16/XMODEM (poly 0x1021, init 0) in four.
 // The robot announces HELLO at boot, answers each command once, and stops the motors when no
 // host command it could read (not a bad line, not its own output echoed back) has arrived for
 // WATCHDOG_MS.
@@ -14,9 +16,9 @@
 // ---------------------------------------------------------------------------------------------
 // Protocol constants (must match docs/protocol.md)
 
-#define PROTOCOL_VERSION 1
+#define PROTOCOL_VERSION 2  // the highest it speaks; it boots in version 1
 #define MAX_BODY_LEN 240
-#define LINE_CONTENT_MAX (MAX_BODY_LEN + 4)  // body, '*', two hex digits, CR
+#define LINE_CONTENT_MAX (MAX_BODY_LEN + 6)  // body, '*', four hex digits (two in version 1), CR
 #define WATCHDOG_MS 1000UL
 #define RX_BYTES_PER_PASS 64  // received bytes handled per pass of loop()
 #define BAUD 115200
@@ -28,6 +30,7 @@
 #define ERR_UNKNOWN_COMMAND 4
 #define ERR_BAD_ARGUMENT 5
 #define ERR_SENSOR 6
+#define ERR_UNSUPPORTED 8
 
 // ---------------------------------------------------------------------------------------------
 // Robot description (edit for your robot)
@@ -90,6 +93,17 @@ static uint8_t scanQueued = 0;
 
 static char out[MAX_BODY_LEN + 1];
 static uint8_t outLen = 0;
+
+static uint8_t wireVersion = 1;  // the protocol version spoken now: 1 from boot
+
+static uint16_t crc16(const char *s, uint8_t n) {
+  uint16_t crc = 0;
+  for (uint8_t i = 0; i < n; i++) {
+    crc ^= (uint16_t)(uint8_t)s[i] << 8;
+    for (uint8_t b = 0; b < 8; b++) crc = (crc & 0x8000) ? (uint16_t)((crc << 1) ^ 0x1021) : (uint16_t)(crc << 1);
+  }
+  return crc;
+}
 
 static uint8_t crc8(const char *s, uint8_t n) {
   uint8_t crc = 0;
@@ -159,12 +173,11 @@ static void putSeq(long seq) {  // seq < 0: none
 
 static void send() {
   static const char HEX_DIGITS[] = "0123456789ABCDEF";
-  uint8_t crc = crc8(out, outLen);
+  uint16_t crc = wireVersion == 2 ? crc16(out, outLen) : crc8(out, outLen);
   Serial.write('$');
   Serial.write((const uint8_t *)out, outLen);
   Serial.write('*');
-  Serial.write(HEX_DIGITS[crc >> 4]);
-  Serial.write(HEX_DIGITS[crc & 0x0F]);
+  for (int8_t shift = wireVersion == 2 ? 12 : 4; shift >= 0; shift -= 4) Serial.write(HEX_DIGITS[(crc >> shift) & 0x0F]);
   Serial.write("\r\n");
 }
 
@@ -178,7 +191,7 @@ static void sendError(long seq, uint8_t code, const char *text) {
 
 static void sendHello() {
   startLine("HELLO");
-  putUint(PROTOCOL_VERSION);
+  putUint(wireVersion);
   putUint(NUM_SONARS);
   for (uint8_t i = 0; i < NUM_SONARS; i++) putDec(BEARING_DEG[i]);
   putDec(MAX_RANGE_CM);
@@ -404,10 +417,10 @@ static bool isRobotTag(const char *tag) {
   return false;
 }
 
-// A body whose checksum verified. Only a line that reads as a host command (known tag, every
-// field present and in range) feeds the watchdog: not the robot's own lines echoed back, not a
-// line answered with ERR 4 or 5.
-static void handleBody(char *body) {
+// A body whose checksum verified, in a line of protocol version `version`. Only a line that reads
+// as a host command (known tag, every field present and in range) of the version spoken feeds the
+// watchdog: not the robot's own lines echoed back, not a line answered with ERR.
+static void handleBody(char *body, uint8_t version) {
   char *field[MAX_FIELDS];
   uint8_t n = 0;
   field[n++] = body;
@@ -427,7 +440,8 @@ static void handleBody(char *body) {
   uint8_t args;  // fields after tag and seq
   if (!strcmp(tag, "PING") || !strcmp(tag, "INFO") || !strcmp(tag, "SCAN") || !strcmp(tag, "STOP") ||
       !strcmp(tag, "KEEP")) args = 0;
-  else if (!strcmp(tag, "STREAM") || !strcmp(tag, "STEP") || !strcmp(tag, "TURN")) args = 1;
+  else if (!strcmp(tag, "STREAM") || !strcmp(tag, "STEP") || !strcmp(tag, "TURN") || !strcmp(tag, "VERSION"))
+    args = 1;
   else if (!strcmp(tag, "DRIVE")) args = 2;
   else {
     sendError(seq, ERR_UNKNOWN_COMMAND, "unknown command");
@@ -458,6 +472,21 @@ static void handleBody(char *body) {
   if (!strcmp(tag, "DRIVE") && (!parseDec(field[2], -500000L, 500000L, &a) || !parseDec(field[3], -500000L, 500000L, &b))) {
     sendError(seq, ERR_BAD_ARGUMENT, "wheel speeds: expected cm/s from -500 to 500");
     return;
+  }
+  long asked = !strcmp(tag, "VERSION") ? parseSeq(field[2]) : 0;  // [0-9]{1,5} up to 65535
+  if (asked < 0) {
+    sendError(seq, ERR_BAD_ARGUMENT, "field version: expected a protocol version from 0 to 65535");
+    return;
+  }
+  if (version != wireVersion) {
+    // Speaking version 2, a version 1 command takes it back to version 1 (a version 1 host, or one
+    // that opened the port without a reset); a version 2 line is malformed in version 1.
+    if (wireVersion == 2) {
+      wireVersion = 1;
+    } else {
+      sendError(-1, ERR_MALFORMED, "expected a checksum of two hex digits (protocol version 1)");
+      return;
+    }
   }
   lastRxMs = millis();  // a live host: feed the watchdog
   if (!strcmp(tag, "PING")) {
@@ -493,6 +522,13 @@ static void handleBody(char *body) {
     startLine("OK");
     putUint((unsigned long)seq);
     send();
+  } else if (!strcmp(tag, "VERSION")) {
+    if (asked != 1 && asked != 2) {
+      sendError(seq, ERR_UNSUPPORTED, "protocol version unsupported: this robot speaks 1 and 2");
+      return;
+    }
+    wireVersion = (uint8_t)asked;
+    sendHello();  // already in the new version
   }
   // KEEP: no answer; the watchdog was fed above.
 }
@@ -509,16 +545,21 @@ static void handleLine() {
   if (n && line[n - 1] == '\r') n--;
   uint8_t star = 0;
   while (star < n && line[star] != '*') star++;
-  if (star == n || n - star != 3 || hexValue(line[star + 1]) < 0 || hexValue(line[star + 2]) < 0) {
-    sendError(-1, ERR_MALFORMED, "expected an asterisk and two hex digits at the end of the line");
+  // The checksum's length says the line's version: two hex digits 1, four 2.
+  uint8_t digits = star < n ? n - star - 1 : 0;
+  bool hex = digits == 2 || digits == 4;
+  for (uint8_t i = 1; hex && i <= digits; i++) hex = hexValue(line[star + i]) >= 0;
+  if (!hex) {
+    sendError(-1, ERR_MALFORMED, "expected an asterisk and two or four hex digits at the end of the line");
     return;
   }
   if (star > MAX_BODY_LEN) {
     sendError(-1, ERR_OVERLONG, "line too long");
     return;
   }
-  uint8_t received = (uint8_t)((hexValue(line[star + 1]) << 4) | hexValue(line[star + 2]));
-  if (received != crc8(line, star)) {
+  uint16_t received = 0;
+  for (uint8_t i = 1; i <= digits; i++) received = (uint16_t)((received << 4) | hexValue(line[star + i]));
+  if (received != (digits == 4 ? crc16(line, star) : crc8(line, star))) {
     sendError(-1, ERR_BAD_CHECKSUM, "bad checksum");
     return;
   }
@@ -529,7 +570,7 @@ static void handleLine() {
     }
   }
   line[star] = '\0';
-  handleBody(line);
+  handleBody(line, digits == 4 ? 2 : 1);
 }
 
 static void receive(char c) {
@@ -544,7 +585,7 @@ static void receive(char c) {
     handleLine();
   } else if (lineLen >= LINE_CONTENT_MAX) {
     inLine = false;
-    sendError(-1, ERR_OVERLONG, "no line feed within 246 bytes");
+    sendError(-1, ERR_OVERLONG, "no line feed within 248 bytes");
   } else {
     line[lineLen++] = c;
   }

@@ -4,12 +4,16 @@
 //
 // Arbitrary bytes, in arbitrary chunks (the first byte picks the chunking), go to both
 // directions' decoders; what must hold for any input: no panic, memory bounded by one line, every
-// byte accounted for, and every decoded message re-encodes to a line that decodes to a message
-// with the same canonical line. Returns how many lines decoded (host + robot direction).
+// byte accounted for, and every decoded message re-encodes, in the protocol version it came in, to
+// a line that decodes to a message with the same canonical line. Returns how many lines decoded
+// (host + robot direction).
 
 use sonarmap_core::protocol::{
-    decode_line, Decoder, HostCommand, RobotMessage, WireMessage, MAX_LINE_LEN,
+    decode_line, decode_line_as, Decoder, Framing, HostCommand, RobotMessage, WireMessage,
 };
+
+/// Lines of both protocol versions.
+const BOTH: [Framing; 2] = [Framing::V1, Framing::V2];
 
 fn decode_in_chunks<M: WireMessage + PartialEq + std::fmt::Debug>(
     data: &[u8],
@@ -24,16 +28,17 @@ fn decode_in_chunks<M: WireMessage + PartialEq + std::fmt::Debug>(
         let (chunk, tail) = rest.split_at(n);
         rest = tail;
         step = (step * 7 + 3) % 97 + 1;
-        for result in decoder.push(chunk) {
-            let Ok(message) = result else { continue };
+        for result in decoder.push_framed(chunk) {
+            let Ok((message, framing)) = result else { continue };
             ok_lines += 1;
-            let line = message.encode();
-            assert!(line.len() <= MAX_LINE_LEN, "encoded line too long: {line}");
-            let again: M = decode_line(&line)
+            let line = message.encode_as(framing);
+            assert!(line.len() <= framing.max_line_len(), "encoded line too long: {line}");
+            let (again, again_framing): (M, Framing) = decode_line_as(&BOTH, &line)
                 .unwrap_or_else(|e| panic!("re-encoded line does not decode: {line:?}: {e}"));
-            assert_eq!(again.encode(), line, "encoding is not canonical");
+            assert_eq!(again_framing, framing);
+            assert_eq!(again.encode_as(framing), line, "encoding is not canonical");
         }
-        assert!(decoder.buffered() <= MAX_LINE_LEN);
+        assert!(decoder.buffered() <= Framing::V2.max_line_len());
     }
     let stats = decoder.stats();
     assert_eq!(stats.lines_ok, ok_lines);
@@ -52,6 +57,8 @@ pub fn check(data: &[u8]) -> u64 {
     if let Ok(text) = std::str::from_utf8(bytes) {
         let _ = decode_line::<HostCommand>(text);
         let _ = decode_line::<RobotMessage>(text);
+        let _ = decode_line_as::<HostCommand>(&BOTH, text);
+        let _ = decode_line_as::<RobotMessage>(&BOTH, text);
     }
     ok
 }

@@ -4,7 +4,9 @@
 use super::*;
 use sonarmap_core::dataset::Dataset;
 use sonarmap_core::explore::RobotConfig;
-use sonarmap_core::protocol::{SimBody, VirtualRobot, VirtualRobotConfig};
+use sonarmap_core::protocol::{
+    encode_command_as, Framing, HostCommand, SimBody, VirtualRobot, VirtualRobotConfig,
+};
 use sonarmap_core::world::World;
 use std::collections::VecDeque;
 
@@ -68,7 +70,10 @@ impl Transport for Virtual {
         self.steps_seen += bytes.windows(5).filter(|w| w == b"$STEP").count() as u32;
         if self.stop_step.is_some_and(|n| n <= self.steps_seen) {
             self.stop_step = None;
-            self.robot.receive(now, b"$STOP,60000*57\n");
+            // In the version the robot speaks now.
+            let framing = Framing::of_version(self.robot.version()).unwrap_or_default();
+            let stop = encode_command_as(framing, &HostCommand::Stop { seq: 60_000 });
+            self.robot.receive(now, stop.as_bytes());
         }
         Ok(())
     }
@@ -81,7 +86,10 @@ fn hello_and_scan_print_the_robot_and_its_readings() {
         serde_json::from_str(&command(&mut link, &RobotAction::Hello).expect("hello"))
             .expect("json");
     assert_eq!(hello["sonars"], 12);
-    assert_eq!(hello["version"], 1);
+    assert_eq!(
+        hello["version"], 2,
+        "the host asks for version 2 and the robot agrees"
+    );
     assert_eq!(hello["max_range_cm"], 250.0);
     let scan: serde_json::Value =
         serde_json::from_str(&command(&mut link, &RobotAction::Scan).expect("scan")).expect("json");

@@ -1,7 +1,7 @@
 //! Line framing and the body syntax of every message: [`WireMessage`] for both directions,
 //! [`encode_command`], [`encode_message`], [`decode_line`].
 
-use super::crc::crc8;
+use super::crc::Framing;
 use super::error::ProtocolError;
 use super::message::*;
 use super::wire::{self, is_body_byte, push_dec, push_text, push_uint, Fields};
@@ -19,34 +19,67 @@ pub trait WireMessage: Sized {
     /// used in errors.
     fn parse_body(body: &str, line_offset: u64) -> Result<Self, ProtocolError>;
 
-    /// The whole line: `$`, body, `*`, the CRC-8 as two uppercase hex digits, LF.
+    /// The whole line in version 1: `$`, body, `*`, the CRC-8 as two uppercase hex digits, LF.
     fn encode(&self) -> String {
         frame(&self.encode_body())
     }
+
+    /// The whole line in `framing`.
+    fn encode_as(&self, framing: Framing) -> String {
+        frame_as(framing, &self.encode_body())
+    }
 }
 
-/// Frames a body into a line: `$<body>*<CK>\n`.
+/// Frames a body into a version 1 line: `$<body>*<CK>\n`, CK the CRC-8 in two hex digits.
 pub fn frame(body: &str) -> String {
-    format!("${body}*{:02X}\n", crc8(body.as_bytes()))
+    frame_as(Framing::V1, body)
 }
 
-/// One host command as a line (LF-terminated).
+/// Frames a body into a line of `framing` (version 2: the CRC-16 in four hex digits).
+pub fn frame_as(framing: Framing, body: &str) -> String {
+    format!(
+        "${body}*{}\n",
+        framing.hex(&framing.checksum(body.as_bytes()))
+    )
+}
+
+/// One host command as a version 1 line (LF-terminated).
 pub fn encode_command(command: &HostCommand) -> String {
     command.encode()
 }
 
-/// One robot message as a line (LF-terminated).
+/// One host command as a line of `framing`.
+pub fn encode_command_as(framing: Framing, command: &HostCommand) -> String {
+    command.encode_as(framing)
+}
+
+/// One robot message as a version 1 line (LF-terminated).
 pub fn encode_message(message: &RobotMessage) -> String {
     message.encode()
 }
 
-/// Decodes one complete line (`$...*CK`, with or without CR/LF) as a message of type `M`.
-/// Errors count from the line's `$` (offset 0).
+/// One robot message as a line of `framing`.
+pub fn encode_message_as(framing: Framing, message: &RobotMessage) -> String {
+    message.encode_as(framing)
+}
+
+/// Decodes one complete version 1 line (`$...*CK`, with or without CR/LF) as a message of type
+/// `M`. Errors count from the line's `$` (offset 0).
 pub fn decode_line<M: WireMessage>(line: &str) -> Result<M, ProtocolError> {
+    decode_line_as(&[Framing::V1], line).map(|(m, _)| m)
+}
+
+/// Decodes one complete line in any of `framings` (told apart by the checksum's length); returns
+/// the message and the framing it came in.
+pub fn decode_line_as<M: WireMessage>(
+    framings: &[Framing],
+    line: &str,
+) -> Result<(M, Framing), ProtocolError> {
     let bytes = line.as_bytes();
     let bytes = bytes.strip_suffix(b"\n").unwrap_or(bytes);
+    let max_line = max_line_len(framings);
     match bytes.split_first() {
-        Some((b'$', content)) if content.len() + 2 <= MAX_LINE_LEN => {
+        Some((b'$', content)) if content.len() + 2 <= max_line => {
             match content.iter().position(|&b| b == b'$' || b == b'\n') {
                 Some(i) => Err(ProtocolError::BadFrame {
                     line_offset: 0,
@@ -54,12 +87,12 @@ pub fn decode_line<M: WireMessage>(line: &str) -> Result<M, ProtocolError> {
                     expected: "one line: no dollar sign or line feed inside",
                     found: String::from_utf8_lossy(&content[i..i + 1]).into_owned(),
                 }),
-                None => parse_frame(content, 0),
+                None => parse_frame(content, 0, framings),
             }
         }
         Some((b'$', _)) => Err(ProtocolError::Overlong {
             line_offset: 0,
-            max_bytes: MAX_LINE_LEN as u32,
+            max_bytes: max_line as u32,
         }),
         _ => Err(ProtocolError::BadFrame {
             line_offset: 0,
@@ -70,12 +103,22 @@ pub fn decode_line<M: WireMessage>(line: &str) -> Result<M, ProtocolError> {
     }
 }
 
-/// Checks the framing and checksum of a line's content (the bytes after `$`, before LF) and parses
-/// its body.
+/// The longest line any of `framings` allows.
+pub(crate) fn max_line_len(framings: &[Framing]) -> usize {
+    framings
+        .iter()
+        .map(|f| f.max_line_len())
+        .max()
+        .unwrap_or(MAX_LINE_LEN)
+}
+
+/// Checks the framing and checksum of a line's content (the bytes after `$`, before LF) in any of
+/// `framings` (told apart by the checksum's number of hex digits) and parses its body.
 pub(crate) fn parse_frame<M: WireMessage>(
     content: &[u8],
     line_offset: u64,
-) -> Result<M, ProtocolError> {
+    framings: &[Framing],
+) -> Result<(M, Framing), ProtocolError> {
     let content = content.strip_suffix(b"\r").unwrap_or(content);
     let col = |i: usize| u32::try_from(i + 1).unwrap_or(u32::MAX);
     let bad_frame = |i: usize, expected: &'static str| ProtocolError::BadFrame {
@@ -87,39 +130,52 @@ pub(crate) fn parse_frame<M: WireMessage>(
             .take(32)
             .collect(),
     };
-    let Some(star) = content.iter().position(|&b| b == b'*') else {
-        return Err(bad_frame(
-            content.len(),
+    let v2 = framings.contains(&Framing::V2);
+    let (no_star, bad_ck) = match (framings.contains(&Framing::V1), v2) {
+        (true, false) => (
             "an asterisk and two hex digits at the end of the line",
-        ));
+            "an asterisk followed by exactly two hex digits and the line end",
+        ),
+        (false, true) => (
+            "an asterisk and four hex digits at the end of the line",
+            "an asterisk followed by exactly four hex digits and the line end",
+        ),
+        _ => (
+            "an asterisk and two or four hex digits at the end of the line",
+            "an asterisk followed by exactly two or four hex digits and the line end",
+        ),
+    };
+    let Some(star) = content.iter().position(|&b| b == b'*') else {
+        return Err(bad_frame(content.len(), no_star));
     };
     let (body, ck) = (&content[..star], &content[star + 1..]);
-    if ck.len() != 2 || !ck.iter().all(u8::is_ascii_hexdigit) {
-        return Err(bad_frame(
-            star,
-            "an asterisk followed by exactly two hex digits and the line end",
-        ));
-    }
+    let framing = framings.iter().copied().find(|f| f.digits() == ck.len());
+    let Some(framing) = framing.filter(|_| ck.iter().all(u8::is_ascii_hexdigit)) else {
+        return Err(bad_frame(star, bad_ck));
+    };
     if body.len() > MAX_BODY_LEN {
         return Err(ProtocolError::Overlong {
             line_offset,
-            max_bytes: MAX_LINE_LEN as u32,
+            max_bytes: framing.max_line_len() as u32,
         });
     }
-    let received = (hex_value(ck[0]) << 4) | hex_value(ck[1]);
-    let computed = crc8(body);
+    let received = ck
+        .iter()
+        .fold(0u16, |acc, &d| (acc << 4) | u16::from(hex_value(d)));
+    let computed = framing.checksum(body);
     if received != computed {
         return Err(ProtocolError::BadChecksum {
             line_offset,
             received,
             computed,
+            framing,
         });
     }
     if let Some(i) = body.iter().position(|&b| !is_body_byte(b)) {
         return Err(bad_frame(i, "printable ASCII in the body"));
     }
     let body = std::str::from_utf8(body).map_err(|e| bad_frame(e.valid_up_to(), "ASCII"))?;
-    M::parse_body(body, line_offset)
+    M::parse_body(body, line_offset).map(|m| (m, framing))
 }
 
 fn hex_value(b: u8) -> u8 {
@@ -132,7 +188,7 @@ fn hex_value(b: u8) -> u8 {
 }
 
 const HOST_TAGS: &str =
-    "a host command tag: PING, INFO, SCAN, STREAM, STEP, TURN, DRIVE, STOP or KEEP";
+    "a host command tag: PING, INFO, SCAN, STREAM, STEP, TURN, DRIVE, STOP, KEEP or VERSION";
 const ROBOT_TAGS: &str = "a robot message tag: HELLO, PONG, OK, SONAR, DONE, ODOM, ERR or LOG";
 const TIME_MS: &str = "a robot time in ms from 0 to 4294967295";
 
@@ -148,6 +204,10 @@ impl WireMessage for HostCommand {
             | HostCommand::Scan { .. }
             | HostCommand::Stop { .. }
             | HostCommand::Keepalive { .. } => {}
+            HostCommand::Version { version, .. } => {
+                out.push(',');
+                push_uint(&mut out, u64::from(version));
+            }
             HostCommand::Stream { rate_hz, .. } => {
                 out.push(',');
                 push_dec(&mut out, rate_hz, wire::RATE_HZ);
@@ -183,6 +243,16 @@ impl WireMessage for HostCommand {
             "SCAN" => HostCommand::Scan { seq: f.seq()? },
             "STOP" => HostCommand::Stop { seq: f.seq()? },
             "KEEP" => HostCommand::Keepalive { seq: f.seq()? },
+            "VERSION" => HostCommand::Version {
+                seq: f.seq()?,
+                version: u16::try_from(f.uint(
+                    "version",
+                    65_535,
+                    5,
+                    "a protocol version from 0 to 65535",
+                )?)
+                .unwrap_or(u16::MAX),
+            },
             "STREAM" => HostCommand::Stream {
                 seq: f.seq()?,
                 rate_hz: f.dec(wire::RATE_HZ)?,

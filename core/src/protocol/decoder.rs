@@ -3,8 +3,13 @@
 use std::marker::PhantomData;
 
 use super::codec::{parse_frame, WireMessage};
+use super::crc::Framing;
 use super::error::ProtocolError;
-use super::message::{HostCommand, RobotMessage, MAX_LINE_LEN};
+use super::message::{HostCommand, RobotMessage};
+
+/// What a decoder reads: lines of either version, told apart by their checksum's length. Which
+/// of them a side acts on depends on the version it speaks (`docs/protocol.md` section 12).
+const FRAMINGS: [Framing; 2] = [Framing::V1, Framing::V2];
 
 /// Decodes the host's commands (what a robot reads).
 pub type HostDecoder = Decoder<HostCommand>;
@@ -26,7 +31,8 @@ pub struct DecoderStats {
     /// Lines dropped for bad framing (no `*HH`, bad characters), for a new `$` before their end,
     /// or for a bad field in a body whose checksum verified.
     pub malformed: u64,
-    /// Lines dropped for running past [`MAX_LINE_LEN`] without a line feed.
+    /// Lines dropped for running past the longest line ([`Framing::max_line_len`]) without a
+    /// line feed.
     pub overlong: u64,
     /// Bytes that are not part of a decoded line: garbage between lines and every byte of a
     /// dropped line.
@@ -46,8 +52,10 @@ enum State {
 /// Push bytes in chunks of any size (a line may be split anywhere); every line that ends in the
 /// chunk comes out, in order, as a message or as the [`ProtocolError`] it was dropped for. Bytes
 /// before a `$` are skipped, a `$` inside a line starts a new line, and a line with no line feed
-/// within [`MAX_LINE_LEN`] bytes is dropped, so memory stays bounded by one line and the decoder
-/// finds the next good line after any garbage. It never panics.
+/// within [`Framing::max_line_len`] bytes (of version 2, the longer) is dropped, so memory stays
+/// bounded by one line and the decoder finds the next good line after any garbage. It never
+/// panics. Lines of both versions are read ([`push_framed`](Self::push_framed) says which each
+/// one was); `push` leaves it to the caller to know.
 #[derive(Debug, Clone)]
 pub struct Decoder<M> {
     state: State,
@@ -64,8 +72,8 @@ impl<M: WireMessage> Default for Decoder<M> {
 }
 
 impl<M: WireMessage> Decoder<M> {
-    /// Longest content a line may have between `$` and LF (body, `*HH`, CR).
-    const MAX_CONTENT: usize = MAX_LINE_LEN - 2;
+    /// Longest content a line may have between `$` and LF (body, `*HHHH`, CR).
+    const MAX_CONTENT: usize = 1 + super::MAX_BODY_LEN + 4 + 1;
 
     pub fn new() -> Self {
         Self {
@@ -82,7 +90,7 @@ impl<M: WireMessage> Decoder<M> {
         self.stats
     }
 
-    /// Bytes held for a line not yet ended (at most [`MAX_LINE_LEN`]).
+    /// Bytes held for a line not yet ended (at most [`Framing::max_line_len`] of version 2).
     pub fn buffered(&self) -> usize {
         match self.state {
             State::Hunting => 0,
@@ -101,8 +109,24 @@ impl<M: WireMessage> Decoder<M> {
         out
     }
 
+    /// Like [`push`](Self::push), with the framing each decoded line came in.
+    pub fn push_framed(&mut self, bytes: &[u8]) -> Vec<Result<(M, Framing), ProtocolError>> {
+        let mut out = Vec::new();
+        for &b in bytes {
+            if let Some(result) = self.push_byte_framed(b) {
+                out.push(result);
+            }
+        }
+        out
+    }
+
     /// Feeds one byte; returns the outcome of a line that ended with it.
     pub fn push_byte(&mut self, b: u8) -> Option<Result<M, ProtocolError>> {
+        self.push_byte_framed(b).map(|r| r.map(|(m, _)| m))
+    }
+
+    /// Feeds one byte; returns the outcome of a line that ended with it, and its framing.
+    pub fn push_byte_framed(&mut self, b: u8) -> Option<Result<(M, Framing), ProtocolError>> {
         let offset = self.stats.bytes_received;
         self.stats.bytes_received += 1;
         match self.state {
@@ -126,7 +150,7 @@ impl<M: WireMessage> Decoder<M> {
                     Some(Err(err))
                 }
                 b'\n' => {
-                    let result = parse_frame::<M>(&self.buf, self.line_offset);
+                    let result = parse_frame::<M>(&self.buf, self.line_offset, &FRAMINGS);
                     match &result {
                         Ok(_) => self.stats.lines_ok += 1,
                         Err(ProtocolError::BadChecksum { .. }) => self.stats.bad_checksum += 1,
@@ -148,7 +172,7 @@ impl<M: WireMessage> Decoder<M> {
                     self.state = State::Hunting;
                     Some(Err(ProtocolError::Overlong {
                         line_offset: self.line_offset,
-                        max_bytes: MAX_LINE_LEN as u32,
+                        max_bytes: Framing::V2.max_line_len() as u32,
                     }))
                 }
                 _ => {
@@ -178,6 +202,7 @@ impl<M: WireMessage> Decoder<M> {
 mod tests {
     use super::*;
     use crate::protocol::codec::frame;
+    use crate::protocol::MAX_LINE_LEN;
 
     #[test]
     fn lines_split_anywhere_come_out_whole() {

@@ -1,5 +1,6 @@
 //! [`ProtocolError`]: why a line was dropped, with where it was and what was expected.
 
+use super::crc::Framing;
 use super::message::{ErrorCode, HostCommand, RobotMessage, Seq};
 
 /// A line the decoder dropped. Offsets count bytes since the decoder was created: `line_offset`
@@ -29,14 +30,17 @@ pub enum ProtocolError {
         found: String,
     },
 
-    /// The checksum in the line is not the CRC-8 of its body.
+    /// The checksum in the line is not the CRC of its body (the CRC-8 of version 1 for two hex
+    /// digits, the CRC-16 of version 2 for four).
     #[error(
-        "line at byte {line_offset}: checksum {received:02X} does not match the body's CRC-8 {computed:02X}"
+        "line at byte {line_offset}: checksum {} does not match the body's {} {}",
+        .framing.hex(.received), .framing.crc_name(), .framing.hex(.computed)
     )]
     BadChecksum {
         line_offset: u64,
-        received: u8,
-        computed: u8,
+        received: u16,
+        computed: u16,
+        framing: Framing,
     },
 
     /// The checksum verified, but a field of the body is not what the message needs (unknown tag,

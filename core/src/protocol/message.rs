@@ -5,13 +5,15 @@
 //! encode/decode round trip exactly when it is a multiple of 0.1 within its field's range (see
 //! `docs/protocol.md`).
 
-/// Protocol version announced in `HELLO` by robots that speak this document.
-pub const PROTOCOL_VERSION: u16 = 1;
+/// The highest protocol version this crate speaks (robots boot in version 1; a host asks for
+/// version 2 with `VERSION`, `docs/protocol.md` section 12).
+pub const PROTOCOL_VERSION: u16 = 2;
 
 /// Longest body (the bytes between `$` and `*`).
 pub const MAX_BODY_LEN: usize = 240;
 
-/// Longest line on the wire: `$`, body, `*`, two hex digits, CR, LF.
+/// Longest line on the wire in version 1: `$`, body, `*`, two hex digits, CR, LF (version 2's
+/// four hex digits make it two bytes longer: [`Framing::max_line_len`](super::Framing::max_line_len)).
 pub const MAX_LINE_LEN: usize = 1 + MAX_BODY_LEN + 3 + 2;
 
 /// Most sonars a `HELLO` or a `SONAR` line may carry.
@@ -66,6 +68,9 @@ pub enum HostCommand {
     Stop { seq: Seq },
     /// `KEEP,<seq>`: keepalive; no answer.
     Keepalive { seq: Seq },
+    /// `VERSION,<seq>,<version>` (version 2): speak this protocol version from now on; the robot
+    /// answers `HELLO` in it, or `ERR` 8 when it cannot (a version 1 robot: `ERR` 4).
+    Version { seq: Seq, version: u16 },
 }
 
 impl HostCommand {
@@ -80,13 +85,14 @@ impl HostCommand {
             | HostCommand::Turn { seq, .. }
             | HostCommand::Drive { seq, .. }
             | HostCommand::Stop { seq }
-            | HostCommand::Keepalive { seq } => seq,
+            | HostCommand::Keepalive { seq }
+            | HostCommand::Version { seq, .. } => seq,
         }
     }
 
     /// Every host command tag.
-    pub const TAGS: [&'static str; 9] = [
-        "PING", "INFO", "SCAN", "STREAM", "STEP", "TURN", "DRIVE", "STOP", "KEEP",
+    pub const TAGS: [&'static str; 10] = [
+        "PING", "INFO", "SCAN", "STREAM", "STEP", "TURN", "DRIVE", "STOP", "KEEP", "VERSION",
     ];
 
     /// The wire tag (`"PING"`, `"STEP"`, ...).
@@ -101,6 +107,7 @@ impl HostCommand {
             HostCommand::Drive { .. } => "DRIVE",
             HostCommand::Stop { .. } => "STOP",
             HostCommand::Keepalive { .. } => "KEEP",
+            HostCommand::Version { .. } => "VERSION",
         }
     }
 
@@ -116,7 +123,7 @@ impl HostCommand {
 /// The robot's announcement, sent at boot (port open) and in answer to `INFO`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Hello {
-    /// Protocol version the robot speaks ([`PROTOCOL_VERSION`]).
+    /// Protocol version the robot speaks now: 1 at boot, 2 after `VERSION` asked for it.
     pub version: u16,
     /// Bearing of each sonar in the robot frame, degrees counter-clockwise from forward, sonar 0
     /// first; its length is the sonar count (at most [`MAX_SONARS`]).

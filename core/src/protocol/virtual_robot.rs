@@ -40,7 +40,8 @@
 //! assert!(matches!(&replies[1], RobotMessage::Done(d) if d.seq == 1 && d.distance_cm == 20.0));
 //! ```
 
-use super::codec::encode_message;
+use super::codec::encode_message_as;
+use super::crc::Framing;
 use super::decoder::{DecoderStats, HostDecoder};
 use super::error::ProtocolError;
 use super::message::*;
@@ -101,6 +102,9 @@ pub struct VirtualRobotConfig {
     pub turn_speed_deg_s: f64,
     /// Motors stop after this long without a host command (default [`WATCHDOG_MS`]).
     pub watchdog_ms: u64,
+    /// The highest protocol version it agrees to with `VERSION` (default [`PROTOCOL_VERSION`]);
+    /// at 1 it is a version 1 robot, which does not know `VERSION` (`ERR` 4).
+    pub max_version: u16,
 }
 
 impl Default for VirtualRobotConfig {
@@ -111,6 +115,7 @@ impl Default for VirtualRobotConfig {
             step_speed_cm_s: 20.0,
             turn_speed_deg_s: 90.0,
             watchdog_ms: WATCHDOG_MS,
+            max_version: PROTOCOL_VERSION,
         }
     }
 }
@@ -161,6 +166,8 @@ pub struct VirtualRobot<B> {
     stream: Option<Stream>,
     ranges_cm: Vec<f64>,
     watchdog_trips: u64,
+    /// The version it speaks now (1 from boot).
+    framing: Framing,
 }
 
 impl<B: RobotBody> VirtualRobot<B> {
@@ -191,17 +198,19 @@ impl<B: RobotBody> VirtualRobot<B> {
             stream: None,
             ranges_cm,
             watchdog_trips: 0,
+            framing: Framing::V1,
         }
     }
 
     /// The port opens at `now_ms`: the robot "boots" (clock 0, no motion, no stream, a fresh
-    /// decoder) and sends `HELLO`.
+    /// decoder, protocol version 1) and sends `HELLO`.
     pub fn open(&mut self, now_ms: u64) {
         if self.motion.take().is_some() {
             self.body.stop();
         }
         self.stream = None;
         self.decoder = HostDecoder::new();
+        self.framing = Framing::V1;
         self.out.clear();
         self.is_open = true;
         self.boot_ms = now_ms;
@@ -232,9 +241,37 @@ impl<B: RobotBody> VirtualRobot<B> {
             return;
         }
         self.tick(now_ms);
-        for result in self.decoder.push(bytes) {
+        for result in self.decoder.push_framed(bytes) {
             match result {
-                Ok(command) => {
+                // Speaking version 2, a version 1 command takes it back to version 1 (a
+                // version 1 host, or one that opened the port of a robot that did not reset).
+                Ok((command, Framing::V1)) if self.framing == Framing::V2 => {
+                    self.framing = Framing::V1;
+                    self.last_rx_ms = self.now_ms;
+                    self.handle(command);
+                }
+                Ok((_, framing)) if framing != self.framing => {
+                    let expected = match self.framing {
+                        Framing::V1 => "two hex digits (protocol version 1)",
+                        Framing::V2 => "four hex digits (protocol version 2)",
+                    };
+                    let error = RobotMessage::Error(RobotError {
+                        seq: None,
+                        code: ErrorCode::Malformed,
+                        text: format!("expected a checksum of {expected}"),
+                    });
+                    self.emit(&error);
+                }
+                Ok((HostCommand::Version { seq, .. }, _)) if self.config.max_version < 2 => {
+                    // A version 1 robot does not know the command.
+                    let error = RobotMessage::Error(RobotError {
+                        seq: Some(seq),
+                        code: ErrorCode::UnknownCommand,
+                        text: "unknown command VERSION".to_owned(),
+                    });
+                    self.emit(&error);
+                }
+                Ok((command, _)) => {
                     self.last_rx_ms = self.now_ms;
                     self.handle(command);
                 }
@@ -242,6 +279,11 @@ impl<B: RobotBody> VirtualRobot<B> {
             }
         }
         self.emit_due_scans();
+    }
+
+    /// The protocol version it speaks now (1 from boot; 2 after `VERSION` asked for it).
+    pub fn version(&self) -> u16 {
+        self.framing.version()
     }
 
     /// Advances the clock to `now_ms` (earlier times count as the current time): the running
@@ -309,7 +351,7 @@ impl<B: RobotBody> VirtualRobot<B> {
 
     fn hello(&self) -> RobotMessage {
         RobotMessage::Hello(Hello {
-            version: PROTOCOL_VERSION,
+            version: self.framing.version(),
             bearings_deg: self.layout.bearings_deg.clone(),
             max_range_cm: self.layout.max_range_cm,
             wheel_base_cm: self.layout.wheel_base_cm,
@@ -320,7 +362,7 @@ impl<B: RobotBody> VirtualRobot<B> {
 
     fn emit(&mut self, message: &RobotMessage) {
         self.out
-            .extend_from_slice(encode_message(message).as_bytes());
+            .extend_from_slice(encode_message_as(self.framing, message).as_bytes());
     }
 
     fn emit_odometry(&mut self) {
@@ -440,6 +482,27 @@ impl<B: RobotBody> VirtualRobot<B> {
                 self.emit(&RobotMessage::Ok { seq });
             }
             HostCommand::Keepalive { .. } => {}
+            HostCommand::Version { seq, version } => {
+                match Framing::of_version(version).filter(|_| version <= self.config.max_version) {
+                    Some(framing) => {
+                        // The answer already speaks the new version.
+                        self.framing = framing;
+                        let hello = self.hello();
+                        self.emit(&hello);
+                    }
+                    None => {
+                        let error = RobotMessage::Error(RobotError {
+                            seq: Some(seq),
+                            code: ErrorCode::Unsupported,
+                            text: format!(
+                                "protocol version {version} unsupported: this robot speaks 1 to {}",
+                                self.config.max_version
+                            ),
+                        });
+                        self.emit(&error);
+                    }
+                }
+            }
         }
     }
 

@@ -14,8 +14,8 @@
 use crate::dataset::{turn_action_table, Dataset};
 use crate::explore::{ExploreParams, RecordedSequence, RobotConfig, SequenceController};
 use crate::protocol::{
-    encode_command, Done, Hello, HostCommand, MotionEnd, Odometry, RobotDecoder, RobotMessage,
-    Scan, Seq, KEEPALIVE_INTERVAL_MS, PROTOCOL_VERSION,
+    encode_command_as, Done, Framing, Hello, HostCommand, MotionEnd, Odometry, RobotDecoder,
+    RobotMessage, Scan, Seq, KEEPALIVE_INTERVAL_MS, PROTOCOL_VERSION,
 };
 use crate::rng::SimRng;
 use crate::robot::Pose;
@@ -92,6 +92,8 @@ pub struct Counters {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Origin {
     Handshake,
+    /// `VERSION`, asking the robot for protocol version 2.
+    Negotiate,
     Teleop,
     Explore,
 }
@@ -201,6 +203,15 @@ pub struct HostSession {
     /// Whether the robot's odometry is the world frame (the virtual robot): recorded sequences
     /// then carry their start pose.
     pub odometry_is_world: bool,
+    /// The highest protocol version to ask the robot for (default [`PROTOCOL_VERSION`], 2: its
+    /// CRC-16 lets far fewer corrupted lines through); 1 keeps every robot in version 1.
+    pub max_version: u16,
+    /// The version spoken now: 1 until the robot agreed to 2.
+    framing: Framing,
+    /// The robot's version 1 `HELLO` while `VERSION` is in flight.
+    offered: Option<Hello>,
+    /// The robot answered `VERSION` with an error (or not at all): it stays in version 1.
+    refused: bool,
     explore: Option<ExploreRun>,
     explore_settings: RobotExploreSettings,
     sequences: Vec<RobotSequence>,
@@ -240,6 +251,10 @@ impl HostSession {
             recent: VecDeque::new(),
             scan_after_motion: true,
             odometry_is_world: false,
+            max_version: PROTOCOL_VERSION,
+            framing: Framing::V1,
+            offered: None,
+            refused: false,
             explore: None,
             explore_settings: RobotExploreSettings::default(),
             sequences: Vec::new(),
@@ -261,7 +276,15 @@ impl HostSession {
         self.hello = None;
         self.pending = None;
         self.last_done = None;
+        self.framing = Framing::V1;
+        self.offered = None;
+        self.refused = false;
         self.open = true;
+    }
+
+    /// The protocol version spoken with the robot now (1 until it agreed to version 2).
+    pub fn version(&self) -> u16 {
+        self.framing.version()
     }
 
     /// The port closed or was lost: a running explore run ends (what it recorded is kept).
@@ -394,7 +417,7 @@ impl HostSession {
 
     fn write(&mut self, now_ms: f64, command: &HostCommand) {
         self.out
-            .extend_from_slice(encode_command(command).as_bytes());
+            .extend_from_slice(encode_command_as(self.framing, command).as_bytes());
         self.last_sent_ms = now_ms;
         if !matches!(command, HostCommand::Keepalive { .. }) {
             self.counters.commands_sent += 1;
@@ -480,7 +503,7 @@ impl HostSession {
     /// The bytes of a `STOP` line, for a last write when the host goes away.
     pub fn stop_line(&mut self) -> Vec<u8> {
         let seq = self.fresh_seq();
-        encode_command(&HostCommand::Stop { seq }).into_bytes()
+        encode_command_as(self.framing, &HostCommand::Stop { seq }).into_bytes()
     }
 
     /// An empty dataset with the layout of this robot and the latest explore settings.
@@ -550,10 +573,19 @@ impl HostSession {
 
     /// Bytes from the robot arriving at `now_ms`.
     pub fn receive(&mut self, now_ms: f64, bytes: &[u8]) {
-        let results = self.decoder.push(bytes);
+        let results = self.decoder.push_framed(bytes);
         for result in results {
             match result {
-                Ok(message) => {
+                // Speaking version 2, a version 1 line can only be a HELLO (a robot that
+                // restarted); in version 1 any line is read (the answer to VERSION, or lines
+                // of a robot still speaking version 2 to an earlier host).
+                Ok((message, Framing::V1))
+                    if self.framing == Framing::V2
+                        && !matches!(message, RobotMessage::Hello(_)) =>
+                {
+                    self.counters.malformed += 1;
+                }
+                Ok((message, _)) => {
                     self.counters.lines_received += 1;
                     self.handle(now_ms, message);
                 }
@@ -591,7 +623,9 @@ impl HostSession {
             self.timed_out(now_ms);
         }
         self.advance_explore(now_ms);
-        if now_ms - self.last_sent_ms >= KEEPALIVE_SEND_MS {
+        // Keepalives once the robot has announced itself: before, no motion of this host can be
+        // running, and one left running by an earlier host should meet the watchdog.
+        if self.hello.is_some() && now_ms - self.last_sent_ms >= KEEPALIVE_SEND_MS {
             let seq = self.fresh_seq();
             self.write(now_ms, &HostCommand::Keepalive { seq });
         }
@@ -618,7 +652,7 @@ impl HostSession {
                     format!(
                         "No HELLO from the robot within {:.0} s, not even after INFO: is \
                          the baud rate right and does it speak sonarmap protocol version \
-                         {PROTOCOL_VERSION}? ({} lines dropped so far)",
+                         1? ({} lines dropped so far)",
                         (now_ms - self.opened_ms) / 1000.0,
                         self.counters().lines_dropped
                     ),
@@ -626,6 +660,9 @@ impl HostSession {
                 );
             }
             Origin::Handshake => {}
+            Origin::Negotiate => self.negotiation_refused(format!(
+                "no answer to VERSION within {waited_s:.1} s: speaking protocol version 1"
+            )),
             Origin::Teleop => self.message(text, true),
         }
     }
@@ -652,7 +689,7 @@ impl HostSession {
 
     fn handle(&mut self, now_ms: f64, message: RobotMessage) {
         match message {
-            RobotMessage::Hello(h) => self.handle_hello(h),
+            RobotMessage::Hello(h) => self.handle_hello(now_ms, h),
             RobotMessage::Pong { seq, .. } | RobotMessage::Ok { seq } => {
                 self.answer(seq);
             }
@@ -672,11 +709,20 @@ impl HostSession {
                 self.last_odometry = Some(odometry);
             }
             RobotMessage::Error(e) => {
+                let answered = e.seq.and_then(|s| self.answer(s));
+                if answered.as_ref().map(|p| p.origin) == Some(Origin::Negotiate) {
+                    // A version 1 robot does not know VERSION: no error, it speaks version 1.
+                    self.negotiation_refused(format!(
+                        "the robot speaks protocol version 1 only (error {} to VERSION)",
+                        e.code.code()
+                    ));
+                    return;
+                }
                 self.counters.robot_errors += 1;
                 let seq = e.seq.map_or("-".to_string(), |s| s.to_string());
                 let text = format!("robot error {} (seq {seq}): {}", e.code.code(), e.text);
                 self.note(text.clone());
-                if let Some(p) = e.seq.and_then(|s| self.answer(s)) {
+                if let Some(p) = answered {
                     match p.origin {
                         Origin::Explore => self.end_explore_with_error(text),
                         _ => self.message(text, true),
@@ -687,25 +733,78 @@ impl HostSession {
         }
     }
 
-    fn handle_hello(&mut self, h: Hello) {
-        if h.version != PROTOCOL_VERSION {
+    fn handle_hello(&mut self, now_ms: f64, h: Hello) {
+        if h.version == 0 || h.version > self.max_version.clamp(1, PROTOCOL_VERSION) {
             self.events
                 .push(SessionEvent::WrongVersion { version: h.version });
             return;
         }
-        if self
+        let answers_version = self
             .pending
             .as_ref()
-            .is_some_and(|p| matches!(p.command, HostCommand::Info { .. }))
+            .is_some_and(|p| matches!(p.command, HostCommand::Version { .. }));
+        if answers_version
+            || self
+                .pending
+                .as_ref()
+                .is_some_and(|p| matches!(p.command, HostCommand::Info { .. }))
         {
             self.pending = None;
         }
-        let changed = self.hello.as_ref() != Some(&h);
-        if changed && self.hello.is_some() {
+        if answers_version && h.version == 1 {
+            // Answering VERSION in version 1 is saying no.
+            self.refused = true;
+        }
+        // The same robot says the same HELLO in every version but for the version itself; one
+        // in version 1 while version 2 is spoken has restarted.
+        let same = |a: &Hello| {
+            Hello {
+                version: h.version,
+                ..a.clone()
+            } == h
+        };
+        let known = self.hello.as_ref().or(self.offered.as_ref());
+        let restarted = self.framing == Framing::V2 && h.version == 1;
+        if known.is_some_and(|k| restarted || !same(k)) {
             // A robot that rebooted (or another one): nothing in flight survives.
             self.pending = None;
             self.end_explore_with_error("the robot restarted".to_string());
+            self.hello = None;
+            self.offered = None;
+            self.refused = false;
         }
+        if h.version == 1 && self.max_version >= 2 && !self.refused {
+            // Ask for version 2; the robot answers with its HELLO in version 2, or an error.
+            self.framing = Framing::V1;
+            self.offered = Some(h);
+            let seq = self.fresh_seq();
+            self.send(
+                now_ms,
+                HostCommand::Version {
+                    seq,
+                    version: PROTOCOL_VERSION,
+                },
+                Origin::Negotiate,
+            );
+            return;
+        }
+        self.framing = Framing::of_version(h.version).unwrap_or_default();
+        self.offered = None;
+        self.adopt(h);
+    }
+
+    /// The robot keeps version 1: its `HELLO` from before `VERSION` stands.
+    fn negotiation_refused(&mut self, why: String) {
+        self.refused = true;
+        self.framing = Framing::V1;
+        self.note(why);
+        if let Some(h) = self.offered.take() {
+            self.adopt(h);
+        }
+    }
+
+    /// `h` is the connected robot's announcement.
+    fn adopt(&mut self, h: Hello) {
         if self.last_scan.len() != h.bearings_deg.len() {
             self.last_scan.clear();
         }
@@ -755,7 +854,7 @@ impl HostSession {
 /// `host` names the host program for the user (`"page"`).
 pub fn wrong_version_text(version: u16, host: &str) -> String {
     format!(
-        "the robot speaks protocol version {version}; this {host} speaks version \
+        "the robot speaks protocol version {version}; this {host} speaks versions 1 to \
          {PROTOCOL_VERSION}: the port was closed (update the firmware or the {host})"
     )
 }

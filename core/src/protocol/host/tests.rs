@@ -287,12 +287,12 @@ fn garbage_on_the_line_is_counted_and_never_stops_the_session() {
 fn a_robot_of_another_version_is_refused() {
     let mut s = HostSession::new();
     s.opened(0.0);
-    let line = crate::protocol::frame("HELLO,2,2,0,180,250,30,future,fw-9");
+    let line = crate::protocol::frame("HELLO,3,2,0,180,250,30,future,fw-9");
     s.receive(1.0, line.as_bytes());
     assert!(s.hello().is_none());
     assert!(s
         .take_events()
-        .contains(&SessionEvent::WrongVersion { version: 2 }));
+        .contains(&SessionEvent::WrongVersion { version: 3 }));
 }
 
 #[test]
@@ -473,9 +473,12 @@ fn motions_stopped_from_elsewhere_are_cut_short_and_three_in_a_row_end_the_run()
             let moving = matches!(s.busy_with(), Some("STEP" | "TURN"));
             if moving && s.sequences_waiting() >= 1 && r.is_moving() {
                 stops += 1;
-                let stop = encode_command(&HostCommand::Stop {
-                    seq: 60_000 + stops,
-                });
+                let stop = crate::protocol::encode_command_as(
+                    s.framing,
+                    &HostCommand::Stop {
+                        seq: 60_000 + stops,
+                    },
+                );
                 r.receive(now as u64, stop.as_bytes());
             }
             true
@@ -499,4 +502,137 @@ fn motions_stopped_from_elsewhere_are_cut_short_and_three_in_a_row_end_the_run()
     // What was recorded before is kept, in one episode.
     let episodes = episodes_of(&mut s);
     assert!(!episodes.is_empty() && episodes.iter().all(|&e| e == 0));
+}
+
+/// The checksum lengths of every line in `bytes`.
+fn checksum_digits(bytes: &[u8]) -> Vec<usize> {
+    String::from_utf8_lossy(bytes)
+        .lines()
+        .filter_map(|l| l.rsplit_once('*').map(|(_, ck)| ck.trim_end().len()))
+        .collect()
+}
+
+#[test]
+fn the_host_asks_for_version_2_and_both_sides_then_speak_it() {
+    let (mut s, mut r, mut t) = connected(1.0, 1);
+    assert_eq!((s.version(), r.version()), (2, 2));
+    assert_eq!(s.hello().map(|h| h.version), Some(2));
+    assert_eq!(s.status().hello.map(|h| h.version), Some(2));
+    assert_eq!(s.counters().robot_errors, 0);
+    s.scan(t).expect("ready");
+    let mut host_digits = Vec::new();
+    let mut robot_digits = Vec::new();
+    let end = t + 3000.0;
+    while t < end && s.scans() == 0 {
+        t += TICK;
+        r.tick(t as u64);
+        let from_robot = r.take_output();
+        robot_digits.extend(checksum_digits(&from_robot));
+        s.receive(t, &from_robot);
+        s.poll(t);
+        let from_host = s.take_output();
+        host_digits.extend(checksum_digits(&from_host));
+        r.receive(t as u64, &from_host);
+    }
+    assert_eq!(s.scans(), 1);
+    assert!(
+        !host_digits.is_empty() && host_digits.iter().all(|&d| d == 4),
+        "{host_digits:?}"
+    );
+    assert!(
+        !robot_digits.is_empty() && robot_digits.iter().all(|&d| d == 4),
+        "{robot_digits:?}"
+    );
+    assert_eq!(s.counters().lines_dropped, 0);
+}
+
+#[test]
+fn a_version_1_robot_stays_in_version_1_without_an_error() {
+    let world = World::from_json(include_str!("../../../../worlds/corridors.json")).expect("world");
+    let mut r = VirtualRobot::new(
+        SimBody::new(world, RobotConfig::default(), 1),
+        VirtualRobotConfig {
+            max_version: 1,
+            ..VirtualRobotConfig::default()
+        },
+    );
+    let mut s = HostSession::new();
+    r.open(0);
+    s.opened(0.0);
+    let mut t = 0.0;
+    assert!(run(
+        &mut s,
+        &mut r,
+        &mut t,
+        2000.0,
+        |s| s.hello().is_some(),
+        |b| b
+    ));
+    assert_eq!((s.version(), r.version()), (1, 1));
+    assert_eq!(s.hello().map(|h| h.version), Some(1));
+    let c = s.counters();
+    assert_eq!((c.robot_errors, c.commands_timed_out), (0, 0));
+    assert!(s.recent_lines().any(|l| l.contains("version 1 only")));
+    s.scan(t).expect("ready");
+    assert!(run(
+        &mut s,
+        &mut r,
+        &mut t,
+        3000.0,
+        |s| s.scans() > 0,
+        |b| b
+    ));
+    // Its INFO answer later does not start the negotiation again.
+    let before = s.counters().commands_sent;
+    r.receive(
+        t as u64,
+        crate::protocol::encode_command(&HostCommand::Info { seq: 999 }).as_bytes(),
+    );
+    run(&mut s, &mut r, &mut t, 200.0, |_| false, |b| b);
+    assert_eq!(s.counters().commands_sent, before);
+}
+
+#[test]
+fn a_host_limited_to_version_1_never_asks() {
+    let mut s = HostSession::new();
+    s.max_version = 1;
+    let mut r = robot(1.0, 1);
+    r.open(0);
+    s.opened(0.0);
+    let mut t = 0.0;
+    assert!(run(
+        &mut s,
+        &mut r,
+        &mut t,
+        1000.0,
+        |s| s.hello().is_some(),
+        |b| b
+    ));
+    assert_eq!((s.version(), r.version()), (1, 1));
+}
+
+#[test]
+fn a_robot_that_restarts_in_version_1_is_noticed_and_asked_again() {
+    let (mut s, mut r, mut t) = connected(1.0, 1);
+    assert_eq!(r.version(), 2);
+    s.start_explore(t, RobotExploreSettings::default())
+        .expect("explore");
+    run(&mut s, &mut r, &mut t, 1000.0, |_| false, |b| b);
+    // The robot reboots: version 1 again, and its boot HELLO is a version 1 line.
+    r.open(t as u64);
+    let _ = s.take_events();
+    assert!(run(
+        &mut s,
+        &mut r,
+        &mut t,
+        2000.0,
+        |s| s.version() == 2 && s.hello().is_some(),
+        |b| b
+    ));
+    let events = s.take_events();
+    assert!(
+        events.iter().any(|e| matches!(e, SessionEvent::ExploreEnded { text, error: true } if text.contains("restarted"))),
+        "{events:?}"
+    );
+    assert_eq!(r.version(), 2);
 }

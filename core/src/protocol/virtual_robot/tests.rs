@@ -1,7 +1,7 @@
 //! Tests of the virtual robot on a fake body: handshake, motions, watchdog, streaming, bad lines.
 
 use super::*;
-use crate::protocol::{encode_command, RobotDecoder};
+use crate::protocol::{encode_command, encode_command_as, RobotDecoder};
 
 /// A point robot on a line with a wall at `wall_x_cm`; sonars read the distance to the wall
 /// ahead, `max` elsewhere.
@@ -124,7 +124,7 @@ fn silent_until_opened_then_hello_first() {
     let RobotMessage::Hello(h) = &m[0] else {
         panic!("first line is not HELLO: {m:?}")
     };
-    assert_eq!(h.version, PROTOCOL_VERSION);
+    assert_eq!(h.version, 1, "robots boot in protocol version 1");
     assert_eq!(h.bearings_deg.len(), 12);
     assert_eq!(h.bearings_deg[11], -30.0);
     assert_eq!(h.max_range_cm, 250.0);
@@ -532,4 +532,103 @@ fn closing_the_port_stops_the_motors() {
     assert_eq!(r.body().stops, stops + 1);
     r.tick(5000);
     assert!(r.take_output().is_empty());
+}
+
+/// The robot's lines, decoded, with the framing each came in.
+fn framed_replies(robot: &mut VirtualRobot<FakeBody>) -> Vec<(RobotMessage, Framing)> {
+    RobotDecoder::new()
+        .push_framed(&robot.take_output())
+        .into_iter()
+        .map(|r| r.unwrap_or_else(|e| panic!("robot sent a bad line: {e}")))
+        .collect()
+}
+
+#[test]
+fn version_2_is_asked_for_with_version_and_spoken_until_a_version_1_command() {
+    let mut r = robot();
+    r.open(0);
+    let _ = r.take_output();
+    send(&mut r, 10, HostCommand::Version { seq: 1, version: 2 });
+    let m = framed_replies(&mut r);
+    assert!(
+        matches!(&m[..], [(RobotMessage::Hello(h), Framing::V2)] if h.version == 2),
+        "{m:?}"
+    );
+    assert_eq!(r.version(), 2);
+    // Version 2 lines are answered in version 2.
+    r.receive(
+        20,
+        encode_command_as(Framing::V2, &HostCommand::Ping { seq: 2 }).as_bytes(),
+    );
+    let m = framed_replies(&mut r);
+    assert!(
+        matches!(&m[..], [(RobotMessage::Pong { seq: 2, .. }, Framing::V2)]),
+        "{m:?}"
+    );
+    // A version 1 command takes it back to version 1, and is answered in it.
+    send(&mut r, 30, HostCommand::Ping { seq: 3 });
+    let m = framed_replies(&mut r);
+    assert!(
+        matches!(&m[..], [(RobotMessage::Pong { seq: 3, .. }, Framing::V1)]),
+        "{m:?}"
+    );
+    assert_eq!(r.version(), 1);
+    // So does a version 1 INFO (a version 1 host finding it in version 2).
+    send(
+        &mut r,
+        35,
+        HostCommand::Version {
+            seq: 31,
+            version: 2,
+        },
+    );
+    let _ = r.take_output();
+    send(&mut r, 40, HostCommand::Info { seq: 4 });
+    let m = framed_replies(&mut r);
+    assert!(
+        matches!(&m[..], [(RobotMessage::Hello(h), Framing::V1)] if h.version == 1),
+        "{m:?}"
+    );
+    assert_eq!(r.version(), 1);
+    // A version 2 line is malformed in version 1.
+    r.receive(
+        50,
+        encode_command_as(Framing::V2, &HostCommand::Ping { seq: 5 }).as_bytes(),
+    );
+    let m = framed_replies(&mut r);
+    assert!(
+        matches!(&m[..], [(RobotMessage::Error(e), Framing::V1)] if e.code == ErrorCode::Malformed),
+        "{m:?}"
+    );
+    // Versions it does not speak are refused, in the version it speaks.
+    send(&mut r, 60, HostCommand::Version { seq: 6, version: 3 });
+    let m = framed_replies(&mut r);
+    assert!(
+        matches!(&m[..], [(RobotMessage::Error(e), Framing::V1)] if e.code == ErrorCode::Unsupported && e.seq == Some(6)),
+        "{m:?}"
+    );
+    // Opening the port again boots it in version 1.
+    send(&mut r, 70, HostCommand::Version { seq: 7, version: 2 });
+    r.open(80);
+    assert_eq!(r.version(), 1);
+}
+
+#[test]
+fn a_version_1_robot_does_not_know_version() {
+    let mut r = VirtualRobot::new(
+        FakeBody::new(),
+        VirtualRobotConfig {
+            max_version: 1,
+            ..VirtualRobotConfig::default()
+        },
+    );
+    r.open(0);
+    let _ = r.take_output();
+    send(&mut r, 10, HostCommand::Version { seq: 1, version: 2 });
+    let m = framed_replies(&mut r);
+    assert!(
+        matches!(&m[..], [(RobotMessage::Error(e), Framing::V1)] if e.code == ErrorCode::UnknownCommand && e.seq == Some(1)),
+        "{m:?}"
+    );
+    assert_eq!(r.version(), 1);
 }
