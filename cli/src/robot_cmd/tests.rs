@@ -132,10 +132,18 @@ fn explore_writes_the_recorded_sequences_as_a_dataset() {
         "{}",
         d.source
     );
-    assert!(d
-        .meta()
-        .iter()
-        .all(|m| m.episode == 0 && m.start_pose.is_none()));
+    assert!(d.meta().iter().all(|m| m.start_pose.is_none()));
+    // One run from episode 0; a sequence after one ended early starts the next episode. Which
+    // sequences end early depends on the wall clock (how the virtual robot's moves are sliced),
+    // so only the order is fixed.
+    let episodes: Vec<u32> = d.meta().iter().map(|m| m.episode).collect();
+    assert_eq!(episodes[0], 0, "{episodes:?}");
+    assert!(
+        episodes
+            .windows(2)
+            .all(|w| w[1] == w[0] || w[1] == w[0] + 1),
+        "{episodes:?}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
