@@ -10,7 +10,13 @@
 //!   `firmware/check.sh`), the firmware's first line is a valid `HELLO` for a 12-sonar ring; with
 //!   `SONARMAP_FIRMWARE_SESSION=<file>` (the same script played against the firmware in simavr),
 //!   the firmware gives the same answers as the virtual robot. Relative paths are taken from the
-//!   workspace root.
+//!   workspace root;
+//! - the table of host lines `core/tests/data/host_lines.json` gets the answers it lists from the
+//!   codec and from the virtual robot (`core/tests/firmware.rs` holds the firmware to the same
+//!   table).
+
+#[path = "common/host_lines.rs"]
+mod host_lines;
 
 /// In a module so that `cargo test -p sonarmap-core protocol` selects these tests too.
 mod protocol {
@@ -85,12 +91,16 @@ mod protocol {
         assert_eq!(register, ["B7", "F4", "2F", "1F", "99", "51"]);
     }
 
-    /// `(mark, line)` for every `H:`/`R:`/`X:` example line in a code block of the document.
+    /// `(mark, line)` for every `H:`/`R:`/`X:` example line in a code block of the document; a
+    /// `('-', "")` ends each block.
     fn doc_example_lines() -> Vec<(char, &'static str)> {
         let mut out = Vec::new();
         let mut in_block = false;
         for line in DOC.lines() {
             if line.starts_with("```") {
+                if in_block {
+                    out.push(('-', ""));
+                }
                 in_block = !in_block;
                 continue;
             }
@@ -114,19 +124,22 @@ mod protocol {
             "found only {} example lines",
             lines.len()
         );
+        // Lines of either version (section 12 has version 2 lines).
+        let both = [Framing::V1, Framing::V2];
         for (mark, line) in lines {
             let canonical = format!("{line}\n");
             match mark {
                 'H' => {
-                    let c =
-                        decode_line::<HostCommand>(line).unwrap_or_else(|e| panic!("{line}: {e}"));
-                    assert_eq!(encode_command(&c), canonical);
+                    let (c, f) = decode_line_as::<HostCommand>(&both, line)
+                        .unwrap_or_else(|e| panic!("{line}: {e}"));
+                    assert_eq!(encode_command_as(f, &c), canonical);
                 }
                 'R' => {
-                    let m =
-                        decode_line::<RobotMessage>(line).unwrap_or_else(|e| panic!("{line}: {e}"));
-                    assert_eq!(encode_message(&m), canonical);
+                    let (m, f) = decode_line_as::<RobotMessage>(&both, line)
+                        .unwrap_or_else(|e| panic!("{line}: {e}"));
+                    assert_eq!(encode_message_as(f, &m), canonical);
                 }
+                '-' => {}
                 _ => assert!(
                     decode_line::<HostCommand>(line).is_err(),
                     "{line} is marked bad but decodes"
@@ -210,6 +223,33 @@ mod protocol {
         assert!(checked >= 4);
     }
 
+    #[test]
+    fn two_bit_errors_of_the_sonar_example_that_get_through_the_crc8() {
+        // docs/protocol.md, "How often a bad line gets through": every two-bit error of the
+        // section 8 example, through the decoder.
+        let line = "$SONAR,13,48210,102.4,250,250,87,45.5,60,250,250,250,250,131,98.2*1A\n";
+        let sent = decode_line::<RobotMessage>(line).expect("the example decodes");
+        let bits = line.len() * 8;
+        let mut bytes = line.as_bytes().to_vec();
+        let (mut tried, mut through) = (0, 0);
+        for i in 0..bits {
+            bytes[i / 8] ^= 1 << (i % 8);
+            for j in i + 1..bits {
+                bytes[j / 8] ^= 1 << (j % 8);
+                tried += 1;
+                let wrong = RobotDecoder::new()
+                    .push(&bytes)
+                    .into_iter()
+                    .any(|m| m.is_ok_and(|m| m != sent));
+                through += usize::from(wrong);
+                bytes[j / 8] ^= 1 << (j % 8);
+            }
+            bytes[i / 8] ^= 1 << (i % 8);
+        }
+        assert_eq!((through, tried), (87, 152_076));
+        assert!(DOC.contains("87 of the\n152,076 two-bit errors"));
+    }
+
     // ---------------------------------------------------------------------------------------------
     // Round trips
 
@@ -234,6 +274,7 @@ mod protocol {
             seq.prop_map(|seq| HostCommand::Scan { seq }),
             seq.prop_map(|seq| HostCommand::Stop { seq }),
             seq.prop_map(|seq| HostCommand::Keepalive { seq }),
+            (seq, any::<u16>()).prop_map(|(seq, version)| HostCommand::Version { seq, version }),
             (seq, grid(0.0, 50.0)).prop_map(|(seq, rate_hz)| HostCommand::Stream { seq, rate_hz }),
             (seq, grid(-1000.0, 1000.0))
                 .prop_map(|(seq, distance_cm)| HostCommand::Step { seq, distance_cm }),
@@ -426,7 +467,7 @@ mod protocol {
                 got.extend(decoder.push(chunk).into_iter().filter_map(Result::ok));
             }
             prop_assert!(is_subsequence(&commands, &got), "lost lines: sent {:?}, got {:?}", commands, got);
-            prop_assert!(decoder.buffered() <= MAX_LINE_LEN);
+            prop_assert!(decoder.buffered() <= Framing::V2.max_line_len());
         }
 
         #[test]
@@ -442,7 +483,7 @@ mod protocol {
             }
             let s = decoder.stats();
             prop_assert_eq!(s.bytes_received, pending);
-            prop_assert!(decoder.buffered() <= MAX_LINE_LEN);
+            prop_assert!(decoder.buffered() <= Framing::V2.max_line_len());
             // Random bytes almost never form a valid line; when they do, the sum still holds with
             // the ok lines' bytes, which are at least 4 each.
             prop_assert!(s.bytes_discarded + decoder.buffered() as u64 + 4 * s.lines_ok <= s.bytes_received);
@@ -521,7 +562,7 @@ mod protocol {
         wire.extend(std::iter::repeat_n(b'7', 100_000));
         let got = d.push(&wire);
         assert_eq!(got.len(), 1);
-        assert!(d.buffered() <= MAX_LINE_LEN);
+        assert!(d.buffered() <= Framing::V2.max_line_len());
         let got = d.push(encode_message(&RobotMessage::Ok { seq: 1 }).as_bytes());
         assert_eq!(got, vec![Ok(RobotMessage::Ok { seq: 1 })]);
         let s = d.stats();
@@ -660,7 +701,7 @@ mod protocol {
         let RobotMessage::Hello(h) = hello else {
             panic!("not a HELLO: {hello:?}")
         };
-        assert_eq!(h.version, PROTOCOL_VERSION);
+        assert_eq!(h.version, 1, "robots boot in protocol version 1");
         assert_eq!(h.bearings_deg.len(), 12, "{h:?}");
         assert!(h.max_range_cm > 0.0 && h.wheel_base_cm > 0.0);
         // Everything else the firmware printed is valid protocol too.
@@ -686,14 +727,13 @@ mod protocol {
     /// Without a capture: the sketch announces the same limits and checksum as this crate.
     fn firmware_source_speaks_this_protocol() {
         const SKETCH: &str = include_str!("../../firmware/sonarmap_robot/sonarmap_robot.ino");
-        assert!(SKETCH.contains("PROTOCOL_VERSION 1"));
+        assert!(SKETCH.contains(&format!("PROTOCOL_VERSION {PROTOCOL_VERSION}")));
         assert!(SKETCH.contains("0x07"), "CRC-8 polynomial");
+        assert!(SKETCH.contains("0x1021"), "CRC-16 polynomial");
         assert!(SKETCH.contains(&format!("MAX_BODY_LEN {MAX_BODY_LEN}")));
         assert!(SKETCH.contains(&format!("WATCHDOG_MS {WATCHDOG_MS}")));
         assert!(SKETCH.contains(&format!("{DEFAULT_BAUD}")));
-        for tag in [
-            "PING", "INFO", "SCAN", "STREAM", "STEP", "TURN", "DRIVE", "STOP", "KEEP",
-        ] {
+        for tag in HostCommand::TAGS {
             assert!(
                 SKETCH.contains(&format!("\"{tag}\"")),
                 "firmware misses {tag}"
@@ -850,6 +890,66 @@ mod protocol {
             capture.extend(robot.take_output());
         }
         check_session_answers(&capture, "the virtual robot");
+    }
+
+    // ---------------------------------------------------------------------------------------------
+    // The table of host lines, against the codec and the virtual robot.
+
+    /// What the codec says a robot answers to `line`.
+    fn codec_answer(line: &[u8]) -> String {
+        let text = std::str::from_utf8(line).expect("ASCII");
+        match decode_line::<HostCommand>(text) {
+            Ok(c) => {
+                let seq = c.seq();
+                match c {
+                    HostCommand::Ping { .. } => format!("PONG {seq}"),
+                    HostCommand::Info { .. } => "HELLO -".to_owned(),
+                    HostCommand::Scan { .. } => format!("SONAR {seq}"),
+                    HostCommand::Stream { .. } | HostCommand::Stop { .. } => format!("OK {seq}"),
+                    HostCommand::Step { .. }
+                    | HostCommand::Turn { .. }
+                    | HostCommand::Drive { .. } => format!("DONE {seq}"),
+                    HostCommand::Keepalive { .. } => "none".to_owned(),
+                    // The table's robots speak versions 1 and 2.
+                    HostCommand::Version { version: 1 | 2, .. } => "HELLO -".to_owned(),
+                    HostCommand::Version { .. } => format!("ERR {seq} 8"),
+                }
+            }
+            Err(e) if e.is_echo() => "none".to_owned(),
+            Err(e) => format!(
+                "ERR {} {}",
+                e.seq().map_or("-".to_owned(), |s| s.to_string()),
+                e.error_code().code()
+            ),
+        }
+    }
+
+    #[test]
+    fn host_line_table_against_the_codec() {
+        let cases = crate::host_lines::cases();
+        assert!(cases.len() >= 50);
+        let got: Vec<String> = cases.iter().map(|c| codec_answer(&c.line)).collect();
+        crate::host_lines::check(&got, &cases, "the codec");
+    }
+
+    #[test]
+    fn host_line_table_against_the_virtual_robot() {
+        let cases = crate::host_lines::cases();
+        let script = crate::host_lines::script(&cases);
+        let mut robot = VirtualRobot::new(Idle::default(), VirtualRobotConfig::default());
+        robot.open(0);
+        let mut capture = robot.take_output();
+        let mut next = 0;
+        for t in 0..crate::host_lines::script_ms(&cases) {
+            while next < script.len() && script[next].0 == t {
+                robot.receive(t, &script[next].1);
+                next += 1;
+            }
+            robot.tick(t);
+            capture.extend(robot.take_output());
+        }
+        let got = crate::host_lines::answers(&capture, &cases, "the virtual robot");
+        crate::host_lines::check(&got, &cases, "the virtual robot");
     }
 
     #[test]

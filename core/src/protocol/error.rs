@@ -1,6 +1,7 @@
 //! [`ProtocolError`]: why a line was dropped, with where it was and what was expected.
 
-use super::message::Seq;
+use super::crc::Framing;
+use super::message::{ErrorCode, HostCommand, RobotMessage, Seq};
 
 /// A line the decoder dropped. Offsets count bytes since the decoder was created: `line_offset`
 /// is the offset of the line's `$`, `column` the index within the line (`$` is column 0).
@@ -29,14 +30,17 @@ pub enum ProtocolError {
         found: String,
     },
 
-    /// The checksum in the line is not the CRC-8 of its body.
+    /// The checksum in the line is not the CRC of its body (the CRC-8 of version 1 for two hex
+    /// digits, the CRC-16 of version 2 for four).
     #[error(
-        "line at byte {line_offset}: checksum {received:02X} does not match the body's CRC-8 {computed:02X}"
+        "line at byte {line_offset}: checksum {} does not match the body's {} {}",
+        .framing.hex(.received), .framing.crc_name(), .framing.hex(.computed)
     )]
     BadChecksum {
         line_offset: u64,
-        received: u8,
-        computed: u8,
+        received: u16,
+        computed: u16,
+        framing: Framing,
     },
 
     /// The checksum verified, but a field of the body is not what the message needs (unknown tag,
@@ -69,10 +73,26 @@ impl ProtocolError {
         }
     }
 
-    /// Whether the line's checksum verified (only [`ProtocolError::BadField`]): such a line came
-    /// from a live peer, so it counts for the keepalive watchdog.
-    pub fn checksum_verified(&self) -> bool {
-        matches!(self, ProtocolError::BadField { .. })
+    /// Whether the line verified but is a message of the other direction: a robot's own `SONAR`,
+    /// `ODOM`, ... coming back to it over a link that echoes (or a host's own command coming
+    /// back to the host). Such a line gets no answer, which would only echo back too.
+    pub fn is_echo(&self) -> bool {
+        matches!(self, ProtocolError::BadField { field: "tag", found, .. }
+            if RobotMessage::TAGS.contains(&found.as_str())
+                || HostCommand::TAGS.contains(&found.as_str()))
+    }
+
+    /// The code a robot answers this line with (`docs/protocol.md` section 6).
+    pub fn error_code(&self) -> ErrorCode {
+        match self {
+            ProtocolError::BadChecksum { .. } => ErrorCode::BadChecksum,
+            ProtocolError::Overlong { .. } => ErrorCode::Overlong,
+            ProtocolError::Interrupted { .. } | ProtocolError::BadFrame { .. } => {
+                ErrorCode::Malformed
+            }
+            ProtocolError::BadField { field: "tag", .. } => ErrorCode::UnknownCommand,
+            ProtocolError::BadField { .. } => ErrorCode::BadArgument,
+        }
     }
 
     /// The dropped line's sequence id, when it could be read.

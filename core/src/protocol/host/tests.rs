@@ -287,12 +287,12 @@ fn garbage_on_the_line_is_counted_and_never_stops_the_session() {
 fn a_robot_of_another_version_is_refused() {
     let mut s = HostSession::new();
     s.opened(0.0);
-    let line = crate::protocol::frame("HELLO,2,2,0,180,250,30,future,fw-9");
+    let line = crate::protocol::frame("HELLO,3,2,0,180,250,30,future,fw-9");
     s.receive(1.0, line.as_bytes());
     assert!(s.hello().is_none());
     assert!(s
         .take_events()
-        .contains(&SessionEvent::WrongVersion { version: 2 }));
+        .contains(&SessionEvent::WrongVersion { version: 3 }));
 }
 
 #[test]
@@ -355,4 +355,284 @@ fn a_sequence_after_a_break_starts_a_new_episode_once_the_current_one_has_sequen
     );
     let episodes: Vec<u32> = d.meta().iter().map(|m| m.episode).collect();
     assert_eq!(episodes, [4, 4, 5, 5, 5, 6]);
+}
+
+/// Like [`run`], with `tamper` deciding every tick, after the host polled, whether the host's
+/// bytes reach the robot (it may also give the robot bytes of its own).
+fn run_tampered(
+    s: &mut HostSession,
+    r: &mut VirtualRobot<SimBody>,
+    t: &mut f64,
+    limit_ms: f64,
+    mut done: impl FnMut(&HostSession) -> bool,
+    mut tamper: impl FnMut(&HostSession, f64, &mut VirtualRobot<SimBody>) -> bool,
+) -> bool {
+    let end = *t + limit_ms;
+    while *t < end {
+        *t += TICK;
+        r.tick(*t as u64);
+        s.receive(*t, &r.take_output());
+        s.poll(*t);
+        let out = s.take_output();
+        if tamper(s, *t, r) {
+            r.receive(*t as u64, &out);
+        }
+        if done(s) {
+            return true;
+        }
+    }
+    false
+}
+
+/// The sequences of a finished run in a fresh dataset: their episodes.
+fn episodes_of(s: &mut HostSession) -> Vec<u32> {
+    let mut d = s.new_dataset("test").expect("layout");
+    let (n, err) = s.take_sequences_into(&mut d, |_| None).expect("fits");
+    assert_eq!(err, None);
+    assert_eq!(n as usize, d.len());
+    d.meta().iter().map(|m| m.episode).collect()
+}
+
+#[test]
+fn a_step_cut_short_by_the_watchdog_drops_its_sequence_and_the_next_starts_a_new_episode() {
+    // Half speed: a 20 cm step takes 2 s, so the watchdog ends it when the host goes quiet.
+    let (mut s, mut r, mut t) = connected(0.5, 5);
+    s.start_explore(
+        t,
+        RobotExploreSettings {
+            sequences: 5,
+            ..RobotExploreSettings::default()
+        },
+    )
+    .expect("explore");
+    // Once two sequences are recorded, the host's bytes stop reaching the robot after the next
+    // STEP went out (a throttled tab), until that STEP is answered.
+    let mut phase = 0;
+    let mut recorded_before = 0;
+    let finished = run_tampered(
+        &mut s,
+        &mut r,
+        &mut t,
+        600_000.0,
+        |s| !s.exploring(),
+        |s, _, _| match phase {
+            0 if s.busy_with() == Some("STEP") && s.sequences_waiting() >= 2 => {
+                recorded_before = s.sequences_waiting();
+                phase = 1;
+                true
+            }
+            1 if s.busy_with() == Some("STEP") => false,
+            1 => {
+                phase = 2;
+                true
+            }
+            _ => true,
+        },
+    );
+    assert!(finished && phase == 2);
+    assert_eq!(r.watchdog_trips(), 1);
+    let events = s.take_events();
+    assert!(
+        events
+            .iter()
+            .any(|e| matches!(e, SessionEvent::ExploreEnded { error: false, .. })),
+        "{events:?}"
+    );
+    let c = s.counters();
+    assert_eq!((c.motions_cut_short, c.sequences_dropped), (1, 1));
+    assert_eq!(c.commands_timed_out, 0);
+    let text = s.status().cut_short.expect("said in the status").to_owned();
+    assert!(
+        text.contains("STEP") && text.contains("watchdog") && text.contains("dropped"),
+        "{text}"
+    );
+    assert!(events
+        .iter()
+        .any(|e| matches!(e, SessionEvent::Message { text: m, error: false } if *m == text)));
+    // Five complete sequences: the ones before the cut in one episode, the rest in the next.
+    let episodes = episodes_of(&mut s);
+    let mut expected = vec![0; recorded_before];
+    expected.resize(5, 1);
+    assert_eq!(episodes, expected);
+}
+
+#[test]
+fn motions_stopped_from_elsewhere_are_cut_short_and_three_in_a_row_end_the_run() {
+    let (mut s, mut r, mut t) = connected(1.0, 5);
+    s.start_explore(t, RobotExploreSettings::default())
+        .expect("explore");
+    // Once a sequence is recorded, a STOP from elsewhere ends every motion the host starts.
+    let mut stops = 0u16;
+    let ended = run_tampered(
+        &mut s,
+        &mut r,
+        &mut t,
+        600_000.0,
+        |s| !s.exploring(),
+        |s, now, r| {
+            let moving = matches!(s.busy_with(), Some("STEP" | "TURN"));
+            if moving && s.sequences_waiting() >= 1 && r.is_moving() {
+                stops += 1;
+                let stop = crate::protocol::encode_command_as(
+                    s.framing,
+                    &HostCommand::Stop {
+                        seq: 60_000 + stops,
+                    },
+                );
+                r.receive(now as u64, stop.as_bytes());
+            }
+            true
+        },
+    );
+    assert!(ended);
+    assert_eq!(stops, MAX_CUTS_IN_A_ROW as u16);
+    let c = s.counters();
+    assert_eq!(c.motions_cut_short, u64::from(MAX_CUTS_IN_A_ROW));
+    assert!(c.sequences_dropped <= 1, "{c:?}");
+    let events = s.take_events();
+    let text = events
+        .iter()
+        .find_map(|e| match e {
+            SessionEvent::ExploreEnded { text, error: true } => Some(text.clone()),
+            _ => None,
+        })
+        .expect("the run ends with an error");
+    assert!(text.contains("3 motions in a row were cut short"), "{text}");
+    assert!(text.contains("a stop"), "{text}");
+    // What was recorded before is kept, in one episode.
+    let episodes = episodes_of(&mut s);
+    assert!(!episodes.is_empty() && episodes.iter().all(|&e| e == 0));
+}
+
+/// The checksum lengths of every line in `bytes`.
+fn checksum_digits(bytes: &[u8]) -> Vec<usize> {
+    String::from_utf8_lossy(bytes)
+        .lines()
+        .filter_map(|l| l.rsplit_once('*').map(|(_, ck)| ck.trim_end().len()))
+        .collect()
+}
+
+#[test]
+fn the_host_asks_for_version_2_and_both_sides_then_speak_it() {
+    let (mut s, mut r, mut t) = connected(1.0, 1);
+    assert_eq!((s.version(), r.version()), (2, 2));
+    assert_eq!(s.hello().map(|h| h.version), Some(2));
+    assert_eq!(s.status().hello.map(|h| h.version), Some(2));
+    assert_eq!(s.counters().robot_errors, 0);
+    s.scan(t).expect("ready");
+    let mut host_digits = Vec::new();
+    let mut robot_digits = Vec::new();
+    let end = t + 3000.0;
+    while t < end && s.scans() == 0 {
+        t += TICK;
+        r.tick(t as u64);
+        let from_robot = r.take_output();
+        robot_digits.extend(checksum_digits(&from_robot));
+        s.receive(t, &from_robot);
+        s.poll(t);
+        let from_host = s.take_output();
+        host_digits.extend(checksum_digits(&from_host));
+        r.receive(t as u64, &from_host);
+    }
+    assert_eq!(s.scans(), 1);
+    assert!(
+        !host_digits.is_empty() && host_digits.iter().all(|&d| d == 4),
+        "{host_digits:?}"
+    );
+    assert!(
+        !robot_digits.is_empty() && robot_digits.iter().all(|&d| d == 4),
+        "{robot_digits:?}"
+    );
+    assert_eq!(s.counters().lines_dropped, 0);
+}
+
+#[test]
+fn a_version_1_robot_stays_in_version_1_without_an_error() {
+    let world = World::from_json(include_str!("../../../../worlds/corridors.json")).expect("world");
+    let mut r = VirtualRobot::new(
+        SimBody::new(world, RobotConfig::default(), 1),
+        VirtualRobotConfig {
+            max_version: 1,
+            ..VirtualRobotConfig::default()
+        },
+    );
+    let mut s = HostSession::new();
+    r.open(0);
+    s.opened(0.0);
+    let mut t = 0.0;
+    assert!(run(
+        &mut s,
+        &mut r,
+        &mut t,
+        2000.0,
+        |s| s.hello().is_some(),
+        |b| b
+    ));
+    assert_eq!((s.version(), r.version()), (1, 1));
+    assert_eq!(s.hello().map(|h| h.version), Some(1));
+    let c = s.counters();
+    assert_eq!((c.robot_errors, c.commands_timed_out), (0, 0));
+    assert!(s.recent_lines().any(|l| l.contains("version 1 only")));
+    s.scan(t).expect("ready");
+    assert!(run(
+        &mut s,
+        &mut r,
+        &mut t,
+        3000.0,
+        |s| s.scans() > 0,
+        |b| b
+    ));
+    // Its INFO answer later does not start the negotiation again.
+    let before = s.counters().commands_sent;
+    r.receive(
+        t as u64,
+        crate::protocol::encode_command(&HostCommand::Info { seq: 999 }).as_bytes(),
+    );
+    run(&mut s, &mut r, &mut t, 200.0, |_| false, |b| b);
+    assert_eq!(s.counters().commands_sent, before);
+}
+
+#[test]
+fn a_host_limited_to_version_1_never_asks() {
+    let mut s = HostSession::new();
+    s.max_version = 1;
+    let mut r = robot(1.0, 1);
+    r.open(0);
+    s.opened(0.0);
+    let mut t = 0.0;
+    assert!(run(
+        &mut s,
+        &mut r,
+        &mut t,
+        1000.0,
+        |s| s.hello().is_some(),
+        |b| b
+    ));
+    assert_eq!((s.version(), r.version()), (1, 1));
+}
+
+#[test]
+fn a_robot_that_restarts_in_version_1_is_noticed_and_asked_again() {
+    let (mut s, mut r, mut t) = connected(1.0, 1);
+    assert_eq!(r.version(), 2);
+    s.start_explore(t, RobotExploreSettings::default())
+        .expect("explore");
+    run(&mut s, &mut r, &mut t, 1000.0, |_| false, |b| b);
+    // The robot reboots: version 1 again, and its boot HELLO is a version 1 line.
+    r.open(t as u64);
+    let _ = s.take_events();
+    assert!(run(
+        &mut s,
+        &mut r,
+        &mut t,
+        2000.0,
+        |s| s.version() == 2 && s.hello().is_some(),
+        |b| b
+    ));
+    let events = s.take_events();
+    assert!(
+        events.iter().any(|e| matches!(e, SessionEvent::ExploreEnded { text, error: true } if text.contains("restarted"))),
+        "{events:?}"
+    );
+    assert_eq!(r.version(), 2);
 }
