@@ -193,11 +193,11 @@ test('robot panel over an injected serial port: hello, teleop, garbage, explore,
     });
     assert.ok(gap > 0 && gap < 500, `longest silence between writes ${gap} ms`);
 
-    // Disconnect sends STOP and closes the port; the granted port then connects again.
+    // Disconnect sends STOP (in version 2, with its CRC-16) and closes the port; the granted port then connects again.
     await page.click('#robot-disconnect');
     await page.waitForSelector('#robot-panel[data-connected="0"]');
     assert.equal(await page.evaluate(() => window.fakeSerial.port.opened), false);
-    assert.match(await page.evaluate(() => window.fakeSerial.port.sent.at(-1).text), /^\$STOP,\d+\*[0-9A-F]{2}\n$/);
+    assert.match(await page.evaluate(() => window.fakeSerial.port.sent.at(-1).text), /^\$STOP,\d+\*[0-9A-F]{4}\n$/);
     assert.equal(await page.inputValue('#robot-port'), 'port:0');
     await page.click('#robot-connect');
     await waitHello(page);
