@@ -69,7 +69,7 @@ pub struct NavOpts {
     pub no_avoidance_evidence: bool,
     /// Planner: `value-iteration` on the map's model, or `returns` (one step of policy
     /// improvement over exploration from the training trajectories).
-    #[arg(long, default_value = "value-iteration")]
+    #[arg(long, default_value = "value-iteration", value_parser = ["value-iteration", "returns"])]
     pub planner: String,
     /// Horizon of the `returns` planner, sequences.
     #[arg(long, default_value_t = 100.0)]
@@ -86,7 +86,7 @@ pub struct NavOpts {
     pub goal_threshold: f64,
     /// Split the map's states by where the robot comes from: `off`, `state-turn` (previous state
     /// and executed turn) or `state` (previous state).
-    #[arg(long, default_value = "off")]
+    #[arg(long, default_value = "off", value_parser = ["off", "state-turn", "state"])]
     pub history: String,
     /// Pseudo-counts of a state's own row in each history-split row (κ).
     #[arg(long, default_value_t = history().backoff)]

@@ -234,6 +234,30 @@ fn bad_input_gives_one_line_errors_and_no_partial_files() {
     ]));
     assert!(e.contains("steps"), "{e}");
 
+    // An unknown planner or history is refused by name, with the values that exist.
+    for (flag, value) in [("--planner", "bogus"), ("--history", "sometimes")] {
+        let o = run(&[
+            "navigate",
+            "--world",
+            "worlds/lab.json",
+            "--map",
+            "m.json",
+            "--data",
+            "d.csv",
+            "--goal-region",
+            "corner",
+            flag,
+            value,
+        ]);
+        assert!(!o.status.success());
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            e.contains(&format!("invalid value '{value}' for '{flag}")),
+            "{e}"
+        );
+        assert!(e.contains("possible values"), "{e}");
+    }
+
     let bad_csv = d.join("bad.csv");
     std::fs::write(&bad_csv, "not a dataset\n").expect("write");
     let map = d.join("m.json");

@@ -57,6 +57,30 @@ fn map_file_errors_name_the_problem() {
         .expect_err("bad json")
         .to_string();
     assert!(e.starts_with("format: "), "{e}");
+    // Every PCA vector is as long as pca.dims, and state ids are their positions.
+    let json = map.to_json();
+    let mut v: serde_json::Value = serde_json::from_str(&json).expect("json");
+    let mut cut = v.clone();
+    cut["pca"]["mean"].as_array_mut().expect("mean").pop();
+    let e = Map::from_json(&cut.to_string())
+        .expect_err("short mean")
+        .to_string();
+    assert!(e.contains("pca.mean has"), "{e}");
+    let mut cut = v.clone();
+    cut["pca"]["components"][0]
+        .as_array_mut()
+        .expect("component")
+        .pop();
+    let e = Map::from_json(&cut.to_string())
+        .expect_err("short component")
+        .to_string();
+    assert!(e.contains("pca.components[0] has"), "{e}");
+    v["states"][0]["id"] = serde_json::json!(5);
+    let e = Map::from_json(&v.to_string())
+        .expect_err("bad id")
+        .to_string();
+    assert!(e.contains("states[0] has id 5"), "{e}");
+    assert!(Map::from_json(&json).is_ok());
 }
 
 #[test]

@@ -245,6 +245,42 @@ impl Map {
                 map.pca.dims
             )));
         }
+        let pca = &map.pca;
+        for (name, len, expected) in [
+            ("pca.mean", pca.mean.len(), p),
+            ("pca.std", pca.std.len(), p),
+            ("pca.eigenvalues", pca.eigenvalues.len(), p),
+            ("pca.proportion", pca.proportion.len(), p),
+            ("pca.cumulative", pca.cumulative.len(), p),
+        ] {
+            if len != expected {
+                return Err(MapError::Inconsistent(format!(
+                    "{name} has {len} values, expected {expected} (pca.dims)"
+                )));
+            }
+        }
+        if let Some((j, c)) = pca
+            .components
+            .iter()
+            .enumerate()
+            .find(|(_, c)| c.len() != p)
+        {
+            return Err(MapError::Inconsistent(format!(
+                "pca.components[{j}] has {} values, expected {p} (pca.dims)",
+                c.len()
+            )));
+        }
+        if let Some((i, s)) = map
+            .states
+            .iter()
+            .enumerate()
+            .find(|(i, s)| s.id as usize != *i)
+        {
+            return Err(MapError::Inconsistent(format!(
+                "states[{i}] has id {}, expected {i} (ids are the states' positions)",
+                s.id
+            )));
+        }
         if let Some(s) = map.states.iter().find(|s| s.centre.len() != k) {
             return Err(MapError::Inconsistent(format!(
                 "state {} has a centre of {} values, expected {k}",
