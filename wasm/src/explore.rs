@@ -1,11 +1,12 @@
 //! Exploration and datasets: the animated or instant explorer, dataset CSV and ring-log import.
 
 use crate::error::{invalid, JsContext, JsResult};
-use crate::world::{from_plain, lend, to_plain, WorldHandle};
+use crate::world::{from_plain, to_plain, WorldHandle};
 use serde::{Deserialize, Serialize};
 use sonarmap_core::dataset::{import_ring_log, Dataset, ImportOptions, RangeUnit, SkippedRow};
 use sonarmap_core::explore::{ExploreParams, Explorer, RobotConfig};
 use sonarmap_core::robot::SonarModel;
+use std::sync::Arc;
 use wasm_bindgen::prelude::*;
 
 /// The page's exploration settings (a plain JS object; every key optional, defaults as
@@ -56,7 +57,7 @@ impl ExploreSettings {
 #[wasm_bindgen(js_name = Explorer)]
 #[derive(Debug)]
 pub struct ExplorerHandle {
-    explorer: Explorer<'static>,
+    explorer: Explorer,
 }
 
 #[wasm_bindgen(js_class = Explorer)]
@@ -71,8 +72,8 @@ impl ExplorerHandle {
             from_plain(&settings, "exploration settings")?
         };
         let (config, params) = settings.split();
-        let explorer =
-            Explorer::new(lend(&world.world), config, params, settings.seed).js("exploration")?;
+        let explorer = Explorer::new(Arc::clone(&world.world), config, params, settings.seed)
+            .js("exploration")?;
         Ok(ExplorerHandle { explorer })
     }
 
@@ -150,18 +151,18 @@ impl ExplorerHandle {
 }
 
 /// An explorer's pose as `[x_cm, y_cm, heading_deg]` (for JS).
-pub(crate) fn pose_of(e: &Explorer<'_>) -> Vec<f64> {
+pub(crate) fn pose_of(e: &Explorer) -> Vec<f64> {
     let p = e.pose();
     vec![p.x_cm, p.y_cm, p.heading_deg()]
 }
 
 /// An explorer's trail as `[x0, y0, x1, y1, ...]` (for JS).
-pub(crate) fn trail_of(e: &Explorer<'_>) -> Vec<f64> {
+pub(crate) fn trail_of(e: &Explorer) -> Vec<f64> {
     e.trail().iter().flat_map(|p| [p.x, p.y]).collect()
 }
 
 impl ExplorerHandle {
-    pub(crate) fn inner(&self) -> &Explorer<'static> {
+    pub(crate) fn inner(&self) -> &Explorer {
         &self.explorer
     }
 }

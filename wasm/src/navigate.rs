@@ -10,12 +10,13 @@
 use crate::error::{invalid, JsResult};
 use crate::explore::{pose_of, trail_of, DatasetHandle, ExploreSettings};
 use crate::learn::MapHandle;
-use crate::world::{from_plain, lend, to_plain, WorldHandle};
+use crate::world::{from_plain, to_plain, WorldHandle};
 use serde::Deserialize;
 use sonarmap_core::explore::Explorer;
 use sonarmap_core::geom::DVec2;
 use sonarmap_core::nav::run::{NavRun, RunSettings};
 use sonarmap_core::nav::GoalArea;
+use std::sync::Arc;
 use wasm_bindgen::prelude::*;
 use wasm_bindgen::JsCast;
 
@@ -75,7 +76,7 @@ fn run_options(options: &JsValue) -> JsResult<(RunSettings, ExploreSettings)> {
 #[wasm_bindgen(js_name = NavRun)]
 #[derive(Debug)]
 pub struct NavRunHandle {
-    run: NavRun<'static>,
+    run: NavRun,
 }
 
 #[wasm_bindgen(js_class = NavRun)]
@@ -102,7 +103,7 @@ impl NavRunHandle {
         // The robot as in the page's exploration settings.
         let (config, _) = explore.split();
         let run = NavRun::new(
-            lend(&world.world),
+            Arc::clone(&world.world),
             &map.map,
             &dataset.dataset,
             assignments,
@@ -181,7 +182,7 @@ impl NavRunHandle {
 }
 
 impl NavRunHandle {
-    pub(crate) fn inner(&self) -> &Explorer<'static> {
+    pub(crate) fn inner(&self) -> &Explorer {
         self.run.explorer()
     }
 }

@@ -257,7 +257,7 @@ impl RobotLinkHandle {
     pub fn connect_virtual(&self, world: &WorldHandle, options: JsValue) -> JsResult<()> {
         let options = options_from_js(&options)?;
         let mut robot = options
-            .build(world.world.clone())
+            .build(World::clone(&world.world))
             .js("virtual robot sonar")?;
         {
             let mut l = self.link.borrow_mut();
@@ -271,7 +271,7 @@ impl RobotLinkHandle {
             l.session.opened(now);
             l.virtual_ms = now;
             l.session.odometry_is_world = true;
-            l.world = Some(world.world.clone());
+            l.world = Some(World::clone(&world.world));
             l.world_name = world.world.name.clone();
             l.virtual_seed = options.seed;
             l.events.push(LinkEvent::Opened);

@@ -284,7 +284,7 @@ impl WorldView {
 
 impl WorldView {
     /// A simulated robot on the move: its trail, the robot and its latest scan.
-    fn show_running(&mut self, e: &Explorer<'_>) {
+    fn show_running(&mut self, e: &Explorer) {
         self.trail.clear();
         self.trail.extend_from_slice(e.trail());
         self.trail_colors = None;

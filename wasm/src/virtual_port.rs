@@ -7,6 +7,7 @@ use crate::error::{JsContext, JsResult};
 use crate::world::{from_plain, WorldHandle};
 use sonarmap_core::protocol::host::{clock_ms, VirtualRobotOptions};
 use sonarmap_core::protocol::{SimBody, VirtualRobot};
+use sonarmap_core::world::World;
 use wasm_bindgen::prelude::*;
 
 /// The virtual robot's options from a plain JS object (`{seed, speed, sonar}`, every key
@@ -35,7 +36,7 @@ impl VirtualRobotHandle {
         let options = options_from_js(&options)?;
         Ok(VirtualRobotHandle {
             robot: options
-                .build(world.world.clone())
+                .build(World::clone(&world.world))
                 .js("virtual robot sonar")?,
         })
     }

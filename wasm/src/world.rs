@@ -2,14 +2,15 @@
 
 use crate::error::{invalid, JsContext, JsResult};
 use sonarmap_core::world::{World, WorldSpec};
-use std::cell::RefCell;
+use std::sync::Arc;
 use wasm_bindgen::prelude::*;
 
 /// A checked world (`World` in JS).
 #[wasm_bindgen(js_name = World)]
 #[derive(Debug, Clone)]
 pub struct WorldHandle {
-    pub(crate) world: World,
+    /// Shared with every exploration and navigation run started on it.
+    pub(crate) world: Arc<World>,
 }
 
 #[wasm_bindgen(js_class = World)]
@@ -19,7 +20,9 @@ impl WorldHandle {
     #[wasm_bindgen(js_name = fromJson)]
     pub fn from_json(text: &str) -> JsResult<WorldHandle> {
         let world = World::from_json(text).js("world file")?;
-        Ok(WorldHandle { world })
+        Ok(WorldHandle {
+            world: Arc::new(world),
+        })
     }
 
     /// Check a raw spec object (the shape of the file, as `spec()` returns it).
@@ -28,7 +31,9 @@ impl WorldHandle {
         let spec: WorldSpec = from_plain(&spec, "world")?;
         let world =
             World::from_spec(spec, sonarmap_core::world::DEFAULT_BODY_RADIUS_CM).js("world")?;
-        Ok(WorldHandle { world })
+        Ok(WorldHandle {
+            world: Arc::new(world),
+        })
     }
 
     /// Pretty JSON in the world-file schema.
@@ -129,27 +134,4 @@ pub(crate) fn to_plain<T: serde::Serialize + ?Sized>(value: &T) -> JsResult<JsVa
     value
         .serialize(&serde_wasm_bindgen::Serializer::json_compatible())
         .map_err(|e| invalid(format!("converting to JS: {e}")))
-}
-
-thread_local! {
-    /// Worlds lent to running explorers for the rest of the page's life, one per distinct world
-    /// file (see [`lend`]).
-    static LENT: RefCell<Vec<(String, &'static World)>> = const { RefCell::new(Vec::new()) };
-}
-
-/// A `'static` borrow of a world for [`sonarmap_core::explore::Explorer`], which borrows its
-/// world: each distinct world (by its JSON) is leaked once and reused, so exploring the same world
-/// again costs nothing and memory grows only with the number of different worlds explored in one
-/// page session. (An owning explorer in core would remove this.)
-pub(crate) fn lend(world: &World) -> &'static World {
-    let key = world.to_json();
-    LENT.with(|lent| {
-        let mut lent = lent.borrow_mut();
-        if let Some((_, w)) = lent.iter().find(|(k, _)| *k == key) {
-            return *w;
-        }
-        let leaked: &'static World = Box::leak(Box::new(world.clone()));
-        lent.push((key, leaked));
-        leaked
-    })
 }

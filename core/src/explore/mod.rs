@@ -25,6 +25,8 @@ use crate::robot::sonar::{SonarError, SonarModel, SonarRing};
 use crate::robot::Pose;
 use crate::world::World;
 use serde::{Deserialize, Serialize};
+use std::borrow::Borrow;
+use std::sync::Arc;
 use thiserror::Error;
 
 /// Picks the wanted turn (degrees) after a sequence from that sequence's readings.
@@ -138,9 +140,13 @@ pub enum ExploreError {
 
 /// A running exploration: call [`Explorer::step_sequence`] repeatedly (the browser animates it
 /// this way) or [`Explorer::run`].
+///
+/// It holds its world as `W`: by default an [`Arc<World>`] it shares ownership of (the page keeps
+/// an exploration alive across calls), or a plain `&World` for a run that ends in the caller's
+/// scope (every native batch run).
 #[derive(Debug, Clone)]
-pub struct Explorer<'w> {
-    world: &'w World,
+pub struct Explorer<W: Borrow<World> = Arc<World>> {
+    world: W,
     config: RobotConfig,
     params: ExploreParams,
     controller: SequenceController,
@@ -161,14 +167,14 @@ pub struct Explorer<'w> {
     trail: Vec<DVec2>,
 }
 
-impl<'w> Explorer<'w> {
+impl<W: Borrow<World>> Explorer<W> {
     /// Set up a run; checks every parameter.
     pub fn new(
-        world: &'w World,
+        world: W,
         config: RobotConfig,
         params: ExploreParams,
         seed: u64,
-    ) -> Result<Explorer<'w>, ExploreError> {
+    ) -> Result<Explorer<W>, ExploreError> {
         let invalid = |field, expected, found: String| ExploreError::Invalid {
             field,
             expected,
@@ -190,24 +196,30 @@ impl<'w> Explorer<'w> {
             params.step_cm,
             config.sonar.max_range_cm,
             turn_action_table(),
-            format!("simulator world={} seed={seed}", world.name),
+            format!("simulator world={} seed={seed}", world.borrow().name),
         );
         let n = config.ring.mounts.len();
+        let start = world.borrow().start;
         Ok(Explorer {
             world,
             controller,
             rng: SimRng::seed_from_u64(seed),
-            pose: world.start,
+            pose: start,
             episode: 0,
             put_down: 0,
             at_new_place: false,
             scan: vec![0.0; n],
             dataset,
             stats: ExploreStats::default(),
-            trail: vec![world.start.position()],
+            trail: vec![start.position()],
             config,
             params,
         })
+    }
+
+    /// The world explored.
+    pub fn world(&self) -> &World {
+        self.world.borrow()
     }
 
     /// Whether all requested sequences are recorded.
@@ -218,7 +230,7 @@ impl<'w> Explorer<'w> {
     fn take_snapshot(&mut self) {
         self.config.sonar.scan(
             &self.config.ring,
-            self.world.index(),
+            self.world.borrow().index(),
             &self.pose,
             &mut self.rng,
             &mut self.scan,
@@ -231,7 +243,7 @@ impl<'w> Explorer<'w> {
         let out = self.config.drive.execute(
             &self.pose,
             noisy,
-            self.world.index(),
+            self.world.borrow().index(),
             self.config.body_radius_cm,
         );
         self.pose = out.pose;
@@ -250,7 +262,7 @@ impl<'w> Explorer<'w> {
                 self.episode += 1;
             }
             let clearance = self.config.body_radius_cm + self.params.avoid.margin_cm;
-            if let Some(p) = sample_clear_point(self.world, &mut self.rng, clearance) {
+            if let Some(p) = sample_clear_point(self.world.borrow(), &mut self.rng, clearance) {
                 let heading = self
                     .rng
                     .uniform_range(-std::f64::consts::PI, std::f64::consts::PI);
@@ -360,7 +372,7 @@ impl<'w> Explorer<'w> {
         }
         self.trail.push(self.pose.position());
         let region = self
-            .world
+            .world()
             .region_at(start_pose.position())
             .map(str::to_string);
         let meta = SequenceMeta {
@@ -386,7 +398,7 @@ impl<'w> Explorer<'w> {
         // Already closer to a wall than the margin (drive noise): test the paths with the
         // clearance the body has now, so only moving closer counts as blocked.
         let clearance = match self
-            .world
+            .world()
             .index()
             .nearest_distance(self.pose.position(), behaviour.clearance_cm())
         {
@@ -397,10 +409,10 @@ impl<'w> Explorer<'w> {
         for (run, &t) in runs.iter_mut().zip(CANDIDATE_TURNS_DEG.iter()) {
             let h = self.pose.heading_rad + f64::from(t).to_radians();
             let dir = DVec2::new(libm::cos(h), libm::sin(h));
-            let free = self
-                .world
-                .index()
-                .sweep_circle(self.pose.position(), dir, reach, clearance);
+            let free =
+                self.world()
+                    .index()
+                    .sweep_circle(self.pose.position(), dir, reach, clearance);
             // Nothing within reach: the way is open as far as any check looks.
             *run = if free >= reach { f64::INFINITY } else { free };
         }
@@ -477,4 +489,40 @@ pub fn sample_clear_point(world: &World, rng: &mut SimRng, clearance_cm: f64) ->
         any.get_or_insert(p);
     }
     any
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn corridors() -> World {
+        World::from_json(include_str!("../../../worlds/corridors.json")).expect("world")
+    }
+
+    /// An explorer that owns its world (as the page keeps one across calls): built in a function
+    /// whose world goes out of scope, it is `'static` and keeps running.
+    fn owned_explorer(params: ExploreParams) -> Explorer {
+        let world = Arc::new(corridors());
+        Explorer::new(world, RobotConfig::default(), params, 7).expect("explorer")
+    }
+
+    fn is_static<T: 'static>(_: &T) {}
+
+    #[test]
+    fn an_owning_explorer_records_what_a_borrowing_one_does() {
+        let params = ExploreParams {
+            sequences: 40,
+            ..ExploreParams::default()
+        };
+        let mut owned = owned_explorer(params.clone());
+        is_static(&owned);
+        owned.run(|_, _| {});
+        let world = corridors();
+        let mut borrowed =
+            Explorer::new(&world, RobotConfig::default(), params, 7).expect("explorer");
+        borrowed.run(|_, _| {});
+        assert_eq!(owned.dataset().len(), 40);
+        assert_eq!(owned.dataset().to_csv(), borrowed.dataset().to_csv());
+        assert_eq!(owned.world().name, "corridors");
+    }
 }

@@ -21,6 +21,8 @@ use crate::learn::Map;
 use crate::robot::Pose;
 use crate::world::World;
 use serde::{Deserialize, Serialize};
+use std::borrow::Borrow;
+use std::sync::Arc;
 use thiserror::Error;
 
 /// Draws of a start pose before a single run takes the farthest ([`StartRule::SingleRun`]).
@@ -115,11 +117,11 @@ pub struct RunStatus {
     pub bumps: u64,
 }
 
-/// A navigation run (see the module docs).
+/// A navigation run (see the module docs). Its simulated robot holds the world as `W`
+/// (see [`Explorer`]).
 #[derive(Debug)]
-pub struct NavRun<'w> {
-    world: &'w World,
-    explorer: Explorer<'w>,
+pub struct NavRun<W: Borrow<World> = Arc<World>> {
+    explorer: Explorer<W>,
     nav: Navigator,
     area: GoalArea,
     goal_states: Vec<u32>,
@@ -134,18 +136,18 @@ pub struct NavRun<'w> {
     centroids: Vec<DVec2>,
 }
 
-impl<'w> NavRun<'w> {
+impl<W: Borrow<World>> NavRun<W> {
     /// Sets up a run on `world` with `map` and the `assignments` of its training `data`, towards
     /// `area`, with the robot `config` (its sequences laid out as `data`'s).
     pub fn new(
-        world: &'w World,
+        world: W,
         map: &Map,
         data: &Dataset,
         assignments: &[u32],
         area: GoalArea,
         config: RobotConfig,
         settings: &RunSettings,
-    ) -> Result<NavRun<'w>, RunSetupError> {
+    ) -> Result<NavRun<W>, RunSetupError> {
         if settings.budget == 0 || settings.budget > 10_000 {
             return Err(RunSetupError::Budget(settings.budget));
         }
@@ -161,7 +163,13 @@ impl<'w> NavRun<'w> {
         let n_states = map.states.len() as u32;
         let centroids = state_centroids(n_states, data, assignments);
         let goal = area
-            .goal(world, data.meta(), assignments, n_states, GOAL_THRESHOLD)
+            .goal(
+                world.borrow(),
+                data.meta(),
+                assignments,
+                n_states,
+                GOAL_THRESHOLD,
+            )
             .map_err(|e| match e {
                 NavError::BadGoalPoint | NavError::BadGoalRadius { .. } => {
                     RunSetupError::GoalArea(e)
@@ -195,15 +203,14 @@ impl<'w> NavRun<'w> {
                 }
                 Pose::new(x, y, h.to_radians())
             }
-            None => Self::draw_start(world, &area, &goal_states, &centroids, settings)?,
+            None => Self::draw_start(explorer.world(), &area, &goal_states, &centroids, settings)?,
         };
         explorer.set_pose(start);
         let reached = area
-            .contains(world, explorer.pose().position())
+            .contains(explorer.world(), explorer.pose().position())
             .map_err(RunSetupError::Region)?
             .unwrap_or(false);
         Ok(NavRun {
-            world,
             explorer,
             nav,
             area,
@@ -271,7 +278,7 @@ impl<'w> NavRun<'w> {
                 let recent = self.explorer.params().steps as usize + 1;
                 let mut reached = false;
                 for q in self.explorer.trail().iter().rev().take(recent) {
-                    if self.area.contains(self.world, *q)? == Some(true) {
+                    if self.area.contains(self.explorer.world(), *q)? == Some(true) {
                         reached = true;
                         break;
                     }
@@ -327,7 +334,7 @@ impl<'w> NavRun<'w> {
     }
 
     /// The simulated robot.
-    pub fn explorer(&self) -> &Explorer<'w> {
+    pub fn explorer(&self) -> &Explorer<W> {
         &self.explorer
     }
 

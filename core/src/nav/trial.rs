@@ -17,6 +17,7 @@ use crate::learn::Map;
 use crate::model::check_range;
 use crate::robot::Pose;
 use crate::world::World;
+use std::borrow::Borrow;
 
 /// Who chooses the turn after each sequence.
 #[derive(Debug, Clone)]
@@ -299,8 +300,8 @@ pub fn start_poses(
 /// and asks for a turn, avoidance may override it, and the navigator is told what was executed.
 /// Returns the new sequence's index in the explorer's dataset and the action the navigator chose,
 /// or `None` when the explorer has recorded all its sequences.
-pub fn navigated_sequence(
-    explorer: &mut Explorer<'_>,
+pub fn navigated_sequence<W: Borrow<World>>(
+    explorer: &mut Explorer<W>,
     nav: &mut Navigator,
 ) -> Result<Option<(usize, u32)>, NavError> {
     let mut chosen = 0;
