@@ -130,8 +130,9 @@ fn pad_rings(cell_cm: f64, inner_cells: usize) -> usize {
     want.min(cap).max(2.0) as usize
 }
 
-/// Hard cap on the number of grid cells (16 MiB of cell offsets).
-const MAX_CELLS: usize = 1 << 22;
+/// Hard cap on the number of cells of a grid over a world: this index's (16 MiB of cell offsets)
+/// and the free-space flood fill's ([`crate::world::FreeSpace`]), 2^22.
+pub const MAX_CELLS: usize = 1 << 22;
 
 /// A uniform grid over a fixed set of segments, built once.
 #[derive(Clone)]

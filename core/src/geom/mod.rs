@@ -11,5 +11,5 @@ mod segment;
 
 pub use glam::DVec2;
 pub(crate) use index::FanCandidates;
-pub use index::SegmentIndex;
+pub use index::{SegmentIndex, MAX_CELLS};
 pub use segment::{ray_segment, RayHit, Segment};

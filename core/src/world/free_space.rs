@@ -6,7 +6,8 @@
 //! them (it would pass within half a cell of one centre), so clearance alone decides connectivity
 //! as long as the cell is smaller than the body diameter.
 
-use crate::geom::{DVec2, SegmentIndex};
+use super::WorldError;
+use crate::geom::{DVec2, SegmentIndex, MAX_CELLS};
 use crate::rng::SimRng;
 
 /// Grid resolution of the reachability flood fill (cm).
@@ -26,15 +27,67 @@ pub struct FreeSpace {
     index: SegmentIndex,
 }
 
-impl FreeSpace {
-    /// Flood-fill the free space reachable from `start`.
-    pub fn flood(index: &SegmentIndex, start: DVec2, radius_cm: f64) -> FreeSpace {
-        let (lo, hi) = index.bounds();
+/// The flood fill's grid over a world: where it starts, its cell size and its shape.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct FloodGrid {
+    pub origin: DVec2,
+    pub cell_cm: f64,
+    pub cols: usize,
+    pub rows: usize,
+}
+
+impl FloodGrid {
+    /// The grid that covers the box `lo..hi` (the walls' and obstacles' bounds) and `start`, with
+    /// one cell to spare all round, in cells of [`CELL_CM`] (or the body radius if smaller).
+    /// Refused, before anything is allocated, if it would have more than [`MAX_CELLS`] cells
+    /// (2^22: a 102 m square room at 5 cm): the fill runs on every edit of a world in the page.
+    pub fn covering(
+        lo: DVec2,
+        hi: DVec2,
+        start: DVec2,
+        radius_cm: f64,
+    ) -> Result<FloodGrid, WorldError> {
         let cell_cm = CELL_CM.min(radius_cm);
         let origin = DVec2::new(lo.x.min(start.x) - cell_cm, lo.y.min(start.y) - cell_cm);
         let top = DVec2::new(hi.x.max(start.x) + cell_cm, hi.y.max(start.y) + cell_cm);
-        let cols = (((top.x - origin.x) / cell_cm).ceil() as usize).max(1);
-        let rows = (((top.y - origin.y) / cell_cm).ceil() as usize).max(1);
+        let size = top - origin;
+        // In floats, so that no extent (even 1e308 cm) can overflow before it is refused.
+        let cols = (size.x / cell_cm).ceil().max(1.0);
+        let rows = (size.y / cell_cm).ceil().max(1.0);
+        let cells = cols * rows;
+        if !(cells <= MAX_CELLS as f64) {
+            return Err(WorldError::TooLarge {
+                width_cm: size.x - 2.0 * cell_cm,
+                height_cm: size.y - 2.0 * cell_cm,
+                cell_cm,
+                cells,
+                max_cells: MAX_CELLS as u64,
+            });
+        }
+        Ok(FloodGrid {
+            origin,
+            cell_cm,
+            cols: cols as usize,
+            rows: rows as usize,
+        })
+    }
+}
+
+impl FreeSpace {
+    /// Flood-fill the free space reachable from `start` (refused if its grid would be too large,
+    /// see [`FloodGrid::covering`]).
+    pub fn flood(
+        index: &SegmentIndex,
+        start: DVec2,
+        radius_cm: f64,
+    ) -> Result<FreeSpace, WorldError> {
+        let (lo, hi) = index.bounds();
+        let FloodGrid {
+            origin,
+            cell_cm,
+            cols,
+            rows,
+        } = FloodGrid::covering(lo, hi, start, radius_cm)?;
         let mut fs = FreeSpace {
             origin,
             cell_cm,
@@ -81,7 +134,7 @@ impl FreeSpace {
             .filter(|&i| reachable[i as usize])
             .collect();
         fs.reachable = reachable;
-        fs
+        Ok(fs)
     }
 
     fn centre(&self, c: usize, r: usize) -> DVec2 {

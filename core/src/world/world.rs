@@ -1,6 +1,6 @@
 //! The checked world: walls, obstacles, start pose, labelled regions and the spatial index.
 
-use super::free_space::FreeSpace;
+use super::free_space::{FloodGrid, FreeSpace};
 use super::spec::{PointSpec, RegionSpec, StartSpec, WorldSpec, SCHEMA_VERSION};
 use crate::geom::{DVec2, Segment, SegmentIndex};
 use crate::robot::Pose;
@@ -44,6 +44,29 @@ pub enum WorldError {
     EmptyLabel { path: String },
     #[error("body radius: expected a finite positive number of cm, found {found}")]
     BadRadius { found: f64 },
+    #[error(
+        "walls/obstacles/start: the world spans {} x {} cm, which needs {} free-space cells of \
+         {cell_cm} cm; expected at most {max_cells} (2^22, e.g. a 102 m square room)",
+        short_number(*.width_cm),
+        short_number(*.height_cm),
+        short_number(*.cells)
+    )]
+    TooLarge {
+        width_cm: f64,
+        height_cm: f64,
+        cell_cm: f64,
+        cells: f64,
+        max_cells: u64,
+    },
+}
+
+/// A number as plain digits up to a billion, in exponent form beyond (`1e308`, not 309 digits).
+fn short_number(v: f64) -> String {
+    if v.abs() < 1e9 {
+        format!("{}", (v * 10.0).round() / 10.0)
+    } else {
+        format!("{v:e}")
+    }
 }
 
 /// A labelled ground-truth region.
@@ -142,7 +165,12 @@ impl World {
         }
         let start = Pose::new(x_cm, y_cm, heading_deg.to_radians());
 
-        let index = SegmentIndex::new(segments_of(&walls, &obstacles));
+        let segments = segments_of(&walls, &obstacles);
+        // The extent is checked before the index is built, so that no size of world can make
+        // either allocate more than their cell cap.
+        let (lo, hi) = segment_bounds(&segments);
+        FloodGrid::covering(lo, hi, start.position(), body_radius_cm)?;
+        let index = SegmentIndex::new(segments);
         let clearance = index
             .nearest_distance(start.position(), f64::INFINITY)
             .unwrap_or(f64::INFINITY);
@@ -157,7 +185,7 @@ impl World {
                 radius_cm: body_radius_cm,
             });
         }
-        let free = FreeSpace::flood(&index, start.position(), body_radius_cm);
+        let free = FreeSpace::flood(&index, start.position(), body_radius_cm)?;
         Ok(World {
             name: spec.name,
             description: spec.description,
@@ -328,6 +356,17 @@ pub fn segments_of(walls: &[Vec<DVec2>], obstacles: &[Vec<DVec2>]) -> Vec<Segmen
     segs
 }
 
+/// The bounding box (min, max) of the segments' end points (zero when there are none).
+fn segment_bounds(segments: &[Segment]) -> (DVec2, DVec2) {
+    if segments.is_empty() {
+        return (DVec2::ZERO, DVec2::ZERO);
+    }
+    segments.iter().fold(
+        (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+        |(lo, hi), s| (lo.min(s.a).min(s.b), hi.max(s.a).max(s.b)),
+    )
+}
+
 /// Even-odd point in polygon test.
 pub fn point_in_polygon(p: DVec2, poly: &[DVec2]) -> bool {
     let mut inside = false;
@@ -439,5 +478,75 @@ mod tests {
         let w = World::from_json(minimal).expect("minimal world");
         assert!(w.obstacles.is_empty() && w.regions.is_empty());
         assert!((w.start.heading_rad - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    }
+
+    /// A square room of `side_cm` with the start in its middle, as in a file (about 200 bytes).
+    fn square_room(side_cm: f64) -> String {
+        format!(
+            r#"{{"schema_version":1,"name":"big","units":"cm",
+              "walls":[[[0,0],[{side_cm},0],[{side_cm},{side_cm}],[0,{side_cm}],[0,0]]],
+              "start":{{"x_cm":{h},"y_cm":{h},"heading_deg":0}}}}"#,
+            h = side_cm / 2.0
+        )
+    }
+
+    #[test]
+    fn a_world_too_large_for_the_free_space_grid_is_refused_by_its_extent() {
+        // 10 km square: 4e10 cells of 5 cm, refused before any grid is allocated.
+        let text = square_room(1e6);
+        assert!(text.len() < 350, "{}", text.len());
+        match World::from_json(&text) {
+            Err(WorldError::TooLarge {
+                width_cm,
+                height_cm,
+                cell_cm,
+                cells,
+                max_cells,
+            }) => {
+                assert_eq!((width_cm, height_cm, cell_cm), (1e6, 1e6, 5.0));
+                assert_eq!(cells, 200_002.0 * 200_002.0);
+                assert_eq!(max_cells, 1 << 22);
+            }
+            other => panic!("expected TooLarge, got {other:?}"),
+        }
+        assert_eq!(
+            err(&text),
+            "walls/obstacles/start: the world spans 1000000 x 1000000 cm, which needs \
+             4.0000800004e10 free-space cells of 5 cm; expected at most 4194304 (2^22, e.g. a \
+             102 m square room)"
+        );
+        // The largest square room that fits: 102 m is 2042 x 2042 cells with the margin; 103 m
+        // is 2062 x 2062, over 2^22.
+        let w = World::from_json(&square_room(10_200.0)).expect("102 m fits");
+        assert!(
+            w.free_space().cell_count() > 4_000_000,
+            "{}",
+            w.free_space().cell_count()
+        );
+        assert!(matches!(
+            World::from_json(&square_room(10_300.0)),
+            Err(WorldError::TooLarge { .. })
+        ));
+        // A smaller body radius means smaller cells: the same room is refused at 1 cm.
+        assert!(matches!(
+            World::from_json_with_radius(&square_room(5_000.0), 1.0),
+            Err(WorldError::TooLarge { cell_cm, .. }) if cell_cm == 1.0
+        ));
+    }
+
+    #[test]
+    fn a_wall_to_1e308_is_refused_not_an_overflow() {
+        for far in ["[1e308,0]", "[-1e308,0]", "[0,1.7976931348623157e308]"] {
+            let text = ROOM.replace("[500,0]", far);
+            let e = err(&text);
+            assert!(
+                e.starts_with("walls/obstacles/start: the world spans ")
+                    && e.contains("expected at most 4194304"),
+                "{far}: {e}"
+            );
+        }
+        // From -1e308 to 1e308 the span itself overflows to infinity.
+        let text = ROOM.replace("[0,0],[500,0]", "[-1e308,0],[1e308,0]");
+        assert!(err(&text).contains("spans inf x "), "{}", err(&text));
     }
 }
