@@ -9,7 +9,7 @@
 //! written file gives back exactly the same values (lossless round trip). Unknown pose fields are
 //! empty.
 
-use super::{ActionDef, Dataset, DatasetError, SequenceMeta};
+use super::{check_layout, ActionDef, Dataset, DatasetError, SequenceMeta};
 use crate::robot::Pose;
 use serde::{Deserialize, Serialize};
 
@@ -98,7 +98,8 @@ pub(super) fn read(text: &str) -> Result<Dataset, DatasetError> {
         header.actions,
         header.source,
     );
-    let body_start = first.len() + 1;
+    // After the first line's end (`\n` or `\r\n`).
+    let body_start = text.find('\n').map_or(text.len(), |i| i + 1);
     let body = text.get(body_start..).unwrap_or("");
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
@@ -106,18 +107,47 @@ pub(super) fn read(text: &str) -> Result<Dataset, DatasetError> {
         .from_reader(body.as_bytes());
     let names = column_names(&mut rdr, d.dims())?;
     let mut readings = vec![0.0; d.dims()];
-    for (k, rec) in rdr.records().enumerate() {
-        let line = k as u32 + 3;
-        let rec = rec.map_err(|e| DatasetError::Row {
+    let mut rec = csv::StringRecord::new();
+    loop {
+        let read = rdr.read_record(&mut rec);
+        let pos = match &read {
+            Err(e) => e.position().cloned(),
+            Ok(_) => rec.position().cloned(),
+        };
+        // The body starts on line 2 of the file.
+        let line = record_line(body.as_bytes(), pos.as_ref()).saturating_add(1);
+        let more = read.map_err(|e| DatasetError::Row {
             line,
             column: String::new(),
             message: e.to_string(),
         })?;
+        if !more {
+            break;
+        }
         let meta = read_row(&rec, line, &names, &mut readings)?;
         d.push(&readings, meta)
             .map_err(|e| push_error(e, line, &names))?;
     }
     Ok(d)
+}
+
+/// The line (from 1) of `text` on which the record at `pos` starts, as the `u32` of errors
+/// (saturating): the csv reader's own position of the record, which is where it began to read it,
+/// moved past the empty lines it skipped before the record's first byte. Lines counted by the
+/// reader include those inside quoted fields.
+pub(super) fn record_line(text: &[u8], pos: Option<&csv::Position>) -> u32 {
+    let Some(pos) = pos else {
+        return 0;
+    };
+    let from = usize::try_from(pos.byte()).unwrap_or(usize::MAX);
+    let skipped = text
+        .get(from..)
+        .unwrap_or_default()
+        .iter()
+        .take_while(|&&b| b == b'\n' || b == b'\r')
+        .filter(|&&b| b == b'\n')
+        .count() as u64;
+    u32::try_from(pos.line().saturating_add(skipped)).unwrap_or(u32::MAX)
 }
 
 /// The header line (line 1): the magic prefix and the JSON layout, checked.
@@ -144,6 +174,11 @@ fn read_header(first: &str) -> Result<Header, DatasetError> {
             message: "expected at least one sensor and one step".into(),
         });
     }
+    // Before anything is sized from the layout.
+    check_layout(header.bearings_deg.len(), header.steps).map_err(|e| DatasetError::Header {
+        line: 1,
+        message: e.to_string(),
+    })?;
     if !(header.max_range_cm.is_finite() && header.max_range_cm > 0.0) {
         return Err(DatasetError::Header {
             line: 1,
@@ -328,5 +363,60 @@ mod tests {
             .expect_err("out of range")
             .to_string();
         assert!(e.contains("t0_s1") && e.contains("outside [0, 250]"), "{e}");
+    }
+
+    #[test]
+    fn a_header_with_too_many_values_is_refused_before_any_row() {
+        // 1,000 sensors x 20 steps: 20,000 values per sequence, over MAX_DIMS.
+        let bearings = vec!["0"; 1000].join(",");
+        let text = format!(
+            "{MAGIC}{{\"version\":1,\"bearings_deg\":[{bearings}],\"steps\":20,\"step_cm\":20,\
+             \"max_range_cm\":250,\"actions\":[{{\"id\":0,\"label\":\"go\"}}]}}\n"
+        );
+        let e = Dataset::from_csv(&text).expect_err("too wide");
+        assert_eq!(
+            e,
+            DatasetError::Header {
+                line: 1,
+                message: "1000 sensors x 20 steps make 20000 values per sequence; expected 1 \
+                          to 2048"
+                    .into()
+            }
+        );
+        // At the cap (1 sensor x 2048 steps, 32 x 64) the header is read; the rows decide.
+        for (sensors, steps) in [(1usize, 2048u32), (32, 64)] {
+            let d = Dataset::new(
+                vec![0.0; sensors],
+                steps,
+                20.0,
+                250.0,
+                turn_action_table(),
+                "",
+            );
+            let back = Dataset::from_csv(&d.to_csv()).expect("at the cap");
+            assert_eq!(back.dims(), crate::dataset::MAX_DIMS);
+        }
+    }
+
+    #[test]
+    fn errors_name_the_file_line_after_blank_lines_and_quoted_newlines() {
+        let good = sample().to_csv();
+        let mut lines: Vec<&str> = good.lines().collect();
+        // Line 3: a blank line; line 4: the first row, its source region quoted over two lines
+        // (lines 4-5); lines 6-7: blank; line 8: the second row, made bad.
+        let first = lines[2].replace("\"T-junction, north\"", "\"T-junction,\nnorth\"");
+        let second = lines[3].replacen("1,0,0", "1,0,7", 1);
+        lines.truncate(2);
+        let text = format!("{}\n\n{first}\n\n\n{second}\n", lines.join("\n"));
+        let e = Dataset::from_csv(&text).expect_err("bad flag").to_string();
+        assert!(e.starts_with("line 8, column \"avoid\""), "{e}\n{text}");
+        // A field count error (a csv-level error) names its line too.
+        let text = format!("{}\n\n{first}\n\n1,2\n", lines.join("\n"));
+        let e = Dataset::from_csv(&text).expect_err("short row").to_string();
+        assert!(e.starts_with("line 7"), "{e}");
+        // CRLF line ends count once.
+        let crlf = format!("{}\n\n{first}\n\n\n{second}\n", lines.join("\n")).replace('\n', "\r\n");
+        let e = Dataset::from_csv(&crlf).expect_err("bad flag").to_string();
+        assert!(e.starts_with("line 8, column \"avoid\""), "{e}");
     }
 }

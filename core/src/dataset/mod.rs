@@ -17,6 +17,29 @@ use crate::robot::Pose;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+/// The most values a sequence may have (`p = sensors × steps`), so that the `p × p` correlation
+/// matrix of PCA stays at most 32 MB. Room for real data: the paper has 48 (12 × 4), the UCI log
+/// at m = 4 has 96 (24 × 4), and 24 sonars (the wire protocol's most) at 64 steps
+/// ([`MAX_STEPS`]) make 1,536. Files and PCA inputs with more are refused.
+pub const MAX_DIMS: usize = 2048;
+
+/// The most snapshots a sequence may have (m): what exploration records and import windows
+/// take. The paper uses 4.
+pub const MAX_STEPS: u32 = 64;
+
+/// Checks a layout of `sensors` × `steps` against [`MAX_DIMS`] (at least one of each).
+pub fn check_layout(sensors: usize, steps: u32) -> Result<(), DatasetError> {
+    let dims = sensors as u64 * u64::from(steps);
+    if dims == 0 || dims > MAX_DIMS as u64 {
+        return Err(DatasetError::Layout {
+            sensors: sensors as u64,
+            steps,
+            max: MAX_DIMS as u32,
+        });
+    }
+    Ok(())
+}
+
 /// One entry of the action table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ActionDef {
@@ -69,6 +92,11 @@ pub enum DatasetError {
     Incompatible { what: String },
     #[error("the file has no data rows")]
     Empty,
+    #[error(
+        "{sensors} sensors x {steps} steps make {} values per sequence; expected 1 to {max}",
+        *.sensors * u64::from(*.steps)
+    )]
+    Layout { sensors: u64, steps: u32, max: u32 },
 }
 
 /// What [`Dataset::summary`] reports.

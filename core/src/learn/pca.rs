@@ -32,6 +32,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use super::kernels::CrossSums;
+use crate::dataset::MAX_DIMS;
 
 pub use model::PcaModel;
 
@@ -44,9 +45,9 @@ pub enum PcaError {
     /// There are no rows to analyse.
     #[error("no rows to analyse")]
     NoRows,
-    /// The row length is zero or does not fit in 32 bits.
-    #[error("row length {dims} is outside 1..=4294967295")]
-    BadDims { dims: u64 },
+    /// The row length is zero or more than [`MAX_DIMS`] (which keeps the `p × p` matrices small).
+    #[error("row length {dims} is outside 1..={max} (values per sequence)")]
+    BadDims { dims: u64, max: u32 },
     /// The data is not a whole number of rows.
     #[error("data has {len} values, which is not a whole number of rows of {dims}")]
     RaggedData { len: u64, dims: u32 },
@@ -548,8 +549,11 @@ fn locate_bad_value(data: &[f64], dims: usize, first_row: u64, shift: &[f64]) ->
 }
 
 fn check_dims(dims: usize) -> Result<(), PcaError> {
-    if dims == 0 || u32::try_from(dims).is_err() {
-        Err(PcaError::BadDims { dims: dims as u64 })
+    if dims == 0 || dims > MAX_DIMS {
+        Err(PcaError::BadDims {
+            dims: dims as u64,
+            max: MAX_DIMS as u32,
+        })
     } else {
         Ok(())
     }

@@ -331,7 +331,7 @@ fn bad_input_is_rejected_with_its_position() {
     );
     assert_eq!(
         PcaModel::fit(&[1.0; 6], 0, Normalize::Columns, sel),
-        Err(PcaError::BadDims { dims: 0 })
+        Err(PcaError::BadDims { dims: 0, max: 2048 })
     );
     let data = data_with_nan();
     for normalize in Normalize::ALL {
@@ -594,4 +594,36 @@ proptest! {
             prop_assert!(*a == 0.0 || (a - b).abs() < 1e-9);
         }
     }
+}
+
+#[test]
+fn row_length_is_capped_at_max_dims_before_any_p_by_p_allocation() {
+    // 20,000 values would be a 3.2 GB cross-product matrix: refused at once.
+    for dims in [MAX_DIMS + 1, 20_000, usize::MAX] {
+        assert_eq!(
+            PcaAccumulator::new(dims, Normalize::Columns).map(|_| ()),
+            Err(PcaError::BadDims {
+                dims: dims as u64,
+                max: 2048
+            })
+        );
+    }
+    let e = PcaModel::fit(
+        &[1.0; 20_000],
+        20_000,
+        Normalize::Columns,
+        Default::default(),
+    )
+    .expect_err("too long");
+    assert_eq!(
+        e.to_string(),
+        "row length 20000 is outside 1..=2048 (values per sequence)"
+    );
+    // The cap itself is accepted, and a model fits there.
+    let acc = PcaAccumulator::new(MAX_DIMS, Normalize::RowsThenColumns).expect("at the cap");
+    assert_eq!(acc.dims(), 2048);
+    let data = sonar_like(3, 1024, 5);
+    let model = fit(&data, 1024, ComponentSelection::Fixed(2));
+    assert_eq!(model.components.len(), 2);
+    assert_eq!(model.components[0].len(), 1024);
 }
