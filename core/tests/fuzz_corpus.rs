@@ -99,3 +99,66 @@ fn import_seeds_replay() {
 fn map_seeds_replay() {
     assert!(replay("map", map::check) >= 1);
 }
+
+/// The error `check` gives for the seed `target/name`.
+fn refusal<E: std::fmt::Display>(
+    target: &str,
+    name: &str,
+    check: impl Fn(&[u8]) -> Result<(), E>,
+) -> String {
+    let (_, bytes) = seeds(target)
+        .into_iter()
+        .find(|(n, _)| n == name)
+        .unwrap_or_else(|| panic!("no seed {target}/{name}"));
+    match check(&bytes) {
+        Ok(()) => panic!("{target}/{name} was accepted"),
+        Err(e) => e.to_string(),
+    }
+}
+
+#[test]
+fn the_hostile_seeds_are_refused_by_their_caps() {
+    // Issue 19: inputs that used to exhaust memory or overflow, each refused by its cap
+    // (docs/formats.md, "Limits") rather than for some other reason.
+    for (target, name, wanted) in [
+        ("world", "bad_room_10km.json", "the world spans 1000000 x 1000000 cm"),
+        ("world", "bad_wall_to_1e308.json", "the world spans 1e308 x 400 cm"),
+    ] {
+        let e = refusal(target, name, world::check);
+        assert!(e.contains(wanted) && e.contains("at most 4194304"), "{name}: {e}");
+    }
+    assert_eq!(
+        refusal(
+            "dataset",
+            "bad_20000_values_per_sequence.csv",
+            dataset::check
+        ),
+        "line 1: 1000 sensors x 20 steps make 20000 values per sequence; expected 1 to 2048"
+    );
+    for (name, wanted) in [
+        (
+            "bad_steps_4000000000.txt",
+            "steps: expected 1 to 64, found 4000000000",
+        ),
+        (
+            "bad_span_S1-S4294967295.txt",
+            "range columns: the span S1-S4294967295 names 4294967295 columns; expected at most \
+             the header's 4",
+        ),
+        (
+            "bad_bearing_nan.txt",
+            "first bearing: expected a finite number of degrees, found NaN",
+        ),
+        (
+            "bad_bearings_overflow.txt",
+            "bearings: sensor 1's bearing 1e308 + 1 x 1e308 is inf; expected a finite number of \
+             degrees",
+        ),
+        (
+            "bad_max_range_1e308_m.txt",
+            "max range: expected a positive number (finite in cm), found 1e308 m",
+        ),
+    ] {
+        assert_eq!(refusal("import", name, import::check), wanted, "{name}");
+    }
+}

@@ -80,6 +80,18 @@ fn map_file_errors_name_the_problem() {
         .expect_err("bad id")
         .to_string();
     assert!(e.contains("states[0] has id 5"), "{e}");
+    // A layout over the cap of values per sequence (12 sensors x 2^31 steps would wrap to 0 on
+    // a 32-bit target) is refused before the lengths are compared.
+    let mut huge: serde_json::Value = serde_json::from_str(&json).expect("json");
+    huge["layout"]["steps"] = serde_json::json!(1u64 << 31);
+    let e = Map::from_json(&huge.to_string())
+        .expect_err("huge layout")
+        .to_string();
+    assert_eq!(
+        e,
+        "the map is inconsistent: layout: 12 sensors x 2147483648 steps make 25769803776 values \
+         per sequence; expected 1 to 2048"
+    );
     assert!(Map::from_json(&json).is_ok());
 }
 

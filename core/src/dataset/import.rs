@@ -7,7 +7,8 @@
 //! range are clamped to it and counted. Rows that do not parse are skipped and reported with their
 //! line number, never silently.
 
-use super::{ActionDef, Dataset, DatasetError, SequenceMeta};
+use super::csv_format::record_line;
+use super::{check_layout, ActionDef, Dataset, DatasetError, SequenceMeta, MAX_STEPS};
 
 /// Unit of the range columns in the log.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -115,8 +116,9 @@ pub struct ImportOutcome {
     pub clamped: u64,
 }
 
-/// Expand `S1-S24` or `a,b,c` into column names.
-fn expand_columns(spec: &str) -> Result<Vec<String>, DatasetError> {
+/// Expand `S1-S24` or `a,b,c` into column names; a span may name at most `header_width`
+/// columns (more cannot all be in the header).
+fn expand_columns(spec: &str, header_width: usize) -> Result<Vec<String>, DatasetError> {
     let bad = |m: String| DatasetError::Options {
         what: "range columns".into(),
         message: m,
@@ -140,6 +142,12 @@ fn expand_columns(spec: &str) -> Result<Vec<String>, DatasetError> {
         if pa != pb || nb < na {
             return Err(bad(format!("expected a span like S1-S24, found {spec:?}")));
         }
+        let count = u64::from(nb - na) + 1;
+        if count > header_width as u64 {
+            return Err(bad(format!(
+                "the span {spec} names {count} columns; expected at most the header's {header_width}"
+            )));
+        }
         return Ok((na..=nb).map(|n| format!("{pa}{n}")).collect());
     }
     Ok(spec.split(',').map(|s| s.trim().to_string()).collect())
@@ -147,8 +155,7 @@ fn expand_columns(spec: &str) -> Result<Vec<String>, DatasetError> {
 
 /// Turn a ring log into a dataset.
 pub fn import_ring_log(text: &str, opts: &ImportOptions) -> Result<ImportOutcome, DatasetError> {
-    let stride = checked_stride(opts)?;
-    let names = expand_columns(&opts.range_columns)?;
+    let stride = checked_options(opts)?;
     let mut rdr = csv::ReaderBuilder::new()
         .has_headers(true)
         .flexible(true)
@@ -157,10 +164,15 @@ pub fn import_ring_log(text: &str, opts: &ImportOptions) -> Result<ImportOutcome
         line: 1,
         message: e.to_string(),
     })?;
+    let names = expand_columns(&opts.range_columns, header.len())?;
+    check_layout(names.len(), opts.steps).map_err(|e| DatasetError::Options {
+        what: "range columns x steps".into(),
+        message: e.to_string(),
+    })?;
     let (range_idx, action_idx) = column_indices(header, &names, &opts.action_column)?;
     let scale = opts.range_unit.to_cm();
     let max_range_cm = opts.max_range * scale;
-    let bearings = ring_bearings(opts, names.len());
+    let bearings = ring_bearings(opts, names.len())?;
     let ranges = Ranges {
         columns: &range_idx,
         names: &names,
@@ -173,19 +185,25 @@ pub fn import_ring_log(text: &str, opts: &ImportOptions) -> Result<ImportOutcome
     let mut skipped = Vec::new();
     let mut clamped = 0u64;
     let mut rows = 0u32;
-    for (k, rec) in rdr.records().enumerate() {
-        let line = k as u32 + 2;
-        rows += 1;
-        let rec = match rec {
-            Ok(r) => r,
+    let mut rec = csv::StringRecord::new();
+    loop {
+        let read = rdr.read_record(&mut rec);
+        let line = match &read {
+            Err(e) => record_line(text.as_bytes(), e.position()),
+            Ok(_) => record_line(text.as_bytes(), rec.position()),
+        };
+        match read {
+            Ok(true) => rows += 1,
+            Ok(false) => break,
             Err(e) => {
+                rows += 1;
                 skipped.push(SkippedRow {
                     line,
                     reason: e.to_string(),
                 });
                 continue;
             }
-        };
+        }
         let label = rec.get(action_idx).unwrap_or("").trim();
         match ranges.snapshot(&rec, &mut clamped) {
             Ok(_) if label.is_empty() => skipped.push(SkippedRow {
@@ -215,26 +233,55 @@ pub fn import_ring_log(text: &str, opts: &ImportOptions) -> Result<ImportOutcome
     })
 }
 
-/// Checks the steps, stride and maximum range of `opts`; returns the stride.
-fn checked_stride(opts: &ImportOptions) -> Result<u32, DatasetError> {
+/// Checks the steps, stride, maximum range and bearings of `opts`; returns the stride.
+fn checked_options(opts: &ImportOptions) -> Result<u32, DatasetError> {
     let opt_err = |what: &str, message: String| DatasetError::Options {
         what: what.into(),
         message,
     };
-    if opts.steps == 0 {
-        return Err(opt_err("steps", "expected at least 1".into()));
+    if opts.steps == 0 || opts.steps > MAX_STEPS {
+        return Err(opt_err(
+            "steps",
+            format!("expected 1 to {MAX_STEPS}, found {}", opts.steps),
+        ));
+    }
+    for (what, v) in [
+        ("first bearing", opts.first_bearing_deg),
+        ("bearing step", opts.bearing_step_deg),
+    ] {
+        if !v.is_finite() {
+            return Err(opt_err(
+                what,
+                format!("expected a finite number of degrees, found {v}"),
+            ));
+        }
     }
     let stride = opts.stride.unwrap_or(opts.steps);
     if stride == 0 {
         return Err(opt_err("stride", "expected at least 1".into()));
     }
-    if !(opts.max_range.is_finite() && opts.max_range > 0.0) {
+    // Checked in cm, as the dataset holds it: 1e308 m would be an infinite range in cm.
+    let max_range_cm = opts.max_range * opts.range_unit.to_cm();
+    if !(max_range_cm.is_finite() && max_range_cm > 0.0) {
         return Err(opt_err(
             "max range",
-            format!("expected a positive number, found {}", opts.max_range),
+            format!(
+                "expected a positive number (finite in cm), found {} {}",
+                short(opts.max_range),
+                opts.range_unit
+            ),
         ));
     }
     Ok(stride)
+}
+
+/// `v` as plain digits, or in exponent form when that would be long (`1e308`, not 309 digits).
+fn short(v: f64) -> String {
+    if v.is_finite() && v != 0.0 && !(1e-6..1e9).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }
 
 /// Positions in the header of the range columns `names` and of the action column.
@@ -258,18 +305,27 @@ fn column_indices(
     Ok((range_idx, action_idx))
 }
 
-/// Bearings of `r` sensors from the first bearing and the step, each in (-180, 180].
-fn ring_bearings(opts: &ImportOptions, r: usize) -> Vec<f64> {
+/// Bearings of `r` sensors from the first bearing and the step, each in (-180, 180]; refused
+/// when one is not a finite number (a finite first bearing and step so large that
+/// `first + step × i` overflows).
+fn ring_bearings(opts: &ImportOptions, r: usize) -> Result<Vec<f64>, DatasetError> {
     (0..r)
         .map(|i| {
             let b = opts.first_bearing_deg + opts.bearing_step_deg * i as f64;
+            if !b.is_finite() {
+                return Err(DatasetError::Options {
+                    what: "bearings".into(),
+                    message: format!(
+                        "sensor {i}'s bearing {} + {i} x {} is {b}; expected a finite number of \
+                         degrees",
+                        short(opts.first_bearing_deg),
+                        short(opts.bearing_step_deg)
+                    ),
+                });
+            }
             // keep in (-180, 180]
             let w = (b + 180.0).rem_euclid(360.0) - 180.0;
-            if w == -180.0 {
-                180.0
-            } else {
-                w
-            }
+            Ok(if w == -180.0 { 180.0 } else { w })
         })
         .collect()
 }
@@ -427,7 +483,7 @@ mod tests {
         let e = import_ring_log(
             LOG,
             &ImportOptions {
-                range_columns: "S1-S9".into(),
+                range_columns: "S2-S5".into(),
                 ..opts()
             },
         )
@@ -436,6 +492,165 @@ mod tests {
             e.to_string(),
             "line 1: no column named \"S4\" (range columns)"
         );
-        assert_eq!(expand_columns("A,B").expect("list"), vec!["A", "B"]);
+        assert_eq!(expand_columns("A,B", 2).expect("list"), vec!["A", "B"]);
+    }
+
+    fn refusal(o: ImportOptions) -> String {
+        import_ring_log(LOG, &o).expect_err("refused").to_string()
+    }
+
+    #[test]
+    fn steps_span_and_layout_are_capped_before_allocating() {
+        assert_eq!(
+            refusal(ImportOptions {
+                steps: 4_000_000_000,
+                ..opts()
+            }),
+            "steps: expected 1 to 64, found 4000000000"
+        );
+        assert_eq!(
+            refusal(ImportOptions {
+                steps: 0,
+                ..opts()
+            }),
+            "steps: expected 1 to 64, found 0"
+        );
+        // 64 steps is explore's most, and import takes it (the log is too short for a window).
+        let out = import_ring_log(
+            LOG,
+            &ImportOptions {
+                steps: MAX_STEPS,
+                ..opts()
+            },
+        )
+        .expect("64 steps");
+        assert_eq!((out.dataset.steps, out.dataset.len()), (64, 0));
+        assert_eq!(
+            refusal(ImportOptions {
+                range_columns: "S1-S4294967295".into(),
+                ..opts()
+            }),
+            "range columns: the span S1-S4294967295 names 4294967295 columns; expected at most \
+             the header's 4"
+        );
+        assert_eq!(
+            refusal(ImportOptions {
+                range_columns: "S0-S4294967295".into(),
+                ..opts()
+            }),
+            "range columns: the span S0-S4294967295 names 4294967296 columns; expected at most \
+             the header's 4"
+        );
+        // A header of 40 range columns at 64 steps: 2560 values per sequence, over MAX_DIMS.
+        let names: Vec<String> = (1..=40).map(|i| format!("S{i}")).collect();
+        let wide = format!("{},OUTPUT\n{}1,Go\n", names.join(","), "1,".repeat(40));
+        let e = import_ring_log(
+            &wide,
+            &ImportOptions {
+                range_columns: "S1-S40".into(),
+                steps: 64,
+                ..opts()
+            },
+        )
+        .expect_err("too many values");
+        assert_eq!(
+            e.to_string(),
+            "range columns x steps: 40 sensors x 64 steps make 2560 values per sequence; \
+             expected 1 to 2048"
+        );
+    }
+
+    #[test]
+    fn non_finite_bearings_are_refused() {
+        for (first, step, what) in [
+            (f64::NAN, 0.0, "first bearing"),
+            (0.0, f64::INFINITY, "bearing step"),
+            (f64::NEG_INFINITY, 30.0, "first bearing"),
+        ] {
+            let e = refusal(ImportOptions {
+                first_bearing_deg: first,
+                bearing_step_deg: step,
+                ..opts()
+            });
+            assert!(
+                e.starts_with(&format!("{what}: expected a finite number of degrees, found ")),
+                "{e}"
+            );
+        }
+        assert_eq!(
+            refusal(ImportOptions {
+                first_bearing_deg: f64::NAN,
+                ..opts()
+            }),
+            "first bearing: expected a finite number of degrees, found NaN"
+        );
+        // Finite, but sensor 1's bearing overflows: refused rather than written as null.
+        assert_eq!(
+            refusal(ImportOptions {
+                first_bearing_deg: 1e308,
+                bearing_step_deg: 1e308,
+                ..opts()
+            }),
+            "bearings: sensor 1's bearing 1e308 + 1 x 1e308 is inf; expected a finite number \
+             of degrees"
+        );
+        // Large but finite bearings are wrapped into (-180, 180].
+        let out = import_ring_log(
+            LOG,
+            &ImportOptions {
+                first_bearing_deg: 720.0 + 90.0,
+                bearing_step_deg: -360.0 * 3.0 - 90.0,
+                ..opts()
+            },
+        )
+        .expect("wrapped");
+        assert_eq!(out.dataset.bearings_deg, vec![90.0, 0.0, -90.0]);
+    }
+
+    #[test]
+    fn a_maximum_range_must_be_finite_and_positive_in_cm() {
+        for (max_range, unit, found) in [
+            (1e308, RangeUnit::M, "1e308 m"),
+            (f64::INFINITY, RangeUnit::Cm, "inf cm"),
+            (f64::NAN, RangeUnit::Cm, "NaN cm"),
+            (0.0, RangeUnit::Mm, "0 mm"),
+            (-5.0, RangeUnit::M, "-5 m"),
+            (1e-323, RangeUnit::Mm, "1e-323 mm"),
+        ] {
+            assert_eq!(
+                refusal(ImportOptions {
+                    max_range,
+                    range_unit: unit,
+                    ..opts()
+                }),
+                format!("max range: expected a positive number (finite in cm), found {found}")
+            );
+        }
+        // 1e300 m is still finite in cm.
+        let out = import_ring_log(
+            LOG,
+            &ImportOptions {
+                max_range: 1e300,
+                ..opts()
+            },
+        )
+        .expect("finite");
+        assert_eq!(out.dataset.max_range_cm, 1e302);
+    }
+
+    #[test]
+    fn skipped_rows_name_their_file_line_past_blank_lines_and_quoted_breaks() {
+        // Line 1 header, 2 a row, 3 blank, 4-5 a row with a quoted label over two lines, 6 blank,
+        // 7 a bad row, 8 a good one.
+        let log = "S1,S2,S3,OUTPUT\n1,2,3,Go\n\n1,2,3,\"Go\nnow\"\n\noops,2,3,Go\n1,2,3,Go\n";
+        let out = import_ring_log(log, &opts()).expect("imports");
+        assert_eq!(out.rows, 4);
+        assert_eq!(
+            out.skipped,
+            vec![SkippedRow {
+                line: 7,
+                reason: "column S1: expected a non-negative number, found \"oops\"".into()
+            }]
+        );
     }
 }

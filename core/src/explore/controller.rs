@@ -25,7 +25,7 @@
 
 use super::behaviour::{Behaviour, FreeRuns, Heard, TurnDecision};
 use super::{ExploreError, ExploreParams, RobotConfig};
-use crate::dataset::turn_action_id;
+use crate::dataset::{turn_action_id, MAX_STEPS};
 use crate::rng::SimRng;
 use thiserror::Error;
 
@@ -160,7 +160,9 @@ impl SequenceController {
             expected,
             found,
         };
-        if params.steps == 0 || params.steps > 64 {
+        // The message spells the cap out (a static text): they must agree.
+        const _: () = assert!(MAX_STEPS == 64);
+        if params.steps == 0 || params.steps > MAX_STEPS {
             return Err(invalid("steps", "1 to 64", params.steps.to_string()));
         }
         if !(params.step_cm.is_finite() && params.step_cm > 0.0) {

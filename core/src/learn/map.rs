@@ -5,7 +5,7 @@
 use super::graph::{GraphError, TransitionGraph};
 use super::isodata::{self, CheckedIsodataParams, Clustering, IsodataError, IsodataParams};
 use super::pca::{ComponentSelection, Normalize, PcaError, PcaModel};
-use crate::dataset::{ActionDef, Dataset};
+use crate::dataset::{check_layout, ActionDef, Dataset};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -238,6 +238,9 @@ impl Map {
             });
         }
         let k = map.pca.kept();
+        // A learned map's layout is within the dataset's caps; also keeps `p` from overflowing.
+        check_layout(map.layout.bearings_deg.len(), map.layout.steps)
+            .map_err(|e| MapError::Inconsistent(format!("layout: {e}")))?;
         let p = map.layout.bearings_deg.len() * map.layout.steps as usize;
         if map.pca.dims as usize != p {
             return Err(MapError::Inconsistent(format!(

@@ -60,9 +60,12 @@ pub enum WorldError {
     },
 }
 
-/// A number as plain digits up to a billion, in exponent form beyond (`1e308`, not 309 digits).
+/// A number as plain digits up to a billion, in exponent form beyond (`1e308`, not 309 digits),
+/// and an overflow as what it is (`more than 1.8e308`, not `inf`).
 fn short_number(v: f64) -> String {
-    if v.abs() < 1e9 {
+    if v.is_infinite() {
+        "more than 1.8e308".into()
+    } else if v.abs() < 1e9 {
         format!("{}", (v * 10.0).round() / 10.0)
     } else {
         format!("{v:e}")
@@ -547,6 +550,11 @@ mod tests {
         }
         // From -1e308 to 1e308 the span itself overflows to infinity.
         let text = ROOM.replace("[0,0],[500,0]", "[-1e308,0],[1e308,0]");
-        assert!(err(&text).contains("spans inf x "), "{}", err(&text));
+        assert_eq!(
+            err(&text),
+            "walls/obstacles/start: the world spans more than 1.8e308 x 400 cm, which needs more \
+             than 1.8e308 free-space cells of 5 cm; expected at most 4194304 (2^22, e.g. a 102 m \
+             square room)"
+        );
     }
 }
