@@ -96,6 +96,49 @@ fn map_file_errors_name_the_problem() {
 }
 
 #[test]
+fn a_map_fits_only_datasets_of_its_layout() {
+    let d = lab_dataset(120);
+    let map = learn(&d, &LearnSettings::default()).expect("learns").map;
+    map.check_fits(&d).expect("fits its own dataset");
+    let reloaded = Map::from_json(&map.to_json()).expect("reloads");
+    reloaded
+        .check_fits(&d)
+        .expect("and so does the reloaded map");
+    let other = |edit: &dyn Fn(&mut sonarmap_core::dataset::Dataset)| {
+        let mut o = d.clone();
+        edit(&mut o);
+        map.check_fits(&o).expect_err("does not fit").to_string()
+    };
+    let e = other(&|o| o.steps = 6);
+    assert_eq!(
+        e,
+        "the map does not fit the dataset: the map expects steps per sequence 4, the dataset has 6"
+    );
+    let e = other(&|o| {
+        o.bearings_deg.pop();
+    });
+    assert!(
+        e.contains("the map expects sensor bearings (degrees) [0.0, 30.0"),
+        "{e}"
+    );
+    let e = other(&|o| o.bearings_deg[1] += 0.5);
+    assert!(e.contains("sensor bearings"), "{e}");
+    let e = other(&|o| o.step_cm = 25.0);
+    assert!(
+        e.ends_with("step length (cm) 20, the dataset has 25"),
+        "{e}"
+    );
+    let e = other(&|o| o.max_range_cm = 300.0);
+    assert!(e.contains("max range (cm)"), "{e}");
+    let e = other(&|o| o.actions[0].label = "spin".into());
+    assert!(e.contains("the map expects actions [\"0 "), "{e}");
+    // A difference below the tolerances is the same layout.
+    let mut close = d.clone();
+    close.bearings_deg[1] += 1e-9;
+    map.check_fits(&close).expect("fits");
+}
+
+#[test]
 fn settings_change_the_map_as_documented() {
     let d = lab_dataset(300);
     let fixed = LearnSettings {

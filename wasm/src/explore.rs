@@ -255,6 +255,13 @@ impl DatasetHandle {
         self.dataset.to_csv()
     }
 
+    /// The CSV text of the sequences from index `from` on (the same header), for saving what
+    /// was appended since `from` without writing the whole dataset again.
+    #[wasm_bindgen(js_name = tailCsv)]
+    pub fn tail_csv(&self, from: u32) -> String {
+        self.dataset.filter(|i, _| i >= from as usize).to_csv()
+    }
+
     /// Number of sequences.
     #[wasm_bindgen(getter)]
     pub fn length(&self) -> u32 {

@@ -116,16 +116,17 @@ impl MapHandle {
     #[wasm_bindgen(js_name = classifyDataset)]
     pub fn classify_dataset(&mut self, dataset: &DatasetHandle) -> JsResult<Vec<u32>> {
         let d = &dataset.dataset;
-        if d.dims() != self.map.pca.dims as usize {
-            return Err(invalid(format!(
-                "the dataset has {} values per sequence, the map expects {}",
-                d.dims(),
-                self.map.pca.dims
-            )));
-        }
+        self.map.check_fits(d).map_err(invalid)?;
         let out = classify_all(&self.map, d).js("classifying")?;
         self.assignments = Some(out.clone());
         Ok(out)
+    }
+
+    /// Throws, naming the first difference, when `dataset` does not have this map's layout
+    /// (core's `Map::check_fits`).
+    #[wasm_bindgen(js_name = checkFits)]
+    pub fn check_fits(&self, dataset: &DatasetHandle) -> JsResult<()> {
+        self.map.check_fits(&dataset.dataset).map_err(invalid)
     }
 
     /// Use these per-sequence states (e.g. from the worker that learned the map).

@@ -212,6 +212,8 @@ impl Link {
 struct Status<'a> {
     connected: bool,
     transport: &'static str,
+    /// What the ring display says (core's `ring_caption`).
+    ring: String,
     #[serde(flatten)]
     session: SessionStatus<'a>,
 }
@@ -470,6 +472,11 @@ impl RobotLinkHandle {
         let l = self.link.borrow();
         to_plain(&Status {
             connected: l.connected(),
+            ring: sonarmap_core::render::ring::ring_caption(
+                l.connected(),
+                l.session.hello(),
+                l.session.scans(),
+            ),
             transport: match l.transport {
                 Transport::Idle => "none",
                 Transport::Virtual(_) => "virtual",
@@ -516,12 +523,14 @@ impl RobotLinkHandle {
                     .js("ring view")?,
             );
         }
+        let connected = l.connected();
         let Link { ring, session, .. } = &mut *l;
         let pixmap = ring
             .as_mut()
             .ok_or_else(|| invalid("ring view: no pixmap"))?;
         sonarmap_core::render::ring::draw_ring(
             pixmap,
+            connected,
             session.hello(),
             session.last_scan(),
             session.scans(),

@@ -111,6 +111,13 @@ pub enum MapError {
     Inconsistent(String),
     #[error("sequence has {found} values, the map expects {expected}")]
     WrongLength { expected: u32, found: u32 },
+    /// The map and a dataset disagree on the layout ([`Map::check_fits`]).
+    #[error("the map does not fit the dataset: the map expects {what} {expected}, the dataset has {found}")]
+    LayoutMismatch {
+        what: &'static str,
+        expected: String,
+        found: String,
+    },
     #[error("smoothing: expected a finite number >= 0, found {0}")]
     BadSmoothing(f64),
     #[error("peak threshold: expected a number in (0, 1], found {0}")]
@@ -299,6 +306,64 @@ impl Map {
             )));
         }
         Ok(map)
+    }
+
+    /// Checks that `dataset` has this map's layout, so the map can classify its sequences and
+    /// read its actions: the same sensor bearings (to 10⁻⁶°), steps per sequence, step length
+    /// and maximum range (to 10⁻⁹ cm), and action table (ids and labels). The error names the
+    /// first difference.
+    pub fn check_fits(&self, dataset: &Dataset) -> Result<(), MapError> {
+        let l = &self.layout;
+        let mismatch = |what, expected: String, found: String| {
+            Err(MapError::LayoutMismatch {
+                what,
+                expected,
+                found,
+            })
+        };
+        let same_bearings = l.bearings_deg.len() == dataset.bearings_deg.len()
+            && l.bearings_deg
+                .iter()
+                .zip(&dataset.bearings_deg)
+                .all(|(a, b)| (a - b).abs() <= 1e-6);
+        if !same_bearings {
+            return mismatch(
+                "sensor bearings (degrees)",
+                format!("{:?}", l.bearings_deg),
+                format!("{:?}", dataset.bearings_deg),
+            );
+        }
+        if l.steps != dataset.steps {
+            return mismatch(
+                "steps per sequence",
+                l.steps.to_string(),
+                dataset.steps.to_string(),
+            );
+        }
+        if (l.step_cm - dataset.step_cm).abs() > 1e-9 {
+            return mismatch(
+                "step length (cm)",
+                l.step_cm.to_string(),
+                dataset.step_cm.to_string(),
+            );
+        }
+        if (l.max_range_cm - dataset.max_range_cm).abs() > 1e-9 {
+            return mismatch(
+                "max range (cm)",
+                l.max_range_cm.to_string(),
+                dataset.max_range_cm.to_string(),
+            );
+        }
+        let labels = |a: &[ActionDef]| {
+            a.iter()
+                .map(|d| format!("{} {}", d.id, d.label))
+                .collect::<Vec<_>>()
+        };
+        let (ours, theirs) = (labels(&l.actions), labels(&dataset.actions));
+        if ours != theirs {
+            return mismatch("actions", format!("{ours:?}"), format!("{theirs:?}"));
+        }
+        Ok(())
     }
 
     /// Scores of one sequence (k values), whitened when the map was learned that way.

@@ -13,15 +13,39 @@ use crate::world::DEFAULT_BODY_RADIUS_CM;
 /// Widest cone drawn for one sonar (HC-SR04 class sensors).
 const MAX_BEAM_DEG: f64 = 30.0;
 
-/// Draws the ring display into `pixmap` (cleared first).
-pub fn draw_ring(pixmap: &mut Pixmap, hello: Option<&Hello>, scan: &[f64], scans: u64) {
+/// What the ring display says about the link: whether a robot is connected, has announced
+/// itself and has scanned (the caption under the ring, or the centre text before a `HELLO`).
+pub fn ring_caption(connected: bool, hello: Option<&Hello>, scans: u64) -> String {
+    match (connected, hello, scans) {
+        (false, None, _) => "no robot connected".into(),
+        (false, Some(_), 0) => "not connected".into(),
+        (false, Some(h), n) => format!(
+            "not connected · last scan {n} of {} sonars",
+            h.bearings_deg.len()
+        ),
+        (true, None, _) => "connected, waiting for the robot's HELLO".into(),
+        (true, Some(_), 0) => "connected, no scan yet".into(),
+        (true, Some(h), n) => format!("{} sonars · scan {n}", h.bearings_deg.len()),
+    }
+}
+
+/// Draws the ring display into `pixmap` (cleared first): the latest scan around the robot once
+/// it has sent its `HELLO`, and [`ring_caption`] for what is known about the link.
+pub fn draw_ring(
+    pixmap: &mut Pixmap,
+    connected: bool,
+    hello: Option<&Hello>,
+    scan: &[f64],
+    scans: u64,
+) {
     pixmap.fill(tiny_skia::Color::WHITE);
     let (w, h) = (pixmap.width(), pixmap.height());
     let centre = (w as f32 / 2.0, h as f32 / 2.0);
+    let caption = ring_caption(connected, hello, scans);
     let Some(hello) = hello else {
         text::draw_text(
             pixmap,
-            "no robot connected",
+            &caption,
             centre.0,
             centre.1,
             13.0,
@@ -47,11 +71,6 @@ pub fn draw_ring(pixmap: &mut Pixmap, hello: Option<&Hello>, scan: &[f64], scans
         (DVec2::ZERO, FORWARD_RAD),
         DEFAULT_BODY_RADIUS_CM,
     );
-    let caption = if scans == 0 {
-        "no scan yet".to_string()
-    } else {
-        format!("{} sonars · scan {scans}", hello.bearings_deg.len())
-    };
     text::draw_text(
         pixmap,
         &caption,
@@ -177,16 +196,38 @@ mod tests {
     #[test]
     fn echoes_are_labelled_and_a_scan_of_the_wrong_length_is_not_drawn() {
         let mut pixmap = crate::render::new_pixmap(300, 300, draw::WHITE).expect("pixmap");
-        draw_ring(&mut pixmap, None, &[], 0);
+        draw_ring(&mut pixmap, false, None, &[], 0);
         assert_eq!(label_pixels(&pixmap), 0);
         let h = hello();
-        draw_ring(&mut pixmap, Some(&h), &[100.0; 12], 1);
+        draw_ring(&mut pixmap, true, Some(&h), &[100.0; 12], 1);
         let with_echoes = label_pixels(&pixmap);
         assert!(with_echoes > 50, "{with_echoes} label pixels");
         // No echo anywhere: dashes in grey, no blue labels.
-        draw_ring(&mut pixmap, Some(&h), &[250.0; 12], 2);
+        draw_ring(&mut pixmap, true, Some(&h), &[250.0; 12], 2);
         assert_eq!(label_pixels(&pixmap), 0);
-        draw_ring(&mut pixmap, Some(&h), &[100.0; 11], 3);
+        draw_ring(&mut pixmap, true, Some(&h), &[100.0; 11], 3);
         assert_eq!(label_pixels(&pixmap), 0);
+    }
+
+    #[test]
+    fn the_caption_says_what_is_known_about_the_link() {
+        let h = hello();
+        assert_eq!(ring_caption(false, None, 0), "no robot connected");
+        assert_eq!(
+            ring_caption(true, None, 0),
+            "connected, waiting for the robot's HELLO"
+        );
+        assert_eq!(ring_caption(true, Some(&h), 0), "connected, no scan yet");
+        assert_eq!(ring_caption(true, Some(&h), 3), "12 sonars · scan 3");
+        assert_eq!(
+            ring_caption(false, Some(&h), 3),
+            "not connected · last scan 3 of 12 sonars"
+        );
+        // Connected before the first scan is drawn differently from not connected.
+        let mut before = crate::render::new_pixmap(200, 200, draw::WHITE).expect("pixmap");
+        let mut after = before.clone();
+        draw_ring(&mut before, false, None, &[], 0);
+        draw_ring(&mut after, true, None, &[], 0);
+        assert_ne!(before.data(), after.data());
     }
 }
