@@ -19,8 +19,8 @@ const t0 = performance.now();
 const state = {
   world: null, // wasm World
   worldKey: null, // "bundled:NAME.json" or "custom"
-  dataset: null, // wasm Dataset
-  datasetCsv: null,
+  dataset: null, // wasm Dataset (its CSV text is `state.datasetCsv`, made when first asked for)
+  datasetSaved: 0, // sequences of the dataset known to be saved in IndexedDB (in order)
   map: null, // wasm StateMap (with assignments when they belong to the dataset)
   explorer: null, // wasm Explorer while an animated exploration runs
   paused: false,
@@ -33,6 +33,15 @@ const state = {
   dirty: true,
   metrics: { firstRenderMs: null, frames: 0 },
 };
+// The CSV of state.dataset, made lazily (a robot run appends sequence by sequence).
+let datasetCsv = null;
+Object.defineProperty(state, 'datasetCsv', {
+  get() {
+    if (datasetCsv === null && state.dataset) datasetCsv = state.dataset.toCsv();
+    return datasetCsv;
+  },
+  enumerable: true,
+});
 let view = null;
 let worker = null;
 // Navigate (navigate.js); created in main() once the helpers below exist.
@@ -42,10 +51,29 @@ let nav = null;
 
 function showMessage(text, kind = 'error') {
   const box = $('message');
+  delete box.dataset.storage;
   $('message-text').textContent = text;
   box.classList.toggle('info', kind === 'info');
   box.hidden = false;
   box.dataset.kind = kind;
+}
+
+let confirming = Promise.resolve();
+
+/** An in-page confirm dialog: resolves true when the user picks `ok`, false for `cancel` or
+ * Escape. Dialogs asked for while one is open wait their turn. */
+function confirmDialog(text, ok = 'OK', cancel = 'Cancel') {
+  const ask = () => new Promise((resolve) => {
+    const d = $('confirm');
+    $('confirm-text').textContent = text;
+    $('confirm-ok').textContent = ok;
+    $('confirm-cancel').textContent = cancel;
+    d.returnValue = '';
+    d.onclose = () => resolve(d.returnValue === 'ok');
+    d.showModal();
+  });
+  confirming = confirming.then(ask);
+  return confirming;
 }
 
 function hideMessage() {
@@ -58,6 +86,21 @@ function status(text) {
 
 function errorText(e) {
   return e && e.message ? e.message : String(e);
+}
+
+/** A storage problem (store.onProblem): a failed save keeps the data on the page and says so. */
+function storageProblem(p) {
+  if (p.kind === 'unblocked') {
+    if ($('message').dataset.storage === 'blocked') hideMessage();
+    return;
+  }
+  const text = p.kind === 'failed'
+    ? `${p.message}. What is on the page is kept here until you close or reload the tab: export it (Dataset CSV, Save map) to keep it.`
+    : p.message;
+  showMessage(text, p.kind === 'blocked' ? 'info' : 'error');
+  $('message').dataset.storage = p.kind;
+  document.body.dataset.storage = p.kind;
+  if (p.kind === 'failed') status('not saved');
 }
 
 window.addEventListener('error', (e) => showMessage(`Unexpected error: ${errorText(e.error || e.message)}`));
@@ -337,14 +380,35 @@ async function loadBundledWorld(file) {
 
 // ---------------------------------------------------------------- dataset and map
 
+/** Use `dataset` (its CSV text `csv` when known); saved whole unless `persist` is false. */
 async function setDataset(dataset, csv, { persist = true } = {}) {
   if (state.dataset && state.dataset !== dataset) state.dataset.free();
   state.dataset = dataset;
-  state.datasetCsv = csv ?? dataset.toCsv();
+  datasetCsv = csv ?? null;
+  state.datasetSaved = persist ? 0 : dataset.length;
   setMap(null, { persist });
   updateDatasetSummary();
   refreshTrail();
-  if (persist) await store.set('dataset', state.datasetCsv);
+  if (persist) await saveDataset();
+}
+
+/** Sequences `from..` were appended to the current dataset: show them and save only them. */
+async function datasetGrew(from) {
+  datasetCsv = null;
+  setMap(null);
+  updateDatasetSummary();
+  refreshTrail();
+  await saveDataset(from);
+}
+
+/** Save the sequences after `from` as a chunk when everything before is saved, else the whole. */
+async function saveDataset(from = 0) {
+  const d = state.dataset;
+  const n = d.length;
+  const ok = from > 0 && state.datasetSaved === from
+    ? await store.appendDataset(d.tailCsv(from))
+    : await store.setDataset(state.datasetCsv);
+  if (ok && state.dataset === d) state.datasetSaved = n;
 }
 
 function updateDatasetSummary() {
@@ -393,16 +457,14 @@ function setMap(map, { persist = true } = {}) {
 
 const firstK = (map) => Array.from({ length: Math.min(map.components, 12) }, (_, i) => i + 1).join(',');
 
-/** Adopt a map: its assignments when they belong to the current dataset, else classify it. */
+/** Adopt a map: its assignments when they belong to the current dataset, else classify it.
+ * Throws (changing nothing) when the map does not fit the dataset's layout (core's check). */
 function attachMapToDataset(map) {
   if (!state.dataset) return;
+  map.checkFits(state.dataset);
   const a = map.assignments();
   if (a && a.length === state.dataset.length) return;
-  try {
-    map.classifyDataset(state.dataset);
-  } catch (e) {
-    showMessage(`The map does not fit the current dataset (${errorText(e)}); the trail is not coloured.`, 'info');
-  }
+  map.classifyDataset(state.dataset);
 }
 
 // ---------------------------------------------------------------- explore
@@ -801,12 +863,12 @@ function wireSettings() {
   }
   for (const el of document.querySelectorAll('#controls input, #controls select')) el.addEventListener('change', saveSettings);
   $('clear-storage').onclick = async () => {
-    await store.clear();
-    showMessage('Saved data forgotten: a reload starts fresh (what is on the page stays until then).', 'info');
+    if (await store.clear()) showMessage('Saved data forgotten: a reload starts fresh (what is on the page stays until then).', 'info');
   };
 }
 
 async function main() {
+  store.onProblem(storageProblem);
   await init();
   $('version').textContent = `sonarmap ${wasm.version()}`;
   state.defaults = wasm.defaults();
@@ -818,8 +880,8 @@ async function main() {
   });
   wire();
 
-  const [saved, savedWorld, savedKey, savedCsv, savedMap, worldList] = await Promise.all([
-    store.get('settings'), store.get('world'), store.get('worldKey'), store.get('dataset'), store.get('map'),
+  const [saved, savedWorld, savedKey, savedDataset, savedMap, worldList] = await Promise.all([
+    store.get('settings'), store.get('world'), store.get('worldKey'), store.getDataset(), store.get('map'),
     fetch('pkg/worlds/index.json').then((r) => (r.ok ? r.json() : [])).catch(() => []),
   ]);
   const sel = $('world-select');
@@ -858,25 +920,46 @@ async function main() {
   // The worker compiles its own copy of the module: start it once the world is on screen.
   startWorker();
 
-  if (savedCsv) {
-    try {
-      await setDataset(wasm.Dataset.fromCsv(savedCsv), savedCsv, { persist: false });
-    } catch (e) {
-      showMessage(`The saved dataset could not be read (${errorText(e)}); it was not loaded.`);
-    }
-  }
+  if (savedDataset.csv) await loadSavedDataset(savedDataset);
   if (savedMap) {
     try {
       const map = wasm.StateMap.fromJson(savedMap);
       attachMapToDataset(map);
       setMap(map, { persist: false });
     } catch (e) {
-      showMessage(`The saved map could not be read (${errorText(e)}); it was not loaded.`);
+      showMessage(`The saved map could not be used (${errorText(e)}); it was not loaded.`);
     }
   }
   startRobotPanel();
   status(`ready in ${Math.round(performance.now() - t0)} ms`);
   document.body.dataset.ready = '1';
+}
+
+/** The saved dataset: its CSV and the chunks appended after it, in order. */
+async function loadSavedDataset({ csv, chunks }) {
+  let dataset;
+  try {
+    dataset = wasm.Dataset.fromCsv(csv);
+  } catch (e) {
+    showMessage(`The saved dataset could not be read (${errorText(e)}); it was not loaded.`);
+    return;
+  }
+  let lost = 0;
+  for (const chunk of chunks) {
+    try {
+      const part = wasm.Dataset.fromCsv(chunk);
+      dataset.append(part);
+      part.free();
+    } catch (e) {
+      lost++;
+      console.warn('saved sequences', e);
+    }
+  }
+  await setDataset(dataset, chunks.length ? null : csv, { persist: false });
+  if (lost) {
+    showMessage(`${lost} saved batches of sequences could not be read; the other ${dataset.length} sequences were loaded.`);
+    state.datasetSaved = 0; // the next save writes the whole dataset again
+  }
 }
 
 // ---------------------------------------------------------------- robot panel (robot.js)
@@ -887,6 +970,8 @@ function startRobotPanel() {
     getWorld: () => state.world,
     getDataset: () => state.dataset,
     setDataset: (dataset) => setDataset(dataset),
+    datasetGrew,
+    confirm: confirmDialog,
     showMessage,
     status,
     exploreSettings,

@@ -1,6 +1,6 @@
 // Files: downloads, and importing a CSV dataset, a ring log, a map or a world from the file
-// inputs, with a clear message (and nothing changed) when a file is malformed. Moved out of app.js
-// unchanged; `app` gives what the page shares.
+// inputs, with a clear message (and nothing changed) when a file is malformed, holds no sequence
+// or (a map) does not fit the dataset on the page; `app` gives what the page shares.
 
 // What the page shares, set once by initFiles.
 let wasm, state, showMessage, hideMessage, status, errorText, stopAnimatedExplore, setDataset, setMap;
@@ -50,6 +50,11 @@ async function importCsv(input) {
     showMessage(`Could not read ${f.name}: ${errorText(e)}. Nothing was changed.`);
     return;
   }
+  if (dataset.length === 0) {
+    dataset.free();
+    showMessage(`${f.name} has a header but no sequences, so it was not imported. Nothing was changed.`);
+    return;
+  }
   hideMessage();
   stopAnimatedExplore();
   await setDataset(dataset, f.text);
@@ -75,6 +80,13 @@ async function importRingLog(input) {
     showMessage(`Could not import ${f.name}: ${errorText(e)}. Nothing was changed.`);
     return;
   }
+  if (out.dataset.length === 0) {
+    const usable = out.rows - out.skipped.length;
+    const steps = opts.steps ?? state.defaults.import.steps;
+    out.dataset.free();
+    showMessage(`${f.name} gives no sequence: it has ${usable} usable rows, fewer than the ${steps} snapshots of one sequence (steps). Nothing was changed.`);
+    return;
+  }
   stopAnimatedExplore();
   await setDataset(out.dataset);
   const skipped = out.skipped.length
@@ -93,8 +105,14 @@ async function importMap(input) {
     showMessage(`Could not read ${f.name}: ${errorText(e)}. Nothing was changed.`);
     return;
   }
+  try {
+    attachMapToDataset(map);
+  } catch (e) {
+    map.free();
+    showMessage(`Could not use ${f.name}: ${errorText(e)} (${state.dataset.length} sequences). Nothing was changed.`);
+    return;
+  }
   hideMessage();
-  attachMapToDataset(map);
   setMap(map);
   status(`loaded map ${f.name}: ${map.stateCount} states`);
 }

@@ -2,7 +2,9 @@
 // transport (Web Serial or the in-page virtual robot), the protocol session (core's codec), the
 // keepalive and the explore run (core's SequenceController, the simulator's behaviour). This file
 // only fills the port list, wires the buttons and keys, draws what the link reports and moves
-// each recorded sequence into the page's dataset (persisted as it arrives).
+// each recorded sequence into the page's dataset (saved as it arrives, one sequence at a time).
+// Sequences that do not fit the dataset on the page replace it only when the user agrees; until
+// then they wait in the link.
 
 const TURN_DEG = 30;
 const STATUS_MS = 250;
@@ -15,12 +17,15 @@ let saving = Promise.resolve();
 let statusTimer = null;
 let dones = 0;
 let kept = 0; // sequences moved into the dataset since the page loaded
+let held = false; // the user kept a dataset the robot's sequences do not fit: they wait in the link
+let caption = null; // what the ring said when last drawn
 const $ = (id) => document.getElementById(id);
 
 /**
  * Set up the panel. `shared` (kept as `app`) gives what the page shares: {wasm, getWorld, getDataset,
- * setDataset(dataset) (persists), showMessage(text, kind), status(text), exploreSettings(),
- * showRobot(x, y, headingDeg, readings) | null, redraw()}.
+ * setDataset(dataset) (saves it whole), datasetGrew(from) (sequences from..: saves those),
+ * confirm(text, ok, cancel) → Promise<boolean>, showMessage(text, kind), status(text),
+ * exploreSettings(), showRobot(x, y, headingDeg, readings) | null}.
  */
 export function initRobotPanel(shared) {
   app = shared;
@@ -125,8 +130,9 @@ function onEvent(e) {
       break;
     case 'explore-ended':
       takeSequences().then(() => {
-        app.showMessage(`Robot: ${e.text}.`, e.error ? 'error' : 'info');
         app.status(e.text);
+        // While sequences are held, the message says why (the dataset kept, the run stopped).
+        if (!held) app.showMessage(`Robot: ${e.text}.`, e.error ? 'error' : 'info');
       });
       break;
     case 'message':
@@ -134,7 +140,8 @@ function onEvent(e) {
       break;
     case 'lost':
       takeSequences().then(() => {
-        app.showMessage(`The robot was disconnected (${e.text}). The ${kept} sequences recorded so far are kept in the dataset; reconnect to go on.`);
+        const waiting = held && link.sequencesWaiting ? ` (${link.sequencesWaiting} more wait, not in the dataset)` : '';
+        app.showMessage(`The robot was disconnected (${e.text}). The ${kept} sequences recorded so far are kept in the dataset${waiting}; reconnect to go on.`);
       });
       refreshPorts();
       break;
@@ -151,28 +158,64 @@ function describeDone(e) {
   return `last move: ${e.distance_cm.toFixed(1)} cm, ${e.angle_deg.toFixed(1)}° (${end})`;
 }
 
-/** Move the recorded sequences into the page's dataset and persist it, one batch at a time. */
+/** Move the recorded sequences into the page's dataset and save them, one batch at a time.
+ * Sequences that do not fit a non-empty dataset replace it only when the user agrees. */
 function takeSequences() {
   saving = saving.then(async () => {
-    if (link.sequencesWaiting === 0) return;
-    let dataset = app.getDataset();
-    if (!dataset || !link.fitsDataset(dataset)) {
-      if (dataset && dataset.length > 0) {
-        app.showMessage(`The robot's sensor layout or sequence length differs from the dataset on the page (${dataset.length} sequences), so its sequences start a new dataset. Export the old one first if you need it (it is replaced).`, 'info');
-      }
-      dataset = link.newDataset();
+    if (link.sequencesWaiting === 0 || held) return;
+    const dataset = app.getDataset();
+    if (dataset && link.fitsDataset(dataset)) {
+      const from = dataset.length;
+      kept += link.takeSequencesInto(dataset);
+      await app.datasetGrew(from);
+    } else {
+      if (dataset && dataset.length > 0 && !(await agreeToReplace(dataset))) return;
+      const fresh = link.newDataset();
+      kept += link.takeSequencesInto(fresh);
+      await app.setDataset(fresh);
     }
-    const n = link.takeSequencesInto(dataset);
-    kept += n;
-    await app.setDataset(dataset);
     panel.dataset.kept = String(kept);
   }).catch((err) => app.showMessage(`Recording the robot's sequences failed: ${errorText(err)}`));
   return saving;
 }
 
+/** Asks whether the robot's sequences may replace `dataset`; when not, stops the robot's run and
+ * holds its sequences in the link (Explore on the robot asks again). */
+async function agreeToReplace(dataset) {
+  const layout = (s) => `${s.sensors} sonars × ${s.steps} steps of ${s.step_cm} cm, range ${s.max_range_cm} cm`;
+  const robot = link.newDataset();
+  const rs = robot.summary();
+  robot.free();
+  panel.dataset.asking = '1';
+  const yes = await app.confirm(
+    `The robot's sequences (${layout(rs)}) do not fit the dataset on the page (${dataset.length} sequences, ${layout(dataset.summary())}).\n\nReplace that dataset, and the map learned from it, with the robot's sequences? Export them first if you need them.`,
+    'Replace the dataset', 'Keep the dataset');
+  delete panel.dataset.asking;
+  if (yes) return true;
+  held = true;
+  panel.dataset.held = '1';
+  let stopped = false;
+  try {
+    if (link.status().exploring) {
+      link.stop();
+      stopped = true;
+    }
+  } catch (e) {
+    console.warn('robot stop', e);
+  }
+  const run = stopped ? ', and the robot\'s run was stopped' : '';
+  app.showMessage(`The dataset on the page is kept${run}. The robot's ${link.sequencesWaiting} sequences wait, not saved: press Explore on the robot to be asked again.`, 'info');
+  return false;
+}
+
 // ------------------------------------------------------------ drawing and status
 
+/** The ring display and its caption (core's ring_caption: connected, no scan yet, …). */
 function drawRing() {
+  const s = link.status();
+  caption = s.ring;
+  ring.dataset.caption = s.ring;
+  ring.setAttribute('aria-label', `sonar ring: ${s.ring}; the latest scan around the robot, forward up; arrow keys drive the robot`);
   const dpr = Math.min(window.devicePixelRatio || 1, 2);
   const w = Math.round((ring.clientWidth || 288) * dpr);
   const h = Math.round((ring.clientHeight || 288) * dpr);
@@ -204,6 +247,7 @@ function updateAll() {
   panel.dataset.connected = s.connected ? '1' : '0';
   panel.dataset.transport = s.transport;
   panel.dataset.scans = String(s.scans);
+  if (s.ring !== caption) drawRing();
   if (s.connected) {
     const via = s.transport === 'virtual' ? 'virtual robot' : 'serial port';
     setState(s.hello ? `connected (${via})${s.busy ? ` · ${s.busy}…` : ''}` : 'connected, waiting for the robot’s HELLO…');
@@ -281,7 +325,14 @@ function teleop(what) {
   updateAll();
 }
 
-function explore() {
+async function explore() {
+  if (held) {
+    // The sequences held from the last run first: the user keeps the dataset again or not.
+    held = false;
+    delete panel.dataset.held;
+    await takeSequences();
+    if (held) return;
+  }
   const s = app.exploreSettings();
   try {
     link.explore({
