@@ -336,7 +336,7 @@ async function writeVersion1() {
 test('a version-1 database is upgraded to version 2 with world, dataset, map and settings restored', async () => {
   const { page, errors, close } = await launch();
   try {
-    await page.goto(`${server.url}pkg/worlds/index.json`);
+    await page.goto(`${server.url}style.css`);
     const v1 = await page.evaluate(writeVersion1);
     assert.equal(csvRows(v1.dataset), 300);
     const db1 = await readDb(page);
@@ -445,7 +445,7 @@ test('an older tab blocking the upgrade is waited for with a message; a database
   const { context, page, errors, close } = await launch();
   try {
     // An old tab: the version-1 database, still open (as main's store kept it, no onversionchange).
-    await page.goto(`${server.url}pkg/worlds/index.json`);
+    await page.goto(`${server.url}style.css`);
     const v1 = await page.evaluate(writeVersion1);
     await page.evaluate(() => new Promise((resolve) => {
       const req = indexedDB.open('sonarmap', 1);

@@ -138,6 +138,31 @@ fn a_map_fits_only_datasets_of_its_layout() {
     map.check_fits(&close).expect("fits");
 }
 
+/// The page saves a dataset as its CSV plus the CSV of each batch appended later (the tail from
+/// an index, `Dataset.tailCsv`); reading them back and appending in order gives the same CSV.
+#[test]
+fn a_dataset_saved_in_chunks_reads_back_the_same() {
+    use sonarmap_core::dataset::Dataset;
+    let d = lab_dataset(50);
+    // The dataset on the page when it held n sequences, and what the page saved as it grew.
+    let grown = |n: usize| d.filter(|i, _| i < n);
+    let mut saved = vec![grown(20).to_csv()];
+    for (from, to) in [(20, 21), (21, 35), (35, 50)] {
+        saved.push(grown(to).filter(|i, _| i >= from).to_csv());
+    }
+    let mut back = Dataset::from_csv(&saved[0]).expect("the whole CSV");
+    for chunk in &saved[1..] {
+        let part = Dataset::from_csv(chunk).expect("a chunk");
+        back.append(&part).expect("the same layout");
+    }
+    assert_eq!(back.len(), 50);
+    assert_eq!(back.to_csv(), d.to_csv());
+    assert_eq!(
+        sonarmap_core::digest::dataset_digest(&back),
+        sonarmap_core::digest::dataset_digest(&d)
+    );
+}
+
 #[test]
 fn settings_change_the_map_as_documented() {
     let d = lab_dataset(300);
