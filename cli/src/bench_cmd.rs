@@ -9,7 +9,7 @@
 //!   vectors of 10 dimensions against 117 centres, cold (no previous assignment, like one Lloyd
 //!   iteration); `isodata_pass_warm_...` the same pass with the previous assignments as hints;
 //! - `explore_3000`, `learn_3000` and `paper_run_3000`: the paper-scale run on `corridors.json`
-//!   (3000 sequences: explore, learn, and both).
+//!   (3000 sequences: explore, learn, and both; `--paper-only` runs just these).
 //!
 //! `--write-data DIR` also writes the synthetic matrices as raw little-endian f64 files so
 //! `bench/numpy_compare.py` can time numpy / scikit-learn on exactly the same data.
@@ -41,6 +41,10 @@ pub struct BenchArgs {
     /// Also write the synthetic inputs (raw little-endian f64) into this folder.
     #[arg(long)]
     pub write_data: Option<PathBuf>,
+    /// Only the paper-scale workloads (`explore_3000`, `learn_3000`, `paper_run_3000`): the
+    /// native reference of `cargo xtask bench-web`.
+    #[arg(long, conflicts_with_all = ["quick", "write_data"])]
+    pub paper_only: bool,
 }
 
 /// n × 48 sonar-like rows: 5 latent factors mixed into 48 values, plus noise, around 120 cm.
@@ -139,10 +143,26 @@ fn record(
 }
 
 pub fn run(a: BenchArgs) -> Result<String> {
-    let n = if a.quick { 100_000 } else { 1_000_000 };
-    let suffix = if a.quick { "_quick" } else { "" };
     let mut out = JsonMap::new();
     let mut cpu = JsonMap::new();
+    if !a.paper_only {
+        large_workloads(&a, &mut out, &mut cpu)?;
+    }
+    paper_workloads(a.repeat, &mut out, &mut cpu)?;
+    if !cpu.is_empty() {
+        out.insert("cpu_seconds".into(), Value::Object(cpu));
+    }
+    Ok(Value::Object(out).to_string())
+}
+
+/// PCA and ISODATA on the large synthetic data.
+fn large_workloads(
+    a: &BenchArgs,
+    out: &mut JsonMap<String, Value>,
+    cpu: &mut JsonMap<String, Value>,
+) -> Result<()> {
+    let n = if a.quick { 100_000 } else { 1_000_000 };
+    let suffix = if a.quick { "_quick" } else { "" };
 
     eprintln!("bench: generating {n} x 48 sequences");
     let seqs = synthetic_sequences(n, 48, 1);
@@ -154,7 +174,7 @@ pub fn run(a: BenchArgs) -> Result<String> {
             ComponentSelection::Variance(0.8),
         )?)
     })?;
-    record(&mut out, &mut cpu, &format!("pca_fit_{n}x48{suffix}"), pca);
+    record(out, cpu, &format!("pca_fit_{n}x48{suffix}"), pca);
 
     eprintln!("bench: generating {n} x 10 scores, 117 centres");
     let (scores, centres) = synthetic_scores(n, 10, 117, 2);
@@ -176,8 +196,8 @@ pub fn run(a: BenchArgs) -> Result<String> {
     // does). Clearing the hint (n u32 stores) is inside the timed closure.
     let cold = time(a.repeat, || pass(true))?;
     record(
-        &mut out,
-        &mut cpu,
+        out,
+        cpu,
         &format!("isodata_pass_{n}x10x117{suffix}"),
         cold,
     );
@@ -185,8 +205,8 @@ pub fn run(a: BenchArgs) -> Result<String> {
     // centres here do not move between repeats, so this is the best case).
     let warm = time(a.repeat, || pass(false))?;
     record(
-        &mut out,
-        &mut cpu,
+        out,
+        cpu,
         &format!("isodata_pass_warm_{n}x10x117{suffix}"),
         warm,
     );
@@ -196,16 +216,22 @@ pub fn run(a: BenchArgs) -> Result<String> {
         write_atomic(&dir.join(format!("scores_{n}x10.f64")), &raw_f64(&scores))?;
         write_atomic(&dir.join("centres_117x10.f64"), &raw_f64(&centres))?;
     }
-    drop(seqs);
-    drop(scores);
+    Ok(())
+}
 
+/// The paper-scale run on `corridors.json`: explore, learn, and both.
+fn paper_workloads(
+    repeat: u32,
+    out: &mut JsonMap<String, Value>,
+    cpu: &mut JsonMap<String, Value>,
+) -> Result<()> {
     let world = World::from_json(CORRIDORS).context("bundled corridors.json")?;
     let params = ExploreParams {
         sequences: 3000,
         ..ExploreParams::default()
     };
     let settings = LearnSettings::default();
-    let explore_s = time(a.repeat, || {
+    let explore_s = time(repeat, || {
         Ok(explore(
             &world,
             RobotConfig::default(),
@@ -219,8 +245,8 @@ pub fn run(a: BenchArgs) -> Result<String> {
         params.clone(),
         sonarmap_core::DEFAULT_SEED,
     )?;
-    let learn_s = time(a.repeat, || Ok(learn(&dataset, &settings)?))?;
-    let paper = time(a.repeat, || {
+    let learn_s = time(repeat, || Ok(learn(&dataset, &settings)?))?;
+    let paper = time(repeat, || {
         let (d, _) = explore(
             &world,
             RobotConfig::default(),
@@ -229,11 +255,8 @@ pub fn run(a: BenchArgs) -> Result<String> {
         )?;
         Ok(learn(&d, &settings)?)
     })?;
-    record(&mut out, &mut cpu, "explore_3000", explore_s);
-    record(&mut out, &mut cpu, "learn_3000", learn_s);
-    record(&mut out, &mut cpu, "paper_run_3000", paper);
-    if !cpu.is_empty() {
-        out.insert("cpu_seconds".into(), Value::Object(cpu));
-    }
-    Ok(Value::Object(out).to_string())
+    record(out, cpu, "explore_3000", explore_s);
+    record(out, cpu, "learn_3000", learn_s);
+    record(out, cpu, "paper_run_3000", paper);
+    Ok(())
 }

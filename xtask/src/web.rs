@@ -7,10 +7,13 @@
 //! (`wasm/Cargo.toml`); it is installed with `cargo install` only when the one on the PATH differs.
 //! A static copy of `www/` is then all a host needs (`docs/hosting.md`).
 //!
+//! `wasm-opt` (npm `binaryen`, installed with `npm ci` when missing) then optimises the module.
+//!
 //! Test, on a fresh Debian machine as root: Chromium and its driver from apt when missing,
-//! `npm ci` (playwright-core only, never a browser download), clippy for wasm32, the site, the
-//! native CLI (the reference numbers), a static server on a free port, `node --test tests/`, then
-//! the `wasm-bindgen-test` tests of the bindings in headless Chromium.
+//! `npm ci` (playwright-core and binaryen, never a browser download), clippy for wasm32, the
+//! site, the native CLI (the reference numbers), a static server on a free port,
+//! `node --test tests/`, the speed and size targets (`bench/web.mjs`, also `cargo xtask
+//! bench-web`), then the `wasm-bindgen-test` tests of the bindings in headless Chromium.
 
 use crate::http;
 use crate::util::{self, output, root, Result};
@@ -113,21 +116,23 @@ pub fn build() -> Result<()> {
     Ok(())
 }
 
-/// Run `wasm-opt` from the npm `binaryen` package when it is installed (`npm ci`); Debian's
-/// binaryen is never used (its output is rejected by Chromium with this wasm-bindgen).
-fn optimize(wasm: &Path) -> Result<()> {
-    let opt = root()
+/// `wasm-opt` of the npm `binaryen` package (`npm ci` installs it). Debian's binaryen is never
+/// used (its output is rejected by Chromium with this wasm-bindgen).
+fn wasm_opt() -> PathBuf {
+    root()
         .join("node_modules")
         .join("binaryen")
         .join("bin")
-        .join("wasm-opt");
-    if !opt.is_file() {
-        eprintln!("xtask: npm binaryen not installed (run `npm ci`); skipping wasm-opt");
-        return Ok(());
-    }
+        .join("wasm-opt")
+}
+
+/// Optimise the module in place with `wasm-opt`, installed by [`ensure_npm_packages`] when
+/// missing, so the shipped size does not depend on what happens to be installed.
+fn optimize(wasm: &Path) -> Result<()> {
+    ensure_npm_packages(false)?;
     let w = wasm.to_string_lossy().to_string();
     util::run(
-        &opt.to_string_lossy(),
+        &wasm_opt().to_string_lossy(),
         &[
             "-O3",
             "--enable-bulk-memory",
@@ -189,22 +194,81 @@ fn ensure_browser_tools() -> Result<()> {
     util::run("apt-get", &args)
 }
 
+/// The npm packages of `package.json` (playwright-core, binaryen's `wasm-opt`, never a browser
+/// download): `npm ci` always when `always`, else only when `wasm-opt` is missing.
+fn ensure_npm_packages(always: bool) -> Result<()> {
+    if !always && wasm_opt().is_file() {
+        return Ok(());
+    }
+    if output("npm", &["--version"]).is_none() {
+        util::run("apt-get", &["update"])?;
+        util::run("apt-get", &["install", "-y", "nodejs", "npm"])?;
+    }
+    util::run_in(
+        &root(),
+        "npm",
+        &["ci", "--no-audit", "--no-fund"],
+        &[("PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD", "1")],
+    )
+}
+
 /// A free TCP port on 127.0.0.1.
 fn free_port() -> Result<u16> {
     let l = std::net::TcpListener::bind(("127.0.0.1", 0)).map_err(|e| e.to_string())?;
     l.local_addr().map(|a| a.port()).map_err(|e| e.to_string())
 }
 
+/// What the browser steps share: the built site served on a free port and the release CLI
+/// (the native reference).
+struct Site {
+    url: String,
+    cli: PathBuf,
+}
+
+/// Chromium, Node and npm packages when missing, the site and the release CLI built, and a static
+/// server over `www/` on a free port (it lives as long as the xtask).
+fn serve_site() -> Result<Site> {
+    ensure_browser_tools()?;
+    ensure_npm_packages(true)?;
+    build()?;
+    util::run("cargo", &["build", "--release", "-p", "sonarmap-cli"])?;
+    let cli = target_dir().join("release").join("sonarmap");
+    let port = free_port()?;
+    let www = root().join("www");
+    std::thread::spawn(move || {
+        if let Err(e) = http::serve_dir(&www, port) {
+            eprintln!("xtask: static server: {e}");
+        }
+    });
+    Ok(Site {
+        url: format!("http://127.0.0.1:{port}/"),
+        cli,
+    })
+}
+
+/// `cargo xtask bench-web`: the browser's speed against native and its first render, checked
+/// against their targets by `bench/web.mjs` (which fails when one is missed).
+pub fn bench() -> Result<()> {
+    let site = serve_site()?;
+    run_bench(&site)
+}
+
+fn run_bench(site: &Site) -> Result<()> {
+    util::run_in(
+        &root(),
+        "node",
+        &["bench/web.mjs"],
+        &[
+            ("SONARMAP_URL", &site.url),
+            ("SONARMAP_CLI", &site.cli.to_string_lossy()),
+            ("CHROMIUM", CHROMIUM),
+        ],
+    )
+}
+
 /// Everything about the browser app that `cargo xtask test` checks.
 pub fn test() -> Result<()> {
     let root = root();
-    ensure_browser_tools()?;
-    util::run_in(
-        &root,
-        "npm",
-        &["ci", "--no-audit", "--no-fund"],
-        &[("PLAYWRIGHT_SKIP_BROWSER_DOWNLOAD", "1")],
-    )?;
     util::run(
         "cargo",
         &[
@@ -219,31 +283,20 @@ pub fn test() -> Result<()> {
             "warnings",
         ],
     )?;
-    build()?;
-    // The native reference for the browser's numbers.
-    util::run("cargo", &["build", "--release", "-p", "sonarmap-cli"])?;
-    let cli = target_dir().join("release").join("sonarmap");
-
-    let port = free_port()?;
-    let www = root.join("www");
-    std::thread::spawn(move || {
-        if let Err(e) = http::serve_dir(&www, port) {
-            eprintln!("xtask: static server: {e}");
-        }
-    });
-    let url = format!("http://127.0.0.1:{port}/");
+    let site = serve_site()?;
     let shots = target_dir().join("screenshots");
     util::run_in(
         &root,
         "node",
         &["--test", "--test-concurrency=1", "tests/"],
         &[
-            ("SONARMAP_URL", &url),
-            ("SONARMAP_CLI", &cli.to_string_lossy()),
+            ("SONARMAP_URL", &site.url),
+            ("SONARMAP_CLI", &site.cli.to_string_lossy()),
             ("SONARMAP_SCREENSHOTS", &shots.to_string_lossy()),
             ("CHROMIUM", CHROMIUM),
         ],
     )?;
+    run_bench(&site)?;
 
     // wasm-bindgen-test in headless Chromium (wasm/webdriver.json adds --no-sandbox for root).
     util::run_in(
