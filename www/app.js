@@ -597,7 +597,7 @@ const { showTab, renderActiveTab, buildStateList, selectState } = initPanels({
 
 // ---------------------------------------------------------------- files (files.js)
 
-const { download, baseName, importCsv, importRingLog, importMap, importWorld, downloadFigure } = initFiles({
+const { download, downloadImage, baseName, importCsv, importRingLog, importMap, importWorld, downloadFigure } = initFiles({
   wasm, state, showMessage, hideMessage, status, errorText, stopAnimatedExplore, setDataset, setMap,
   setWorld, attachMapToDataset,
 });
@@ -786,7 +786,7 @@ function wireRunAndView() {
   };
   $('zoom-in').onclick = () => zoomBy(1.25);
   $('zoom-out').onclick = () => zoomBy(0.8);
-  $('download-world').onclick = () => download(`${baseName()}-world.png`, new Blob([view.png(state.world)], { type: 'image/png' }));
+  $('download-world').onclick = () => downloadImage(`${baseName()}-world.png`, view.render(state.world));
 }
 
 /** The world editor's buttons, name and tools. */

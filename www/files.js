@@ -17,7 +17,16 @@ export function initFiles(app) {
     wasm, state, showMessage, hideMessage, status, errorText, stopAnimatedExplore, setDataset, setMap,
     setWorld, attachMapToDataset,
   } = app);
-  return { download, baseName, importCsv, importRingLog, importMap, importWorld, downloadFigure };
+  return { download, downloadImage, baseName, importCsv, importRingLog, importMap, importWorld, downloadFigure };
+}
+
+/** Download an `ImageData` as a PNG file, encoded by the browser's canvas. */
+function downloadImage(name, image) {
+  const canvas = document.createElement('canvas');
+  canvas.width = image.width;
+  canvas.height = image.height;
+  canvas.getContext('2d').putImageData(image, 0, 0);
+  canvas.toBlob((b) => download(name, b), 'image/png');
 }
 
 function download(name, data, type) {
@@ -142,5 +151,5 @@ function downloadFigure(which) {
     showMessage('Nothing to download yet: learn a map first.', 'info');
     return;
   }
-  download(`${baseName()}-${which}.png`, new Blob([fig.png()], { type: 'image/png' }));
+  downloadImage(`${baseName()}-${which}.png`, fig.imageData());
 }

@@ -7,7 +7,9 @@ use crate::geom::DVec2;
 use crate::learn::Map;
 use crate::render::figures::{self, TransitionPanel};
 use crate::render::scene;
-use crate::render::{encode_png, Pixmap, RenderError};
+#[cfg(feature = "png")]
+use crate::render::encode_png;
+use crate::render::{Pixmap, RenderError};
 use crate::world::World;
 use serde::Serialize;
 
@@ -258,7 +260,8 @@ pub fn fig8(map: &Map, states: &[u32]) -> Result<Pixmap, RenderError> {
     figures::fig8_transitions(&panels)
 }
 
-/// All four figures, PNG-encoded.
+/// All four figures, PNG-encoded (the `png` feature).
+#[cfg(feature = "png")]
 pub fn figures(
     dataset: &Dataset,
     map: &Map,

@@ -5,7 +5,7 @@ use crate::explore::DatasetHandle;
 use crate::learn::MapHandle;
 use crate::view::{demultiplied, image_data};
 use crate::world::WorldHandle;
-use sonarmap_core::render::{encode_png, Pixmap, RenderError};
+use sonarmap_core::render::{Pixmap, RenderError};
 use sonarmap_core::report;
 use wasm_bindgen::prelude::*;
 use web_sys::ImageData;
@@ -93,10 +93,5 @@ impl Figure {
     pub fn image_data(&self) -> JsResult<ImageData> {
         let data = demultiplied(&self.pixmap);
         image_data(&data, self.pixmap.width(), self.pixmap.height())
-    }
-
-    /// PNG bytes (for "download figure").
-    pub fn png(&self) -> JsResult<Vec<u8>> {
-        encode_png(&self.pixmap).js("PNG")
     }
 }

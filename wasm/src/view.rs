@@ -16,7 +16,7 @@ use sonarmap_core::render::world_view::{
     coverage_cells, dataset_trail, dataset_trail_by_state, draw_world_into, fit_world,
     RobotPicture, WorldOverlay,
 };
-use sonarmap_core::render::{encode_png, new_pixmap, Pixmap, Rgba};
+use sonarmap_core::render::{new_pixmap, Pixmap, Rgba};
 use sonarmap_core::robot::Pose;
 use sonarmap_core::world::WorldSpec;
 use wasm_bindgen::prelude::*;
@@ -256,12 +256,6 @@ impl WorldView {
     pub fn render(&mut self, world: &WorldHandle) -> JsResult<ImageData> {
         let pixmap = self.draw(world)?;
         image_data(pixmap.data(), pixmap.width(), pixmap.height())
-    }
-
-    /// The current picture as PNG bytes.
-    pub fn png(&mut self, world: &WorldHandle) -> JsResult<Vec<u8>> {
-        let pixmap = self.draw(world)?;
-        encode_png(pixmap).js("PNG")
     }
 
     /// The editor's picture (returned as `ImageData`) of a raw world spec object (not necessarily

@@ -154,7 +154,8 @@ pub fn new_pixmap(width: u32, height: u32, background: Rgba) -> Result<Pixmap, R
     Ok(pixmap)
 }
 
-/// Encodes a pixmap as PNG bytes.
+/// Encodes a pixmap as PNG bytes (the `png` feature, on by default).
+#[cfg(feature = "png")]
 pub fn encode_png(pixmap: &Pixmap) -> Result<Vec<u8>, RenderError> {
     pixmap.encode_png().map_err(|e| RenderError::PngEncode {
         width: pixmap.width(),
@@ -179,6 +180,7 @@ mod tests {
         assert_eq!(r.inset(200.0, 0.0, 0.0, 0.0).w, 0.0);
     }
 
+    #[cfg(feature = "png")]
     #[test]
     fn zero_sized_pixmap_is_an_error_and_png_round_trips() -> Result<(), RenderError> {
         assert!(matches!(
