@@ -1,7 +1,8 @@
 //! The browser app end to end in Debian's headless Chromium: it loads with no console errors and
 //! draws the world; Explore 3000 sequences + Learn map shows the same numbers as the native
 //! `sonarmap run` for the same world and seed (and the very same dataset, byte for byte), again
-//! for the same seed; the page keeps animating while the worker learns; every main view is drawn
+//! for the same seed; the page keeps animating while the worker learns, with a
+//! progress fraction from core that rises to 1; every main view is drawn
 //! (screenshots in target/screenshots/, checked non-blank); datasets survive a reload and a broken
 //! CSV changes nothing; the world editor round trips. Speed and size are not measured here (that
 //! is the bench's job).
@@ -114,6 +115,12 @@ test('Explore 3000 + Learn map equals the native run, and the page keeps animati
     const m = await page.evaluate(() => window.sonarmap.metrics);
     assert.ok(frames.n >= Math.max(5, (m.learnMs / 1000) * 10), `the page froze while learning: ${JSON.stringify(frames)} over ${m.learnMs} ms`);
     assert.ok(frames.maxGapMs < 1000, `a frame took ${frames.maxGapMs} ms`);
+    // Learn map showed determinate progress from core: fractions that only rise, through the
+    // stages, to 1.
+    const fractions = m.learnProgress;
+    assert.ok(fractions.length >= 5 && new Set(fractions.filter((f) => f > 0 && f < 1)).size >= 3, `too few progress steps: ${JSON.stringify(fractions)}`);
+    assert.ok(fractions.every((f, i) => f >= 0 && f <= 1 && (i === 0 || f >= fractions[i - 1])), `progress went back: ${JSON.stringify(fractions)}`);
+    assert.equal(fractions[fractions.length - 1], 1, 'progress ends at 1');
 
     const components = Number(await page.textContent('#summary-components'));
     const states = Number(await page.textContent('#summary-states'));

@@ -568,10 +568,14 @@ async function learnMap() {
   saveSettings();
   setBusy('learn');
   const started = performance.now();
-  progress(0, 0, 'learning…');
+  progress(0, 1, 'learning…');
+  // Every fraction shown, for the tests: it only rises, and ends at 1.
+  state.metrics.learnProgress = [];
   try {
-    const r = await request('learn', { csv: state.datasetCsv, settings: learnSettings() }, (p) =>
-      progress(0, 0, p.stage));
+    const r = await request('learn', { csv: state.datasetCsv, settings: learnSettings() }, (p) => {
+      state.metrics.learnProgress.push(p.fraction);
+      progress(p.fraction, 1, `learning: ${p.stage} ${Math.round(p.fraction * 100)} %`);
+    });
     const map = wasm.StateMap.fromJson(r.mapJson);
     map.setAssignments(r.assignments);
     setMap(map);

@@ -1,7 +1,8 @@
 // The Web Worker that does the heavy work off the page's thread: instant exploration and learning.
 // Messages in: {id, type: 'explore', worldJson, settings} | {id, type: 'learn', csv, settings}.
-// Messages out: {id, type: 'progress', done, total, stage} | {id, type: 'result', result} |
-// {id, type: 'error', message}.
+// Messages out: {id, type: 'progress', done, total, stage} (exploring) | {id, type: 'progress',
+// stage, fraction} (learning: core's stages, fraction of the whole run in [0, 1]) |
+// {id, type: 'result', result} | {id, type: 'error', message}.
 import init, { World, Explorer, Dataset, learnMap } from './pkg/sonarmap_wasm.js';
 
 const ready = init();
@@ -28,12 +29,11 @@ function explore(id, { worldJson, settings }) {
 
 function learn(id, { csv, settings }) {
   const t0 = performance.now();
-  postMessage({ id, type: 'progress', done: 0, total: 0, stage: 'reading the dataset' });
+  postMessage({ id, type: 'progress', stage: 'reading the dataset', fraction: 0 });
   const dataset = Dataset.fromCsv(csv);
   const parsedMs = performance.now() - t0;
-  postMessage({ id, type: 'progress', done: 0, total: 0, stage: 'PCA, ISODATA and the graph' });
   const t1 = performance.now();
-  const map = learnMap(dataset, settings);
+  const map = learnMap(dataset, settings, (stage, fraction) => postMessage({ id, type: 'progress', stage, fraction }));
   const learnMs = performance.now() - t1;
   const assignments = new Uint32Array(map.assignments());
   const result = { mapJson: map.toJson(), assignments, ms: learnMs, parseMs: parsedMs };

@@ -10,7 +10,8 @@ use sonarmap_core::evaluate::heldout::{majority_action_accuracy, split_tail, Spl
 use sonarmap_core::evaluate::purity::region_purities;
 use sonarmap_core::learn::isodata::defaults;
 use sonarmap_core::learn::{
-    learn, ComponentSelection, IsodataParams, LearnSettings, Map, Normalize,
+    learn, learn_with_progress, ComponentSelection, IsodataParams, LearnSettings, LearnStage, Map,
+    Normalize,
 };
 use sonarmap_core::nav::experiment::classify_all;
 use sonarmap_core::report::{self, Figures};
@@ -80,6 +81,31 @@ pub struct LearnOpts {
     /// A next state is a peak of an (s, a) row at this probability or more.
     #[arg(long, default_value_t = learn_defaults().peak_threshold)]
     pub peak_threshold: f64,
+    /// Show learning's progress on stderr: its stage and the share of the run done.
+    #[arg(long)]
+    pub progress: bool,
+}
+
+/// Learn, with a one-line progress display on stderr when asked (rewritten at each new percent).
+fn learn_showing_progress(
+    dataset: &Dataset,
+    settings: &LearnSettings,
+    show: bool,
+) -> Result<sonarmap_core::learn::Learned> {
+    if !show {
+        return learn(dataset, settings).context("learn");
+    }
+    let mut shown: Option<(LearnStage, u32)> = None;
+    let mut print = |stage: LearnStage, fraction: f64| {
+        let percent = (fraction * 100.0).floor() as u32;
+        if shown != Some((stage, percent)) {
+            shown = Some((stage, percent));
+            eprint!("\rlearn: {:<8} {percent:>3} %", stage.name());
+        }
+    };
+    let learned = learn_with_progress(dataset, settings, &mut print);
+    eprintln!();
+    learned.context("learn")
 }
 
 impl LearnOpts {
@@ -261,7 +287,10 @@ impl LearnOpts {
     ) -> Result<(sonarmap_core::learn::Learned, Option<Value>)> {
         use sonarmap_core::evaluate::auto::{learn_auto, AutoIsodata};
         match self.isodata.as_str() {
-            "manual" => Ok((learn(dataset, settings).context("learn")?, None)),
+            "manual" => Ok((
+                learn_showing_progress(dataset, settings, self.progress)?,
+                None,
+            )),
             "auto" => {
                 let (learned, report) =
                     learn_auto(dataset, settings, &AutoIsodata::default()).context("learn")?;

@@ -1,9 +1,12 @@
 //! Pins down the whole pipeline on simulated data: explore -> learn -> map file. The map file
 //! round trip gives back an identical map and classifier; settings that change the map (whiten,
-//! normalization, fixed k) do what they say; the figures render.
+//! normalization, fixed k) do what they say; learning reports its stages with fractions that rise
+//! to 1 and gives the same map as without a callback; the figures render.
 
 use sonarmap_core::explore::{explore, ExploreParams, RobotConfig};
-use sonarmap_core::learn::{learn, ComponentSelection, LearnSettings, Map, Normalize};
+use sonarmap_core::learn::{
+    learn, learn_with_progress, ComponentSelection, LearnSettings, LearnStage, Map, Normalize,
+};
 use sonarmap_core::world::World;
 
 fn lab_dataset(sequences: u32) -> sonarmap_core::dataset::Dataset {
@@ -196,6 +199,33 @@ fn settings_change_the_map_as_documented() {
         ..LearnSettings::default()
     };
     assert!(learn(&d, &bad).is_err());
+}
+
+#[test]
+fn learning_reports_every_stage_with_rising_fractions_to_one() {
+    let d = lab_dataset(400);
+    let mut seen: Vec<(LearnStage, f64)> = Vec::new();
+    let learned = learn_with_progress(&d, &LearnSettings::default(), &mut |stage, f| {
+        seen.push((stage, f))
+    })
+    .expect("learns");
+    assert_eq!(seen.first(), Some(&(LearnStage::Pca, 0.0)));
+    assert_eq!(seen.last(), Some(&(LearnStage::Graph, 1.0)));
+    for w in seen.windows(2) {
+        assert!(w[1].0 >= w[0].0 && w[1].1 >= w[0].1, "went back: {w:?}");
+    }
+    let stages: Vec<LearnStage> = seen.iter().map(|s| s.0).collect();
+    for stage in [LearnStage::Scores, LearnStage::Isodata] {
+        assert!(stages.contains(&stage), "{stage:?} not reported: {seen:?}");
+    }
+    // One report per ISODATA pass: more than a handful, strictly inside (0, 1).
+    let inner = seen
+        .iter()
+        .filter(|s| s.0 == LearnStage::Isodata && s.1 > 0.07 && s.1 < 0.97)
+        .count();
+    assert!(inner >= 5, "{seen:?}");
+    let plain = learn(&d, &LearnSettings::default()).expect("learns");
+    assert_eq!(learned.map.to_json(), plain.map.to_json(), "the callback changes nothing");
 }
 
 #[test]

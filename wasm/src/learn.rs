@@ -3,21 +3,40 @@
 use crate::error::{invalid, JsContext, JsResult};
 use crate::explore::DatasetHandle;
 use crate::world::{from_plain, to_plain};
-use sonarmap_core::learn::{learn, LearnSettings, Map};
+use sonarmap_core::learn::{learn_with_progress, LearnSettings, LearnStage, Map};
 use sonarmap_core::nav::experiment::classify_all;
 use sonarmap_core::report;
 use wasm_bindgen::prelude::*;
 
 /// Learn a map from a dataset with a settings object (missing keys take the defaults). Throws
 /// with the stage and the reason (an empty dataset, a bad ISODATA parameter, ...).
+///
+/// `progress(stage, fraction)`, when given, is called as core's learning goes: the stage's name
+/// (`PCA`, `scores`, `ISODATA`, `graph`) and the fraction of the whole run done, rising to 1.
 #[wasm_bindgen(js_name = learnMap)]
-pub fn learn_map(dataset: &DatasetHandle, settings: JsValue) -> JsResult<MapHandle> {
+pub fn learn_map(
+    dataset: &DatasetHandle,
+    settings: JsValue,
+    progress: Option<js_sys::Function>,
+) -> JsResult<MapHandle> {
     let settings: LearnSettings = if settings.is_undefined() || settings.is_null() {
         LearnSettings::default()
     } else {
         from_plain(&settings, "learning settings")?
     };
-    let learned = learn(&dataset.dataset, &settings).js("learning")?;
+    // A throwing callback cannot stop core midway: its first error is thrown at the end.
+    let mut failed: Option<JsValue> = None;
+    let mut report = |stage: LearnStage, fraction: f64| {
+        if let (Some(f), None) = (&progress, &failed) {
+            if let Err(e) = f.call2(&JsValue::NULL, &stage.name().into(), &fraction.into()) {
+                failed = Some(e);
+            }
+        }
+    };
+    let learned = learn_with_progress(&dataset.dataset, &settings, &mut report).js("learning")?;
+    if let Some(e) = failed {
+        return Err(invalid(format!("progress callback failed: {e:?}")));
+    }
     Ok(MapHandle {
         map: learned.map,
         assignments: Some(learned.assignments),

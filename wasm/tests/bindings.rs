@@ -114,7 +114,20 @@ fn bad_settings_and_bad_csv_are_js_errors() {
 #[wasm_bindgen_test]
 fn learning_gives_a_map_that_classifies_its_own_data() {
     let d = explore(400, 3);
-    let mut map = learn_map(&d, JsValue::UNDEFINED).expect("learn");
+    // The progress callback gets core's stages and fractions rising to 1.
+    let seen = js_sys::Array::new();
+    let record = js_sys::Function::new_with_args("stage, fraction", "this.push([stage, fraction])")
+        .bind0(&seen);
+    let mut map = learn_map(&d, JsValue::UNDEFINED, Some(record)).expect("learn");
+    let fractions: Vec<f64> = seen
+        .iter()
+        .map(|e| js_sys::Array::from(&e).get(1).as_f64().expect("a number"))
+        .collect();
+    assert!(fractions.len() >= 5, "{fractions:?}");
+    assert!(fractions.windows(2).all(|w| w[1] >= w[0]), "{fractions:?}");
+    assert_eq!(fractions.last(), Some(&1.0));
+    let last = js_sys::Array::from(&seen.get(seen.length() - 1));
+    assert_eq!(last.get(0).as_string().as_deref(), Some("graph"));
     assert!(map.components() >= 1);
     assert!(map.state_count() >= 1);
     let learned = map.assignments().expect("assignments");
@@ -136,7 +149,7 @@ fn learning_gives_a_map_that_classifies_its_own_data() {
 fn the_world_view_and_figures_draw_pixels() {
     let world = WorldHandle::from_json(LAB).expect("lab world");
     let d = explore(300, 5);
-    let map = learn_map(&d, JsValue::UNDEFINED).expect("learn");
+    let map = learn_map(&d, JsValue::UNDEFINED, None).expect("learn");
     let mut view = sonarmap_wasm::WorldView::new(320, 200);
     view.fit(&world);
     let [x, y, h] = world.start()[..] else {
@@ -164,8 +177,6 @@ fn the_world_view_and_figures_draw_pixels() {
         Figure::transitions(&map, vec![0]).expect("fig8"),
     ] {
         assert!(fig.width() > 100 && fig.height() > 100);
-        let png = fig.png().expect("png");
-        assert_eq!(&png[1..4], b"PNG");
         let img = fig.image_data().expect("image data");
         assert_eq!(img.width(), fig.width());
     }

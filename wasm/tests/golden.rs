@@ -47,7 +47,7 @@ fn the_page_bindings_with_their_defaults_give_the_golden_run() {
     let mut explorer = ExplorerHandle::new(&world, settings.into()).expect("explorer");
     explorer.run_all(None, 1).expect("explores");
     let dataset = explorer.dataset();
-    let map = learn_map(&dataset, JsValue::UNDEFINED).expect("learns");
+    let map = learn_map(&dataset, JsValue::UNDEFINED, None).expect("learns");
     let found = (dataset.digest(), map.components(), map.state_count());
     let e = expected();
     assert_eq!(

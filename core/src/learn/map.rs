@@ -135,8 +135,61 @@ pub struct Learned {
     pub clustering: Clustering,
 }
 
+/// A stage of [`learn`], as reported to the progress callback of [`learn_with_progress`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum LearnStage {
+    /// Standardization, the correlation matrix (one pass over the data) and its eigenvectors.
+    Pca,
+    /// Every sequence projected onto the kept components.
+    Scores,
+    /// The ISODATA iterations.
+    Isodata,
+    /// The transition counts and each state's exemplars.
+    Graph,
+}
+
+impl LearnStage {
+    /// Its name on screen.
+    pub fn name(self) -> &'static str {
+        match self {
+            LearnStage::Pca => "PCA",
+            LearnStage::Scores => "scores",
+            LearnStage::Isodata => "ISODATA",
+            LearnStage::Graph => "graph",
+        }
+    }
+
+    /// The fractions of the whole run at which the stage starts and ends, about its share of
+    /// the time on a paper-scale run (ISODATA's passes over every score take nearly all of it).
+    fn span(self) -> (f64, f64) {
+        match self {
+            LearnStage::Pca => (0.0, 0.05),
+            LearnStage::Scores => (0.05, 0.07),
+            LearnStage::Isodata => (0.07, 0.97),
+            LearnStage::Graph => (0.97, 1.0),
+        }
+    }
+
+    /// The fraction of the whole run when this stage is `within` (0..=1) done.
+    fn overall(self, within: f64) -> f64 {
+        let (start, end) = self.span();
+        start + (end - start) * within.clamp(0.0, 1.0)
+    }
+}
+
 /// Learn a map from a dataset: PCA → scores → ISODATA → transition graph (DESIGN.md data flow).
 pub fn learn(dataset: &Dataset, settings: &LearnSettings) -> Result<Learned, MapError> {
+    learn_with_progress(dataset, settings, &mut |_, _| {})
+}
+
+/// [`learn`], calling `progress(stage, fraction)` as it goes: `fraction` is the share of the whole
+/// run done, from 0 at the start of PCA, rising after each ISODATA pass, to exactly 1 when the
+/// map is made (not called on an error after the settings are checked). Fractions never decrease.
+pub fn learn_with_progress(
+    dataset: &Dataset,
+    settings: &LearnSettings,
+    progress: &mut dyn FnMut(LearnStage, f64),
+) -> Result<Learned, MapError> {
     if dataset.is_empty() {
         return Err(MapError::EmptyDataset);
     }
@@ -147,6 +200,7 @@ pub fn learn(dataset: &Dataset, settings: &LearnSettings) -> Result<Learned, Map
         return Err(MapError::BadPeakThreshold(settings.peak_threshold));
     }
     let checked: CheckedIsodataParams = settings.isodata.check()?;
+    progress(LearnStage::Pca, 0.0);
     let p = dataset.dims();
     let pca = PcaModel::fit(
         dataset.readings(),
@@ -154,12 +208,17 @@ pub fn learn(dataset: &Dataset, settings: &LearnSettings) -> Result<Learned, Map
         settings.normalize,
         settings.selection,
     )?;
+    progress(LearnStage::Scores, LearnStage::Scores.overall(0.0));
     let k = pca.kept();
     let mut scores = pca.transform(dataset.readings())?;
     if settings.whiten {
         super::scale_scores(&mut scores, k, &pca.eigenvalues);
     }
-    let clustering = isodata::fit(&scores, k, &checked)?;
+    progress(LearnStage::Isodata, LearnStage::Isodata.overall(0.0));
+    let clustering = isodata::fit_with_progress(&scores, k, &checked, &mut |f| {
+        progress(LearnStage::Isodata, LearnStage::Isodata.overall(f))
+    })?;
+    progress(LearnStage::Graph, LearnStage::Graph.overall(0.0));
     let assignments = clustering.assignments.clone();
     let (actions, episodes) = dataset.actions_and_episodes();
     let graph = TransitionGraph::from_sequences(
@@ -187,6 +246,7 @@ pub fn learn(dataset: &Dataset, settings: &LearnSettings) -> Result<Learned, Map
         states,
         graph,
     };
+    progress(LearnStage::Graph, 1.0);
     Ok(Learned {
         map,
         assignments,

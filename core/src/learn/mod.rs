@@ -37,7 +37,8 @@ pub use isodata::{
     IterationRecord, PassStats,
 };
 pub use map::{
-    learn, sequence_scores, LearnSettings, Learned, Map, MapError, MapLayout, MapSummary, State,
+    learn, learn_with_progress, sequence_scores, LearnSettings, LearnStage, Learned, Map, MapError,
+    MapLayout, MapSummary, State,
 };
 pub use pca::{ComponentSelection, Normalize, PcaAccumulator, PcaError, PcaModel};
 

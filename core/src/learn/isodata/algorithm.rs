@@ -92,6 +92,22 @@ pub fn fit(
     dims: usize,
     params: &CheckedIsodataParams,
 ) -> Result<Clustering, IsodataError> {
+    fit_with_progress(data, dims, params, &mut |_| {})
+}
+
+/// Share of the progress fraction that the ISODATA iterations take; the plain k-means passes
+/// that settle a run which did not converge take the rest.
+const ITERATIONS_SHARE: f64 = 0.8;
+
+/// [`fit`], reporting after each pass the fraction of the run done: iteration `t` of at most `I`
+/// is `0.8 t / I`, a settling k-means pass `e` is `0.8 + 0.2 e / I`, and the end is exactly 1.
+/// A run that converges early jumps to 1. Fractions never decrease.
+pub fn fit_with_progress(
+    data: &[f64],
+    dims: usize,
+    params: &CheckedIsodataParams,
+    progress: &mut dyn FnMut(f64),
+) -> Result<Clustering, IsodataError> {
     let n = check_points(data, dims)?;
     let mut rng = SimRng::seed_from_u64(params.seed());
     let centres = initial_centres(data, dims, n, params.initial_clusters() as usize, &mut rng);
@@ -142,6 +158,7 @@ pub fn fit(
             break;
         }
         previous_structural = structural;
+        progress(ITERATIONS_SHARE * f64::from(iteration) / f64::from(max_iterations));
     }
     if !converged {
         // Settle with plain k-means passes (θ_N still applies), then one last assignment.
@@ -161,13 +178,19 @@ pub fn fit(
                 converged = true;
                 break;
             }
+            progress(
+                ITERATIONS_SHARE
+                    + (1.0 - ITERATIONS_SHARE) * f64::from(extra) / f64::from(max_iterations),
+            );
         }
         if !converged {
             st.assign();
             st.drop_empty();
         }
     }
-    Ok(st.finish(history))
+    let clustering = st.finish(history);
+    progress(1.0);
+    Ok(clustering)
 }
 
 /// Working state of one run.

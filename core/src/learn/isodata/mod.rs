@@ -21,7 +21,7 @@ mod params;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
-pub use algorithm::{assign_and_update, fit, PassStats};
+pub use algorithm::{assign_and_update, fit, fit_with_progress, PassStats};
 pub use params::{defaults, CheckedIsodataParams, IsodataParams};
 
 use super::kernels::squared_distance;
