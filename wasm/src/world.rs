@@ -102,10 +102,10 @@ pub fn check_world_spec(spec: JsValue) -> Option<String> {
 /// Read a plain JS object (settings, a world spec, import options) into a serde type, naming the
 /// path of a bad value and any key the type does not know (`sonar.beam_width_deg: ...`).
 ///
-/// serde-wasm-bindgen reads the object into a `serde_json::Value` (no JSON text), which is then
-/// deserialized with `serde_path_to_error`. Deserializing the type straight from the JS object
-/// would not do: serde-wasm-bindgen reads a struct by looking up only the fields it declares, so
-/// `deny_unknown_fields` never sees a misspelt key and it would be ignored silently.
+/// The object goes through JSON text (`JSON.stringify`), read by the same `serde_json` +
+/// `serde_path_to_error` deserializer as core's files, so every type has one deserializer in the
+/// module (a smaller .wasm) and `deny_unknown_fields` sees every key. (Reading the JS object
+/// directly would look up only the fields a struct declares, silently ignoring a misspelt key.)
 pub(crate) fn from_plain<T: serde::de::DeserializeOwned>(
     value: &JsValue,
     context: &str,
@@ -115,9 +115,12 @@ pub(crate) fn from_plain<T: serde::de::DeserializeOwned>(
 
 /// [`from_plain`] with the message as text.
 fn read_plain<T: serde::de::DeserializeOwned>(value: &JsValue, context: &str) -> Result<T, String> {
-    let tree: serde_json::Value = serde_wasm_bindgen::from_value(value.clone())
-        .map_err(|e| format!("{context}: not a plain object ({e})"))?;
-    serde_path_to_error::deserialize(tree).map_err(|e| {
+    let text = js_sys::JSON::stringify(value)
+        .ok()
+        .and_then(|s| s.as_string())
+        .ok_or_else(|| format!("{context}: expected a plain object, found {value:?}"))?;
+    let de = &mut serde_json::Deserializer::from_str(&text);
+    serde_path_to_error::deserialize(de).map_err(|e| {
         let path = e.path().to_string();
         let inner = e.into_inner();
         if path == "." {
@@ -128,10 +131,10 @@ fn read_plain<T: serde::de::DeserializeOwned>(value: &JsValue, context: &str) ->
     })
 }
 
-/// A value as a plain JS object (numbers, strings, arrays, objects; `None` as `null`), with the
-/// same shape as its JSON.
+/// A value as a plain JS object (numbers, strings, arrays, objects; `None` as `null`): its JSON,
+/// parsed by the browser (one serializer per type in the module, shared with core's files).
 pub(crate) fn to_plain<T: serde::Serialize + ?Sized>(value: &T) -> JsResult<JsValue> {
-    value
-        .serialize(&serde_wasm_bindgen::Serializer::json_compatible())
-        .map_err(|e| invalid(format!("converting to JS: {e}")))
+    let text =
+        serde_json::to_string(value).map_err(|e| invalid(format!("converting to JS: {e}")))?;
+    js_sys::JSON::parse(&text).map_err(|e| invalid(format!("converting to JS: {e:?}")))
 }
