@@ -1,5 +1,5 @@
 //! The browser app end to end in Debian's headless Chromium: it loads with no console errors and
-//! draws the world; Explore 3000 sequences + Learn map shows the same numbers as the native
+//! draws the world, or without WebAssembly SIMD says so; Explore 3000 sequences + Learn map shows the same numbers as the native
 //! `sonarmap run` for the same world and seed (and the very same dataset, byte for byte), again
 //! for the same seed; the page keeps animating while the worker learns, with a
 //! progress fraction from core that rises to 1; every main view is drawn
@@ -72,6 +72,18 @@ test('loads with no console errors and draws the world at once', async () => {
     assert.notEqual(thrown, 'no error');
     await page.waitForSelector('#panic-message:not([hidden])');
     assert.match(await page.textContent('#panic-message'), /test panic 42/);
+  } finally {
+    await close();
+  }
+});
+
+test('a browser without WebAssembly SIMD gets a clear message', async () => {
+  const { page, close } = await launch();
+  try {
+    await page.addInitScript(() => { WebAssembly.validate = () => false; });
+    await page.goto(server.url);
+    await page.waitForSelector('#message:not([hidden])');
+    assert.match(await page.textContent('#message-text'), /could not start: .*WebAssembly SIMD/);
   } finally {
     await close();
   }

@@ -871,8 +871,24 @@ function wireSettings() {
   };
 }
 
+// Started at once, so the saved state, the world list and the default world arrive while the
+// module downloads and compiles: the first render waits for none of them one after the other.
+const DEFAULT_WORLD = 'corridors.json';
+const early = {
+  saved: Promise.all([store.get('settings'), store.get('world'), store.get('worldKey'), store.getDataset(), store.get('map')]),
+  worldList: fetch('pkg/worlds/index.json').then((r) => (r.ok ? r.json() : [])).catch(() => []),
+  defaultWorld: fetch(`pkg/worlds/${DEFAULT_WORLD}`).then((r) => (r.ok ? r.text() : null)).catch(() => null),
+};
+
+// The module is built with WebAssembly SIMD (simd128). This tiny module uses it
+// (`i32.const 0; i8x16.splat; i8x16.popcnt`): a browser that cannot validate it cannot run the app.
+const SIMD_PROBE = new Uint8Array([0, 97, 115, 109, 1, 0, 0, 0, 1, 5, 1, 96, 0, 1, 123, 3, 2, 1, 0, 10, 10, 1, 8, 0, 65, 0, 253, 15, 253, 98, 11]);
+
 async function main() {
   store.onProblem(storageProblem);
+  if (!WebAssembly.validate(SIMD_PROBE)) {
+    throw new Error('this browser does not support WebAssembly SIMD (simd128), which sonarmap needs: please use a current Chrome, Edge or Firefox, or Safari 16.4 or later');
+  }
   await init();
   $('version').textContent = `sonarmap ${wasm.version()}`;
   state.defaults = wasm.defaults();
@@ -884,10 +900,7 @@ async function main() {
   });
   wire();
 
-  const [saved, savedWorld, savedKey, savedDataset, savedMap, worldList] = await Promise.all([
-    store.get('settings'), store.get('world'), store.get('worldKey'), store.getDataset(), store.get('map'),
-    fetch('pkg/worlds/index.json').then((r) => (r.ok ? r.json() : [])).catch(() => []),
-  ]);
+  const [[saved, savedWorld, savedKey, savedDataset, savedMap], worldList] = await Promise.all([early.saved, early.worldList]);
   const sel = $('world-select');
   for (const f of worldList) sel.add(new Option(f.replace(/\.json$/, ''), `bundled:${f}`));
 
@@ -912,14 +925,16 @@ async function main() {
     }
   }
   if (!world) {
-    const file = worldList.includes('corridors.json') ? 'corridors.json' : worldList[0];
+    const file = worldList.includes(DEFAULT_WORLD) ? DEFAULT_WORLD : worldList[0];
     if (!file) throw new Error('no bundled worlds found (pkg/worlds/index.json): run `cargo xtask build-web`');
-    world = await loadBundledWorld(file);
+    const text = file === DEFAULT_WORLD ? await early.defaultWorld : null;
+    world = text !== null ? wasm.World.fromJson(text) : await loadBundledWorld(file);
     key = `bundled:${file}`;
   }
-  await setWorld(world, key || 'custom', { persist: !savedWorld });
-  // Draw the world now: the first render should not wait for the saved dataset.
+  const saving = setWorld(world, key || 'custom', { persist: !savedWorld });
+  // Draw the world now: the first render waits neither for saving it nor for the saved dataset.
   drawWorld();
+  await saving;
   requestAnimationFrame(frame);
   // The worker compiles its own copy of the module: start it once the world is on screen.
   startWorker();
