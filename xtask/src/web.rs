@@ -134,13 +134,21 @@ fn optimize(wasm: &Path) -> Result<()> {
     util::run(
         &wasm_opt().to_string_lossy(),
         &[
-            "-O3",
+            "-Oz",
+            // Rust never relies on a load, store or division trapping: it checks first.
+            "--ignore-implicit-traps",
+            // Rust puts its 1 MiB stack first, growing down to address 0, and data above it:
+            // the lowest 1 KiB is reached only by a stack about to overflow (saves ~8 KB).
+            "--low-memory-unused",
+            "--strip-producers",
+            "--strip-target-features",
             "--enable-bulk-memory",
             "--enable-nontrapping-float-to-int",
             "--enable-sign-ext",
             "--enable-mutable-globals",
             "--enable-reference-types",
             "--enable-multivalue",
+            "--enable-simd",
             &w,
             "-o",
             &w,
