@@ -195,12 +195,7 @@ fn large_workloads(
     // Cold: no previous assignment to use as a hint (what one scikit-learn Lloyd iteration
     // does). Clearing the hint (n u32 stores) is inside the timed closure.
     let cold = time(a.repeat, || pass(true))?;
-    record(
-        out,
-        cpu,
-        &format!("isodata_pass_{n}x10x117{suffix}"),
-        cold,
-    );
+    record(out, cpu, &format!("isodata_pass_{n}x10x117{suffix}"), cold);
     // Warm: the previous pass's assignment as the hint, as in ISODATA's later iterations (the
     // centres here do not move between repeats, so this is the best case).
     let warm = time(a.repeat, || pass(false))?;

@@ -5,10 +5,10 @@
 use crate::dataset::Dataset;
 use crate::geom::DVec2;
 use crate::learn::Map;
-use crate::render::figures::{self, TransitionPanel};
-use crate::render::scene;
 #[cfg(feature = "png")]
 use crate::render::encode_png;
+use crate::render::figures::{self, TransitionPanel};
+use crate::render::scene;
 use crate::render::{Pixmap, RenderError};
 use crate::world::World;
 use serde::Serialize;

@@ -225,7 +225,11 @@ fn learning_reports_every_stage_with_rising_fractions_to_one() {
         .count();
     assert!(inner >= 5, "{seen:?}");
     let plain = learn(&d, &LearnSettings::default()).expect("learns");
-    assert_eq!(learned.map.to_json(), plain.map.to_json(), "the callback changes nothing");
+    assert_eq!(
+        learned.map.to_json(),
+        plain.map.to_json(),
+        "the callback changes nothing"
+    );
 }
 
 #[test]
