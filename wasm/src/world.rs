@@ -102,10 +102,11 @@ pub fn check_world_spec(spec: JsValue) -> Option<String> {
 /// Read a plain JS object (settings, a world spec, import options) into a serde type, naming the
 /// path of a bad value and any key the type does not know (`sonar.beam_width_deg: ...`).
 ///
-/// The object goes through JSON text (`JSON.stringify`), read by the same `serde_json` +
-/// `serde_path_to_error` deserializer as core's files, so every type has one deserializer in the
-/// module (a smaller .wasm) and `deny_unknown_fields` sees every key. (Reading the JS object
-/// directly would look up only the fields a struct declares, silently ignoring a misspelt key.)
+/// serde-wasm-bindgen reads the object into a `serde_json::Value` (no JSON text; one
+/// instantiation for every type), which `serde_path_to_error` then deserializes into `T`.
+/// Deserializing `T` straight from the JS object would not do: serde-wasm-bindgen reads a struct
+/// by looking up only the fields it declares, so `deny_unknown_fields` would never see a misspelt
+/// key, and every type would carry a second deserializer in the module.
 pub(crate) fn from_plain<T: serde::de::DeserializeOwned>(
     value: &JsValue,
     context: &str,
@@ -115,12 +116,8 @@ pub(crate) fn from_plain<T: serde::de::DeserializeOwned>(
 
 /// [`from_plain`] with the message as text.
 fn read_plain<T: serde::de::DeserializeOwned>(value: &JsValue, context: &str) -> Result<T, String> {
-    let text = js_sys::JSON::stringify(value)
-        .ok()
-        .and_then(|s| s.as_string())
-        .ok_or_else(|| format!("{context}: expected a plain object, found {value:?}"))?;
-    let de = &mut serde_json::Deserializer::from_str(&text);
-    serde_path_to_error::deserialize(de).map_err(|e| {
+    let tree = js_to_tree(value, context)?;
+    serde_path_to_error::deserialize(tree).map_err(|e| {
         let path = e.path().to_string();
         let inner = e.into_inner();
         if path == "." {
@@ -131,10 +128,24 @@ fn read_plain<T: serde::de::DeserializeOwned>(value: &JsValue, context: &str) ->
     })
 }
 
-/// A value as a plain JS object (numbers, strings, arrays, objects; `None` as `null`): its JSON,
-/// parsed by the browser (one serializer per type in the module, shared with core's files).
+/// A JS value as a JSON tree (the one place serde-wasm-bindgen deserializes).
+fn js_to_tree(value: &JsValue, context: &str) -> Result<serde_json::Value, String> {
+    serde_wasm_bindgen::from_value(value.clone())
+        .map_err(|e| format!("{context}: expected a plain object ({e})"))
+}
+
+/// A value as a plain JS object (numbers, strings, arrays, objects; `None` as `null`) with the
+/// shape of its JSON: `serde_json::to_value`, then serde-wasm-bindgen's JSON-compatible
+/// serializer over that tree (one instantiation for every type).
 pub(crate) fn to_plain<T: serde::Serialize + ?Sized>(value: &T) -> JsResult<JsValue> {
-    let text =
-        serde_json::to_string(value).map_err(|e| invalid(format!("converting to JS: {e}")))?;
-    js_sys::JSON::parse(&text).map_err(|e| invalid(format!("converting to JS: {e:?}")))
+    let tree =
+        serde_json::to_value(value).map_err(|e| invalid(format!("converting to JS: {e}")))?;
+    tree_to_js(&tree)
+}
+
+/// A JSON tree as a JS value (the one place serde-wasm-bindgen serializes).
+fn tree_to_js(tree: &serde_json::Value) -> JsResult<JsValue> {
+    use serde::Serialize;
+    tree.serialize(&serde_wasm_bindgen::Serializer::json_compatible())
+        .map_err(|e| invalid(format!("converting to JS: {e}")))
 }
