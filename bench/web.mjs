@@ -1,8 +1,8 @@
 // The browser app's speed against native, in Debian's headless Chromium (`cargo xtask bench-web`,
-// also run by `cargo xtask test`). It prints every figure and exits non-zero when a target is
+// which checks the module's size first; not run by `cargo xtask test`, since timings on a loaded
+// machine are no pass/fail for CI). It prints every figure and exits non-zero when a target is
 // missed:
 //
-// - the wasm module's size (deterministic for a given tool chain), target <= MAX_WASM_BYTES;
 // - first render: ms from navigation start to the first drawn world, median of RUNS fresh
 //   browser profiles (a first visit: nothing cached), target <= FIRST_RENDER_MS;
 // - browser / native time of explore + learn of 3000 sequences on corridors.json with the
@@ -15,16 +15,15 @@
 // Environment: SONARMAP_URL (else a Node server over www/), SONARMAP_CLI (the release `sonarmap`),
 // CHROMIUM.
 import { execFileSync } from 'node:child_process';
-import { readFileSync, statSync } from 'node:fs';
+import { readFileSync } from 'node:fs';
 import { join } from 'node:path';
-import { serve, launch, open, idle, ROOT, WWW } from '../tests/helpers.mjs';
+import { serve, launch, open, idle, ROOT } from '../tests/helpers.mjs';
 
 const RUNS = 5;
 const SEQUENCES = 3000;
 const WORLD = 'corridors.json';
 const FIRST_RENDER_MS = 400;
 const RATIO = 1.2;
-const MAX_WASM_BYTES = 1_258_291; // 1.2 MiB
 
 const median = (v) => [...v].sort((a, b) => a - b)[Math.floor(v.length / 2)];
 const fmt = (v) => v.map((x) => x.toFixed(0)).join(', ');
@@ -109,10 +108,6 @@ async function main() {
   const server = await serve();
   const failures = [];
   try {
-    const wasmBytes = statSync(join(WWW, 'pkg', 'sonarmap_wasm_bg.wasm')).size;
-    console.log(`wasm size: ${wasmBytes} bytes (${(wasmBytes / 2 ** 20).toFixed(3)} MiB; target <= ${MAX_WASM_BYTES})`);
-    if (!(wasmBytes <= MAX_WASM_BYTES)) failures.push(`wasm ${wasmBytes} bytes > ${MAX_WASM_BYTES}`);
-
     const renders = [];
     for (let i = 0; i < RUNS; i++) renders.push(await firstRenderOnce(server.url));
     const first = median(renders.map((r) => r.first));

@@ -5,7 +5,8 @@
 //! - `cargo xtask test`: install what is missing, then run every check and test (see `test.rs`).
 //! - `cargo xtask build-web`: build the site into `www/` without serving it.
 //! - `cargo xtask bench-web`: the wasm size, the first render and browser / native speed, each
-//!   against its target (fails when one is missed; also run by `test`).
+//!   against its target (fails when one is missed; not run by `test`, whose checks do not
+//!   depend on how loaded the machine is).
 //!
 //! Only the standard library is used, so the task runner builds in seconds on a fresh clone.
 //!

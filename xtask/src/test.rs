@@ -10,8 +10,8 @@
 //! 5. `cargo check -p sonarmap-core --target wasm32-unknown-unknown`;
 //! 6. the reference firmware: built with Debian's Arduino tool chain, run in simavr, its
 //!    handshake and a scripted session checked with the core codec (`firmware/check.sh`);
-//! 7. the browser app (`web.rs`): build, browser tests, the speed and size targets
-//!    (`bench/web.mjs`), wasm-bindgen-test.
+//! 7. the browser app (`web.rs`): build, the module's size (at most 1.2 MiB), browser tests,
+//!    wasm-bindgen-test. The speed targets are `cargo xtask bench-web`, not run here.
 
 use crate::util::{self, Result};
 use crate::web;

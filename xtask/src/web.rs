@@ -12,8 +12,12 @@
 //! Test, on a fresh Debian machine as root: Chromium and its driver from apt when missing,
 //! `npm ci` (playwright-core and binaryen, never a browser download), clippy for wasm32, the
 //! site, the native CLI (the reference numbers), a static server on a free port,
-//! `node --test tests/`, the speed and size targets (`bench/web.mjs`, also `cargo xtask
-//! bench-web`), then the `wasm-bindgen-test` tests of the bindings in headless Chromium.
+//! `node --test tests/`, the module's size against [`MAX_WASM_BYTES`] (deterministic), then the
+//! `wasm-bindgen-test` tests of the bindings in headless Chromium.
+//!
+//! Bench (`cargo xtask bench-web`, never run by `test`: timings on a loaded machine are not a
+//! pass/fail for CI): the size check, then `bench/web.mjs` (first render, browser / native speed),
+//! failing when a target is missed.
 
 use crate::http;
 use crate::util::{self, output, root, Result};
@@ -23,6 +27,8 @@ const WASM_TARGET: &str = "wasm32-unknown-unknown";
 const PROFILE: &str = "wasm-release";
 const CHROMIUM: &str = "/usr/bin/chromium";
 const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
+/// The most the shipped `www/pkg/sonarmap_wasm_bg.wasm` may weigh: 1.2 MiB.
+const MAX_WASM_BYTES: u64 = 1_258_291;
 
 /// The cargo target directory (honours `CARGO_TARGET_DIR`).
 fn target_dir() -> PathBuf {
@@ -254,11 +260,39 @@ fn serve_site() -> Result<Site> {
     })
 }
 
-/// `cargo xtask bench-web`: the browser's speed against native and its first render, checked
-/// against their targets by `bench/web.mjs` (which fails when one is missed).
+/// The built module's size against [`MAX_WASM_BYTES`] (the same bytes for the same tool chain,
+/// so a pass/fail check).
+fn check_wasm_size() -> Result<()> {
+    let wasm = root().join("www").join("pkg").join("sonarmap_wasm_bg.wasm");
+    let bytes = std::fs::metadata(&wasm)
+        .map_err(|e| format!("{}: {e}", wasm.display()))?
+        .len();
+    eprintln!(
+        "xtask: {}: {bytes} bytes (at most {MAX_WASM_BYTES})",
+        wasm.display()
+    );
+    if bytes > MAX_WASM_BYTES {
+        return Err(format!(
+            "{}: {bytes} bytes, {} over the limit of {MAX_WASM_BYTES} (1.2 MiB)",
+            wasm.display(),
+            bytes - MAX_WASM_BYTES
+        ));
+    }
+    Ok(())
+}
+
+/// `cargo xtask bench-web`: the module's size, then the browser's speed against native and its
+/// first render, checked against their targets by `bench/web.mjs` (which fails when one is
+/// missed). Both run; the command fails when either does.
 pub fn bench() -> Result<()> {
     let site = serve_site()?;
-    run_bench(&site)
+    let size = check_wasm_size();
+    let speed = run_bench(&site);
+    match (size, speed) {
+        (Ok(()), Ok(())) => Ok(()),
+        (Err(e), Ok(())) | (Ok(()), Err(e)) => Err(e),
+        (Err(a), Err(b)) => Err(format!("{a}; {b}")),
+    }
 }
 
 fn run_bench(site: &Site) -> Result<()> {
@@ -292,6 +326,7 @@ pub fn test() -> Result<()> {
         ],
     )?;
     let site = serve_site()?;
+    check_wasm_size()?;
     let shots = target_dir().join("screenshots");
     util::run_in(
         &root,
@@ -304,7 +339,6 @@ pub fn test() -> Result<()> {
             ("CHROMIUM", CHROMIUM),
         ],
     )?;
-    run_bench(&site)?;
 
     // wasm-bindgen-test in headless Chromium (wasm/webdriver.json adds --no-sandbox for root).
     util::run_in(
