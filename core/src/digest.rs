@@ -48,8 +48,8 @@ pub enum DigestError {
     Explore(#[from] ExploreError),
     #[error("learning: {0}")]
     Learn(#[from] MapError),
-    #[error("fingerprint file at {path}: {message}")]
-    Json { path: String, message: String },
+    #[error("fingerprint file: {0}")]
+    Json(#[from] crate::json::JsonError),
 }
 
 /// Explore `world` for `sequences` sequences from `seed` with the default robot and exploration
@@ -78,11 +78,7 @@ pub fn fingerprint_run(
 impl RunFingerprint {
     /// Parse a fingerprint file; an error names the JSON path.
     pub fn from_json(text: &str) -> Result<RunFingerprint, DigestError> {
-        let de = &mut serde_json::Deserializer::from_str(text);
-        serde_path_to_error::deserialize(de).map_err(|e| DigestError::Json {
-            path: e.path().to_string(),
-            message: e.into_inner().to_string(),
-        })
+        Ok(crate::json::from_text(text)?)
     }
 
     /// Pretty JSON with a final newline (the committed file's form).

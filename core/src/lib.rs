@@ -21,6 +21,7 @@ pub mod digest;
 pub mod evaluate;
 pub mod explore;
 pub mod geom;
+pub mod json;
 pub mod learn;
 pub mod model;
 pub mod nav;

@@ -103,7 +103,7 @@ pub fn check_world_spec(spec: JsValue) -> Option<String> {
 /// path of a bad value and any key the type does not know (`sonar.beam_width_deg: ...`).
 ///
 /// serde-wasm-bindgen reads the object into a `serde_json::Value` (no JSON text; one
-/// instantiation for every type), which `serde_path_to_error` then deserializes into `T`.
+/// instantiation for every type), which core's JSON reader (`sonarmap_core::json::from_value`) then reads into `T`.
 /// Deserializing `T` straight from the JS object would not do: serde-wasm-bindgen reads a struct
 /// by looking up only the fields it declares, so `deny_unknown_fields` would never see a misspelt
 /// key, and every type would carry a second deserializer in the module.
@@ -114,17 +114,12 @@ pub(crate) fn from_plain<T: serde::de::DeserializeOwned>(
     read_plain(value, context).map_err(invalid)
 }
 
-/// [`from_plain`] with the message as text.
+/// [`from_plain`] with the message as text: core's one JSON reader over the tree.
 fn read_plain<T: serde::de::DeserializeOwned>(value: &JsValue, context: &str) -> Result<T, String> {
     let tree = js_to_tree(value, context)?;
-    serde_path_to_error::deserialize(tree).map_err(|e| {
-        let path = e.path().to_string();
-        let inner = e.into_inner();
-        if path == "." {
-            format!("{context}: {inner}")
-        } else {
-            format!("{context}: {path}: {inner}")
-        }
+    sonarmap_core::json::from_value(tree).map_err(|e| match e.path.as_deref() {
+        Some("(top level)") | None => format!("{context}: {}", e.message),
+        Some(path) => format!("{context}: {path}: {}", e.message),
     })
 }
 

@@ -158,7 +158,7 @@ fn read_header(first: &str) -> Result<Header, DatasetError> {
             line: 1,
             message: format!("expected the line to start with {:?}", MAGIC.trim_end()),
         })?;
-    let header: Header = serde_json::from_str(json).map_err(|e| DatasetError::Header {
+    let header: Header = crate::json::from_text(json).map_err(|e| DatasetError::Header {
         line: 1,
         message: format!("bad dataset header: {e}"),
     })?;

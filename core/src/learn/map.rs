@@ -98,8 +98,8 @@ pub enum MapError {
     Isodata(#[from] IsodataError),
     #[error("transition graph: {0}")]
     Graph(#[from] GraphError),
-    #[error("{path}: {message}")]
-    Json { path: String, message: String },
+    #[error("{0}")]
+    Json(#[from] crate::json::JsonError),
     #[error("not a map file: expected format {expected:?} version {version}, found {found:?} version {found_version}")]
     Format {
         expected: &'static str,
@@ -291,11 +291,7 @@ impl Map {
 
     /// Parse and check a map file.
     pub fn from_json(text: &str) -> Result<Map, MapError> {
-        let de = &mut serde_json::Deserializer::from_str(text);
-        let map: Map = serde_path_to_error::deserialize(de).map_err(|e| MapError::Json {
-            path: e.path().to_string(),
-            message: e.into_inner().to_string(),
-        })?;
+        let map: Map = crate::json::from_text(text)?;
         if map.format != MAP_FORMAT || map.version != MAP_VERSION {
             return Err(MapError::Format {
                 expected: MAP_FORMAT,

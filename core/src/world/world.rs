@@ -13,13 +13,10 @@ pub const DEFAULT_BODY_RADIUS_CM: f64 = 20.0;
 /// expected.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum WorldError {
-    #[error("{path}: {message} (line {line}, column {column})")]
-    Json {
-        path: String,
-        message: String,
-        line: u32,
-        column: u32,
-    },
+    /// Not JSON, or JSON of the wrong shape (a syntax error names its line and column, a type
+    /// error the path of the bad value).
+    #[error("{0}")]
+    Json(#[from] crate::json::JsonError),
     #[error("schema_version: expected {expected}, found {found}")]
     SchemaVersion { expected: u32, found: u32 },
     #[error("units: expected \"cm\", found {found:?}")]
@@ -271,30 +268,7 @@ impl World {
 
 /// Parse the JSON into the raw spec, naming the JSON path of any error.
 pub fn parse_spec(text: &str) -> Result<WorldSpec, WorldError> {
-    let de = &mut serde_json::Deserializer::from_str(text);
-    serde_path_to_error::deserialize(de).map_err(|e| {
-        let path = e.path().to_string();
-        let inner = e.into_inner();
-        let message = strip_position(&inner.to_string());
-        WorldError::Json {
-            path: if path == "." {
-                "(top level)".into()
-            } else {
-                path
-            },
-            message,
-            line: inner.line() as u32,
-            column: inner.column() as u32,
-        }
-    })
-}
-
-/// serde_json appends " at line L column C"; we report those as fields instead.
-fn strip_position(msg: &str) -> String {
-    match msg.rfind(" at line ") {
-        Some(i) => msg[..i].to_string(),
-        None => msg.to_string(),
-    }
+    Ok(crate::json::from_text(text)?)
 }
 
 fn points(v: &[PointSpec], path: &str, min: usize) -> Result<Vec<DVec2>, WorldError> {
