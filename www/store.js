@@ -14,7 +14,10 @@ const STATE = 'state';
 const CHUNKS = 'dataset-chunks';
 let dbPromise = null;
 let closed = null; // why the database was closed for good (another tab upgraded it)
-let report = (problem) => console.warn('IndexedDB', problem);
+// Problems met before the page sets its handler (the first reads start while the module loads)
+// wait here and are handed over by `onProblem`.
+const early = [];
+let report = (problem) => early.push(problem);
 
 /**
  * Set the handler of storage problems: `fn({kind, message})` with kind `failed` (a read or write
@@ -23,6 +26,7 @@ let report = (problem) => console.warn('IndexedDB', problem);
  */
 export function onProblem(fn) {
   report = fn;
+  for (const problem of early.splice(0)) fn(problem);
 }
 
 function upgrade(db, oldVersion) {
