@@ -112,14 +112,30 @@ mod tests {
         );
         let e = from_text::<Point>(r#"{"x": 1, "tags": [], "y": 0}"#).expect_err("unknown");
         assert!(e.to_string().starts_with("y: unknown field `y`"), "{e}");
-        let e = from_text::<Point>("[]").expect_err("shape");
-        assert!(e.to_string().starts_with("(top level): invalid type"), "{e}");
+        let e = from_text::<Point>("7").expect_err("shape");
+        assert_eq!(
+            e.to_string(),
+            "(top level): invalid type: integer `7`, expected struct Point"
+        );
+        // A number too large for f64 is refused by the text parser, so it is named by position.
+        let e = from_text::<Point>("{\"x\": 1e999, \"tags\": []}").expect_err("range");
+        assert_eq!(
+            e.to_string(),
+            "not valid JSON: number out of range (line 1, column 11)"
+        );
     }
 
     #[test]
     fn numbers_read_from_the_tree_are_the_numbers_of_the_text() {
         // float_roundtrip parsing: the tree holds the exact f64 a direct read gives.
-        for text in ["0.1", "1e-310", "123456789.123456789", "-0.0", "17", "1.7976931348623157e308"] {
+        for text in [
+            "0.1",
+            "1e-310",
+            "123456789.123456789",
+            "-0.0",
+            "17",
+            "1.7976931348623157e308",
+        ] {
             let direct: f64 = serde_json::from_str(text).expect("direct");
             let via: f64 = from_text(text).expect("tree");
             assert_eq!(direct.to_bits(), via.to_bits(), "{text}");

@@ -121,11 +121,22 @@ fn the_hostile_seeds_are_refused_by_their_caps() {
     // Issue 19: inputs that used to exhaust memory or overflow, each refused by its cap
     // (docs/formats.md, "Limits") rather than for some other reason.
     for (target, name, wanted) in [
-        ("world", "bad_room_10km.json", "the world spans 1000000 x 1000000 cm"),
-        ("world", "bad_wall_to_1e308.json", "the world spans 1e308 x 400 cm"),
+        (
+            "world",
+            "bad_room_10km.json",
+            "the world spans 1000000 x 1000000 cm",
+        ),
+        (
+            "world",
+            "bad_wall_to_1e308.json",
+            "the world spans 1e308 x 400 cm",
+        ),
     ] {
         let e = refusal(target, name, world::check);
-        assert!(e.contains(wanted) && e.contains("at most 4194304"), "{name}: {e}");
+        assert!(
+            e.contains(wanted) && e.contains("at most 4194304"),
+            "{name}: {e}"
+        );
     }
     assert_eq!(
         refusal(

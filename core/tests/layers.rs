@@ -25,16 +25,21 @@ enum May {
 /// `ARCHITECTURE.md`.
 const LAYERS: &[(&str, u32, May)] = &[
     ("rng", 0, May::Only(&[])),
+    ("json", 0, May::Only(&[])),
     ("geom", 1, May::Only(&["rng"])),
     ("robot", 2, May::Only(&["geom", "rng"])),
-    ("world", 3, May::Only(&["robot", "geom", "rng"])),
-    ("dataset", 3, May::Only(&["robot", "geom", "rng"])),
+    ("world", 3, May::Only(&["robot", "geom", "rng", "json"])),
+    ("dataset", 3, May::Only(&["robot", "geom", "rng", "json"])),
     (
         "explore",
         4,
         May::Only(&["dataset", "world", "robot", "geom", "rng"]),
     ),
-    ("learn", 5, May::Only(&["dataset", "robot", "geom", "rng"])),
+    (
+        "learn",
+        5,
+        May::Only(&["dataset", "robot", "geom", "rng", "json"]),
+    ),
     (
         "protocol",
         5,
@@ -49,7 +54,7 @@ const LAYERS: &[(&str, u32, May)] = &[
         "digest",
         6,
         May::Only(&[
-            "learn", "explore", "dataset", "world", "robot", "geom", "rng",
+            "learn", "explore", "dataset", "world", "robot", "geom", "rng", "json",
         ]),
     ),
     (

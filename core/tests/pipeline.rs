@@ -158,11 +158,14 @@ fn a_dataset_saved_in_chunks_reads_back_the_same() {
         let part = Dataset::from_csv(chunk).expect("a chunk");
         back.append(&part).expect("the same layout");
     }
+    // As read back from one whole CSV: a heading can change in its last bit on its first trip
+    // through the file's degrees (docs/formats.md), the same way whether saved whole or in chunks.
+    let whole = Dataset::from_csv(&d.to_csv()).expect("the whole dataset's CSV");
     assert_eq!(back.len(), 50);
-    assert_eq!(back.to_csv(), d.to_csv());
+    assert_eq!(back.to_csv(), whole.to_csv());
     assert_eq!(
         sonarmap_core::digest::dataset_digest(&back),
-        sonarmap_core::digest::dataset_digest(&d)
+        sonarmap_core::digest::dataset_digest(&whole)
     );
 }
 

@@ -509,10 +509,7 @@ mod tests {
             "steps: expected 1 to 64, found 4000000000"
         );
         assert_eq!(
-            refusal(ImportOptions {
-                steps: 0,
-                ..opts()
-            }),
+            refusal(ImportOptions { steps: 0, ..opts() }),
             "steps: expected 1 to 64, found 0"
         );
         // 64 steps is explore's most, and import takes it (the log is too short for a window).
@@ -573,7 +570,9 @@ mod tests {
                 ..opts()
             });
             assert!(
-                e.starts_with(&format!("{what}: expected a finite number of degrees, found ")),
+                e.starts_with(&format!(
+                    "{what}: expected a finite number of degrees, found "
+                )),
                 "{e}"
             );
         }

@@ -444,7 +444,7 @@ mod tests {
         let e = err(&ROOM.replace("\"schema_version\": 1", "\"schema_version\": 2"));
         assert_eq!(e, "schema_version: expected 1, found 2");
         let e = err(&ROOM.replace("\"x_cm\": 100", "\"x_cm\": 1e999"));
-        assert!(e.starts_with("start.x_cm: "), "{e}");
+        assert_eq!(e, "not valid JSON: number out of range (line 4, column 30)");
     }
 
     #[test]
