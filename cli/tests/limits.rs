@@ -114,7 +114,10 @@ fn a_dataset_declaring_20000_values_per_sequence_is_refused_from_its_header() {
         }
     }
     text.push('\n');
-    let row = format!("0,0,0,,,,{}\n", ",1".repeat(sensors * steps).trim_start_matches(','));
+    let row = format!(
+        "0,0,0,,,,{}\n",
+        ",1".repeat(sensors * steps).trim_start_matches(',')
+    );
     while text.len() < 900_000 {
         text.push_str(&row);
     }
