@@ -55,7 +55,7 @@ impl FloodGrid {
         let cols = (size.x / cell_cm).ceil().max(1.0);
         let rows = (size.y / cell_cm).ceil().max(1.0);
         let cells = cols * rows;
-        if !(cells <= MAX_CELLS as f64) {
+        if cells.is_nan() || cells > MAX_CELLS as f64 {
             return Err(WorldError::TooLarge {
                 width_cm: size.x - 2.0 * cell_cm,
                 height_cm: size.y - 2.0 * cell_cm,
