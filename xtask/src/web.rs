@@ -9,11 +9,12 @@
 //!
 //! `wasm-opt` (npm `binaryen`, installed with `npm ci` when missing) then optimises the module.
 //!
-//! Test, on a fresh Debian machine as root: Chromium and its driver from apt when missing,
-//! `npm ci` (playwright-core and binaryen, never a browser download), clippy for wasm32, the
-//! site, the native CLI (the reference numbers), a static server on a free port,
-//! `node --test tests/`, the module's size against [`MAX_WASM_BYTES`] (deterministic), then the
-//! `wasm-bindgen-test` tests of the bindings in headless Chromium.
+//! Test, on a fresh Debian machine as root ([`setup`], [`build_and_test_wasm`], [`browser_tests`]):
+//! Chromium and its driver from apt when missing, `npm ci` (playwright-core and binaryen, never a
+//! browser download), clippy for wasm32, the site, the module's size against [`MAX_WASM_BYTES`]
+//! (deterministic), the `wasm-bindgen-test` tests of the bindings in headless Chromium, and
+//! `node --test tests/` against a static server on a free port with a native CLI as the
+//! reference. Every wasm32 build goes to `target/web/`.
 //!
 //! Bench (`cargo xtask bench-web`, never run by `test`: timings on a loaded machine are not a
 //! pass/fail for CI): the size check, then `bench/web.mjs` (first render, browser / native speed),
@@ -31,7 +32,7 @@ const CHROMEDRIVER: &str = "/usr/bin/chromedriver";
 const MAX_WASM_BYTES: u64 = 1_258_291;
 
 /// The cargo target directory (honours `CARGO_TARGET_DIR`).
-fn target_dir() -> PathBuf {
+pub fn target_dir() -> PathBuf {
     match std::env::var_os("CARGO_TARGET_DIR") {
         Some(d) if !d.is_empty() => {
             let d = PathBuf::from(d);
@@ -43,6 +44,13 @@ fn target_dir() -> PathBuf {
         }
         _ => root().join("target"),
     }
+}
+
+/// Where every wasm32 build goes (`target/web`): a directory of its own, so `cargo xtask test`
+/// builds the site beside the native tests without waiting for their build lock, and `serve`,
+/// `build-web` and `test` reuse each other's builds.
+fn web_target_dir() -> PathBuf {
+    target_dir().join("web")
 }
 
 /// The exact wasm-bindgen version pinned in `wasm/Cargo.toml` (`wasm-bindgen = "=X.Y.Z"`).
@@ -75,9 +83,16 @@ pub fn ensure_wasm_bindgen() -> Result<()> {
     }
     eprintln!("xtask: wasm-bindgen {want} is needed (found {have:?}); installing it");
     // No --locked: its lock file asks for crate versions the registry here lacks (DESIGN.md).
-    util::run(
+    // Built without LTO, in many codegen units at opt-level 1: it compiles in about half the
+    // time, and processing our modules stays a matter of seconds.
+    util::run_env(
         "cargo",
         &["install", "wasm-bindgen-cli", "--version", &want],
+        &[
+            ("CARGO_PROFILE_RELEASE_LTO", "false"),
+            ("CARGO_PROFILE_RELEASE_CODEGEN_UNITS", "16"),
+            ("CARGO_PROFILE_RELEASE_OPT_LEVEL", "1"),
+        ],
     )
 }
 
@@ -86,6 +101,7 @@ pub fn build() -> Result<()> {
     util::ensure_wasm_target()?;
     ensure_wasm_bindgen()?;
     let root = root();
+    let dir = web_target_dir().to_string_lossy().to_string();
     util::run(
         "cargo",
         &[
@@ -96,9 +112,11 @@ pub fn build() -> Result<()> {
             "sonarmap-wasm",
             "--target",
             WASM_TARGET,
+            "--target-dir",
+            &dir,
         ],
     )?;
-    let wasm = target_dir()
+    let wasm = web_target_dir()
         .join(WASM_TARGET)
         .join(PROFILE)
         .join("sonarmap_wasm.wasm");
@@ -232,21 +250,16 @@ fn free_port() -> Result<u16> {
     l.local_addr().map(|a| a.port()).map_err(|e| e.to_string())
 }
 
-/// What the browser steps share: the built site served on a free port and the release CLI
-/// (the native reference).
+/// What the browser steps share: the built site served on a free port and a native CLI (the
+/// reference numbers).
 struct Site {
     url: String,
     cli: PathBuf,
 }
 
-/// Chromium, Node and npm packages when missing, the site and the release CLI built, and a static
-/// server over `www/` on a free port (it lives as long as the xtask).
-fn serve_site() -> Result<Site> {
-    ensure_browser_tools()?;
-    ensure_npm_packages(true)?;
-    build()?;
-    util::run("cargo", &["build", "--release", "-p", "sonarmap-cli"])?;
-    let cli = target_dir().join("release").join("sonarmap");
+/// A static server over the built `www/` on a free port (it lives as long as the xtask), with
+/// `cli` as the native reference.
+fn serve_site(cli: PathBuf) -> Result<Site> {
     let port = free_port()?;
     let www = root().join("www");
     std::thread::spawn(move || {
@@ -285,7 +298,11 @@ fn check_wasm_size() -> Result<()> {
 /// first render, checked against their targets by `bench/web.mjs` (which fails when one is
 /// missed). Both run; the command fails when either does.
 pub fn bench() -> Result<()> {
-    let site = serve_site()?;
+    setup()?;
+    build()?;
+    // Speed is compared with the release CLI, the one users run.
+    util::run("cargo", &["build", "--release", "-p", "sonarmap-cli"])?;
+    let site = serve_site(target_dir().join("release").join("sonarmap"))?;
     let size = check_wasm_size();
     let speed = run_bench(&site);
     match (size, speed) {
@@ -308,9 +325,20 @@ fn run_bench(site: &Site) -> Result<()> {
     )
 }
 
-/// Everything about the browser app that `cargo xtask test` checks.
-pub fn test() -> Result<()> {
-    let root = root();
+/// What the browser steps need installed: Chromium, its driver, Node and the npm packages.
+pub fn setup() -> Result<()> {
+    ensure_browser_tools()?;
+    ensure_npm_packages(true)
+}
+
+/// The browser build and its checks that need no native CLI, as `cargo xtask test` runs them
+/// beside the native tests: the wasm-bindgen CLI, clippy for wasm32 (`-D warnings`; clippy also
+/// lints the workspace crates it builds, so this covers `sonarmap-core` for wasm32), the site,
+/// its size against [`MAX_WASM_BYTES`], and the `wasm-bindgen-test` tests of the bindings in
+/// headless Chromium.
+pub fn build_and_test_wasm() -> Result<()> {
+    ensure_wasm_bindgen()?;
+    let dir = web_target_dir().to_string_lossy().to_string();
     util::run(
         "cargo",
         &[
@@ -320,31 +348,28 @@ pub fn test() -> Result<()> {
             "--all-targets",
             "--target",
             WASM_TARGET,
+            "--target-dir",
+            &dir,
             "--",
             "-D",
             "warnings",
         ],
     )?;
-    let site = serve_site()?;
+    build()?;
     check_wasm_size()?;
-    let shots = target_dir().join("screenshots");
-    util::run_in(
-        &root,
-        "node",
-        &["--test", "--test-concurrency=1", "tests/"],
-        &[
-            ("SONARMAP_URL", &site.url),
-            ("SONARMAP_CLI", &site.cli.to_string_lossy()),
-            ("SONARMAP_SCREENSHOTS", &shots.to_string_lossy()),
-            ("CHROMIUM", CHROMIUM),
-        ],
-    )?;
-
     // wasm-bindgen-test in headless Chromium (wasm/webdriver.json adds --no-sandbox for root).
     util::run_in(
-        &root.join("wasm"),
+        &root().join("wasm"),
         "cargo",
-        &["test", "-p", "sonarmap-wasm", "--target", WASM_TARGET],
+        &[
+            "test",
+            "-p",
+            "sonarmap-wasm",
+            "--target",
+            WASM_TARGET,
+            "--target-dir",
+            &dir,
+        ],
         &[
             (
                 "CARGO_TARGET_WASM32_UNKNOWN_UNKNOWN_RUNNER",
@@ -352,6 +377,25 @@ pub fn test() -> Result<()> {
             ),
             ("CHROMEDRIVER", CHROMEDRIVER),
             ("WASM_BINDGEN_TEST_TIMEOUT", "300"),
+        ],
+    )
+}
+
+/// The end-to-end tests of the built site (`node --test tests/`) with `cli` as the native
+/// reference (any build of the CLI gives the same numbers; `test` passes the one its native
+/// tests built).
+pub fn browser_tests(cli: PathBuf) -> Result<()> {
+    let site = serve_site(cli)?;
+    let shots = target_dir().join("screenshots");
+    util::run_in(
+        &root(),
+        "node",
+        &["--test", "--test-concurrency=1", "tests/"],
+        &[
+            ("SONARMAP_URL", &site.url),
+            ("SONARMAP_CLI", &site.cli.to_string_lossy()),
+            ("SONARMAP_SCREENSHOTS", &shots.to_string_lossy()),
+            ("CHROMIUM", CHROMIUM),
         ],
     )
 }
