@@ -25,6 +25,7 @@ pub mod json;
 pub mod learn;
 pub mod model;
 pub mod nav;
+pub mod order;
 pub mod protocol;
 pub mod render;
 pub mod report;

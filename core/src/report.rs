@@ -31,7 +31,7 @@ pub struct Figures {
 /// The states shown in Fig. 7/8: the largest, ties by id.
 pub fn shown_states(map: &Map, n: usize) -> Vec<u32> {
     let mut ids: Vec<(u32, u32)> = map.states.iter().map(|s| (s.members, s.id)).collect();
-    ids.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+    crate::order::sort_by(&mut ids, |a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
     ids.into_iter().take(n).map(|x| x.1).collect()
 }
 
@@ -227,7 +227,7 @@ pub fn transition_panel(map: &Map, state: u32) -> TransitionPanel {
         .flatten()
         .map(|(to, _)| to)
         .collect();
-    next.sort_unstable();
+    crate::order::sort(&mut next);
     next.dedup();
     let probs = used
         .iter()

@@ -26,19 +26,28 @@ enum May {
 const LAYERS: &[(&str, u32, May)] = &[
     ("rng", 0, May::Only(&[])),
     ("json", 0, May::Only(&[])),
+    ("order", 0, May::Only(&[])),
     ("geom", 1, May::Only(&["rng"])),
     ("robot", 2, May::Only(&["geom", "rng"])),
-    ("world", 3, May::Only(&["robot", "geom", "rng", "json"])),
-    ("dataset", 3, May::Only(&["robot", "geom", "rng", "json"])),
+    (
+        "world",
+        3,
+        May::Only(&["robot", "geom", "rng", "json", "order"]),
+    ),
+    (
+        "dataset",
+        3,
+        May::Only(&["robot", "geom", "rng", "json", "order"]),
+    ),
     (
         "explore",
         4,
-        May::Only(&["dataset", "world", "robot", "geom", "rng"]),
+        May::Only(&["dataset", "world", "robot", "geom", "rng", "order"]),
     ),
     (
         "learn",
         5,
-        May::Only(&["dataset", "robot", "geom", "rng", "json"]),
+        May::Only(&["dataset", "robot", "geom", "rng", "json", "order"]),
     ),
     (
         "protocol",
@@ -48,7 +57,7 @@ const LAYERS: &[(&str, u32, May)] = &[
     (
         "model",
         6,
-        May::Only(&["learn", "dataset", "robot", "geom", "rng"]),
+        May::Only(&["learn", "dataset", "robot", "geom", "rng", "order"]),
     ),
     (
         "digest",
@@ -61,14 +70,14 @@ const LAYERS: &[(&str, u32, May)] = &[
         "nav",
         7,
         May::Only(&[
-            "model", "learn", "explore", "dataset", "world", "robot", "geom", "rng",
+            "model", "learn", "explore", "dataset", "world", "robot", "geom", "rng", "order",
         ]),
     ),
     (
         "evaluate",
         8,
         May::Only(&[
-            "nav", "model", "learn", "explore", "dataset", "world", "robot", "geom", "rng",
+            "nav", "model", "learn", "explore", "dataset", "world", "robot", "geom", "rng", "order",
         ]),
     ),
     ("render", 9, May::AllBelow),

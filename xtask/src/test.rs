@@ -109,7 +109,7 @@ pub fn run(args: &[String]) -> Result<()> {
     // The browser build and its own checks run beside the native ones, in a target directory of
     // their own (`target/web`), their output in a log file. On 2 cores this overlaps the long
     // single-threaded stretches of each (linking, the one-unit LTO of the .wasm, test runs).
-    let web_log = web::target_dir().join("xtask-web.log");
+    let web_log = web::target_dir().join("web").join("xtask-web.log");
     let web_log2 = web_log.clone();
     let web = std::thread::spawn(move || -> Result<()> {
         util::log_to(&web_log2, "web")?;

@@ -102,6 +102,7 @@ pub fn build() -> Result<()> {
     ensure_wasm_bindgen()?;
     let root = root();
     let dir = web_target_dir().to_string_lossy().to_string();
+    let remap = remap_registry_paths();
     util::run(
         "cargo",
         &[
@@ -114,6 +115,8 @@ pub fn build() -> Result<()> {
             WASM_TARGET,
             "--target-dir",
             &dir,
+            "--config",
+            &remap,
         ],
     )?;
     let wasm = web_target_dir()
@@ -140,6 +143,26 @@ pub fn build() -> Result<()> {
     Ok(())
 }
 
+/// A `--config` value that adds, to the wasm32 rustflags of `.cargo/config.toml` (cargo joins
+/// arrays), a `--remap-path-prefix` that drops `$CARGO_HOME/registry/src/<registry>/` from the
+/// source paths of dependencies. Those paths are in the module as panic locations (about 100 of
+/// them, 59 bytes of prefix each on crates.io): without them the module is about 6 KB smaller
+/// and the same bytes wherever the cargo home is.
+fn remap_registry_paths() -> String {
+    let home = std::env::var_os("CARGO_HOME")
+        .map(PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cargo")))
+        .unwrap_or_default();
+    let mut flags: Vec<String> = std::fs::read_dir(home.join("registry").join("src"))
+        .into_iter()
+        .flatten()
+        .flatten()
+        .map(|e| format!("\"--remap-path-prefix={}/=\"", e.path().display()))
+        .collect();
+    flags.sort();
+    format!("target.{WASM_TARGET}.rustflags=[{}]", flags.join(", "))
+}
+
 /// `wasm-opt` of the npm `binaryen` package (`npm ci` installs it). Debian's binaryen is never
 /// used (its output is rejected by Chromium with this wasm-bindgen).
 fn wasm_opt() -> PathBuf {
@@ -158,7 +181,12 @@ fn optimize(wasm: &Path) -> Result<()> {
     util::run(
         &wasm_opt().to_string_lossy(),
         &[
+            // -Oz, then binaryen's whole-program flow analysis and -Oz again, repeated while the
+            // module shrinks (about 2 KB less than one -Oz).
             "-Oz",
+            "--gufa-optimizing",
+            "-Oz",
+            "--converge",
             // Rust never relies on a load, store or division trapping: it checks first.
             "--ignore-implicit-traps",
             // Rust puts its 1 MiB stack first, growing down to address 0, and data above it:

@@ -204,7 +204,7 @@ impl Dataset {
     /// The layout and counts a dataset panel shows.
     pub fn summary(&self) -> DatasetSummary {
         let mut episodes: Vec<u32> = self.meta.iter().map(|m| m.episode).collect();
-        episodes.sort_unstable();
+        crate::order::sort(&mut episodes);
         episodes.dedup();
         DatasetSummary {
             sequences: self.len() as u32,

@@ -146,7 +146,7 @@ impl AutoReport {
 /// in for episodes.
 fn split_keys(dataset: &Dataset, every: u32, blocks: u32) -> (Dataset, bool) {
     let mut ids: Vec<u32> = dataset.meta().iter().map(|m| m.episode).collect();
-    ids.sort_unstable();
+    crate::order::sort(&mut ids);
     ids.dedup();
     if ids.len() as u32 >= every.max(2) {
         // Rank of the episode id, so ids need not be consecutive.

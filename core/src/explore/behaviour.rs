@@ -401,7 +401,7 @@ impl Behaviour {
         };
         let mut order = [0, 30, -30, 60, -60, 90, -90];
         // Nearest to the target first; ties towards the side with more room.
-        order.sort_by_key(|&t| {
+        crate::order::sort_by_key(&mut order, |&t| {
             let side = if (t > target) == left_first { 0 } else { 1 };
             ((t - target).abs(), side)
         });

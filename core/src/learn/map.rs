@@ -271,7 +271,7 @@ fn make_states(c: &Clustering, scores: &[f64], k: usize, exemplars: usize) -> Ve
         .enumerate()
         .map(|(j, mut m)| {
             // nearest first; ties by sequence id, so the order is defined
-            m.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            crate::order::sort_by(&mut m, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             State {
                 id: j as u32,
                 centre: c.centres[j].clone(),

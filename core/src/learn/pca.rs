@@ -488,7 +488,7 @@ fn symmetric_eigen(r: &[f64], dims: usize) -> Result<(Vec<f64>, Vec<Vec<f64>>), 
         .collect();
     // faer returns ascending order; the reversal is already descending, the stable sort only
     // guards against a solver that does not sort.
-    pairs.sort_by(|a, b| b.0.total_cmp(&a.0));
+    crate::order::sort_by(&mut pairs, |a, b| b.0.total_cmp(&a.0));
     Ok(pairs.into_iter().unzip())
 }
 

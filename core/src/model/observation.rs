@@ -54,7 +54,7 @@ impl ObservationModel {
         let root_k = (k as f64).sqrt();
         let raw: Vec<f64> = spreads.iter().map(|s| s.max(0.0) / root_k).collect();
         let mut sorted = raw.clone();
-        sorted.sort_by(f64::total_cmp);
+        crate::order::sort_by(&mut sorted, f64::total_cmp);
         let median = sorted[sorted.len() / 2];
         // Never zero: a state of identical members would give an infinite density.
         let floor = (sigma_floor * median).max(1e-6);

@@ -74,7 +74,7 @@ struct Rows {
 impl Rows {
     /// From `(row, split state, count)` triples; rows `0..n_rows`, entries merged and sorted.
     fn build(n_rows: usize, mut items: Vec<(usize, u32, f64)>) -> Rows {
-        items.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.cmp(&b.1)));
+        crate::order::sort_by(&mut items, |a, b| a.0.cmp(&b.0).then(a.1.cmp(&b.1)));
         let mut rows = Rows {
             offsets: Vec::with_capacity(n_rows + 1),
             entries: Vec::new(),

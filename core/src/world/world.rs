@@ -260,7 +260,7 @@ impl World {
     /// Distinct region labels, sorted.
     pub fn region_labels(&self) -> Vec<String> {
         let mut v: Vec<String> = self.regions.iter().map(|r| r.label.clone()).collect();
-        v.sort();
+        crate::order::sort(&mut v);
         v.dedup();
         v
     }

@@ -432,7 +432,9 @@ impl State<'_> {
                 }
             }
         }
-        pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+        crate::order::sort_by(&mut pairs, |a, b| {
+            a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2))
+        });
         pairs.truncate(limit);
         let dims = self.dims;
         let mut lumped = vec![false; count];
@@ -498,7 +500,7 @@ impl State<'_> {
             sq_sum[c] += d;
         }
         let mut order: Vec<usize> = (0..count).collect();
-        order.sort_by(|&a, &b| {
+        crate::order::sort_by(&mut order, |&a, &b| {
             self.counts[b]
                 .cmp(&self.counts[a])
                 .then(first_member[a].cmp(&first_member[b]))
