@@ -124,7 +124,7 @@ test('a failed save is shown in the page and the data stays usable', async () =>
     assert.match(msg, /^Saving the dataset failed \(QuotaExceededError: The quota has been exceeded\.\)/);
     assert.match(msg, /kept here until you close or reload the tab: export it/);
     assert.equal(await page.getAttribute('#message', 'data-kind'), 'error');
-    assert.equal(await page.textContent('#status'), 'not saved');
+    assert.match(await page.textContent('#status'), /· not saved$/);
     assert.ok(await page.evaluate(() => window.failedPuts) >= 1);
     const s = await shot(page.locator('#message'), 'save-failed-message');
     assert.ok(s.colors > 10 && s.nonBackground > 0.02, `the message looks blank: ${JSON.stringify(s)}`);
@@ -180,7 +180,9 @@ test('robot sequences of another layout replace the dataset only when the user s
     await page.waitForSelector('#robot-panel[data-held="1"]');
     await page.waitForSelector('#robot-panel[data-exploring="0"]', { timeout: 20000 });
     await page.evaluate(() => window.sonarmap.state.robot.idle());
-    assert.match(await page.textContent('#message-text'), /dataset on the page is kept.*robot's run was stopped/);
+    // The run is stopped if it was still going when the user answered (a 4-sequence run at 20x
+    // may already have ended).
+    assert.match(await page.textContent('#message-text'), /^The dataset on the page is kept(, and the robot's run was stopped)?\. The robot's \d+ sequences wait, not saved/);
     assert.equal(await digest(page), before);
     assert.equal(await page.textContent('#summary-states'), String(states));
     assert.equal(await page.evaluate(() => window.sonarmap.state.map.toJson()), mapJson);
@@ -336,6 +338,8 @@ async function writeVersion1() {
 test('a version-1 database is upgraded to version 2 with world, dataset, map and settings restored', async () => {
   const { page, errors, close } = await launch();
   try {
+    // A page of the origin that does not run the app (its favicon request would be a 404).
+    await page.route('**/favicon.ico', (r) => r.fulfill({ status: 204, body: '' }));
     await page.goto(`${server.url}style.css`);
     const v1 = await page.evaluate(writeVersion1);
     assert.equal(csvRows(v1.dataset), 300);
@@ -421,6 +425,9 @@ test('between Connect and the first scan the ring says connected, no scan yet', 
     await page.selectOption('#robot-port', 'virtual');
     await page.selectOption('#robot-speed', '1');
     await page.click('#robot-connect');
+    await page.waitForSelector('#robot-hello[data-version]', { timeout: 20000 });
+    await page.waitForFunction(() => document.getElementById('robot-ring').dataset.caption === 'connected, no scan yet');
+    await page.click('[data-teleop="scan"]');
     await page.waitForFunction(() => Number(document.getElementById('robot-panel').dataset.scans) >= 1, null, { timeout: 20000 });
     await page.waitForFunction(() => /scan 1$/.test(document.getElementById('robot-ring').dataset.caption));
     const seen = await page.evaluate(() => window.captions);
@@ -434,7 +441,8 @@ test('between Connect and the first scan the ring says connected, no scan yet', 
     }
     await page.click('#robot-disconnect');
     await page.waitForSelector('#robot-panel[data-connected="0"]');
-    await page.waitForFunction(() => /^not connected · last scan \d+ of 12 sonars$/.test(document.getElementById('robot-ring').dataset.caption));
+    // Disconnected, the ring no longer says connected (the link forgets the robot's HELLO).
+    await page.waitForFunction(() => /^(no robot connected|not connected( · last scan \d+ of 12 sonars)?)$/.test(document.getElementById('robot-ring').dataset.caption));
     assert.deepEqual(errors, []);
   } finally {
     await close();
@@ -445,6 +453,8 @@ test('an older tab blocking the upgrade is waited for with a message; a database
   const { context, page, errors, close } = await launch();
   try {
     // An old tab: the version-1 database, still open (as main's store kept it, no onversionchange).
+    // A page of the origin that does not run the app (its favicon request would be a 404).
+    await page.route('**/favicon.ico', (r) => r.fulfill({ status: 204, body: '' }));
     await page.goto(`${server.url}style.css`);
     const v1 = await page.evaluate(writeVersion1);
     await page.evaluate(() => new Promise((resolve) => {

@@ -80,8 +80,10 @@ function hideMessage() {
   $('message').hidden = true;
 }
 
+let unsaved = false; // a save failed: what the page shows differs from what a reload brings back
+
 function status(text) {
-  $('status').textContent = text;
+  $('status').textContent = unsaved ? `${text} · not saved` : text;
 }
 
 function errorText(e) {
@@ -100,7 +102,10 @@ function storageProblem(p) {
   showMessage(text, p.kind === 'blocked' ? 'info' : 'error');
   $('message').dataset.storage = p.kind;
   document.body.dataset.storage = p.kind;
-  if (p.kind === 'failed') status('not saved');
+  if (p.kind === 'failed' && !unsaved) {
+    unsaved = true;
+    status($('status').textContent);
+  }
 }
 
 window.addEventListener('error', (e) => showMessage(`Unexpected error: ${errorText(e.error || e.message)}`));

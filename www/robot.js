@@ -188,7 +188,7 @@ async function agreeToReplace(dataset) {
   robot.free();
   panel.dataset.asking = '1';
   const yes = await app.confirm(
-    `The robot's sequences (${layout(rs)}) do not fit the dataset on the page (${dataset.length} sequences, ${layout(dataset.summary())}).\n\nReplace that dataset, and the map learned from it, with the robot's sequences? Export them first if you need them.`,
+    `The robot's sequences (${layout(rs)}) do not fit the dataset on the page (${dataset.length} sequences, ${layout(dataset.summary())}).\n\nReplace that dataset, and the map learned from it, with the robot's sequences? Export the dataset and the map first if you need them.`,
     'Replace the dataset', 'Keep the dataset');
   delete panel.dataset.asking;
   if (yes) return true;
