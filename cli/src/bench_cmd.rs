@@ -11,10 +11,14 @@
 //! - `explore_3000`, `learn_3000` and `paper_run_3000`: the paper-scale run on `corridors.json`
 //!   (3000 sequences: explore, learn, and both).
 //!
+//! The repetitions of a workload are independent runs: they go to `--threads` threads (default
+//! every core), each run timed on the thread that does it. With several at once they share the
+//! memory bus and caches, so the figures of `docs/reproduce.md` are taken with `--threads 1`.
+//!
 //! `--write-data DIR` also writes the synthetic matrices as raw little-endian f64 files so
 //! `bench/numpy_compare.py` can time numpy / scikit-learn on exactly the same data.
 
-use crate::common::write_atomic;
+use crate::common::{write_atomic, ThreadsArgs};
 use anyhow::{Context, Result};
 use clap::Args;
 use serde_json::{json, Map as JsonMap, Value};
@@ -22,6 +26,7 @@ use sonarmap_core::explore::{explore, ExploreParams, RobotConfig};
 use sonarmap_core::learn::{
     assign_and_update, learn, ComponentSelection, LearnSettings, Normalize, PcaModel,
 };
+use sonarmap_core::par;
 use sonarmap_core::rng::SimRng;
 use sonarmap_core::world::World;
 use std::path::PathBuf;
@@ -41,6 +46,8 @@ pub struct BenchArgs {
     /// Also write the synthetic inputs (raw little-endian f64) into this folder.
     #[arg(long)]
     pub write_data: Option<PathBuf>,
+    #[command(flatten)]
+    pub threads: ThreadsArgs,
 }
 
 /// n × 48 sonar-like rows: 5 latent factors mixed into 48 values, plus noise, around 120 cm.
@@ -106,22 +113,31 @@ struct Timing {
     cpu: Option<f64>,
 }
 
-fn time<T>(repeat: u32, mut f: impl FnMut() -> Result<T>) -> Result<Timing> {
-    let mut wall = Vec::new();
-    let mut cpu = Vec::new();
-    for _ in 0..repeat.max(1) {
+/// Times `repeat` runs of `run`, each on a state from `setup` (made before its clock starts).
+/// The runs are independent tasks (`sonarmap_core::par`): each is timed, wall and thread CPU, on
+/// the thread that does it.
+fn time<S, T>(
+    repeat: u32,
+    setup: impl Fn() -> S + Sync + Send,
+    run: impl Fn(&mut S) -> Result<T> + Sync + Send,
+) -> Result<Timing> {
+    let runs: Vec<u32> = (0..repeat.max(1)).collect();
+    let timed = par::try_map(runs, |_| -> Result<(f64, Option<f64>)> {
+        let mut state = setup();
         let c = thread_cpu_ns();
         let t = Instant::now();
-        std::hint::black_box(f()?);
-        wall.push(t.elapsed().as_secs_f64());
-        if let (Some(c0), Some(c1)) = (c, thread_cpu_ns()) {
-            cpu.push(c1.saturating_sub(c0) as f64 * 1e-9);
-        }
-    }
-    let cpu = (cpu.len() == wall.len()).then(|| median(cpu));
+        std::hint::black_box(run(&mut state)?);
+        let wall = t.elapsed().as_secs_f64();
+        let cpu = match (c, thread_cpu_ns()) {
+            (Some(c0), Some(c1)) => Some(c1.saturating_sub(c0) as f64 * 1e-9),
+            _ => None,
+        };
+        Ok((wall, cpu))
+    })?;
+    let cpu: Option<Vec<f64>> = timed.iter().map(|t| t.1).collect();
     Ok(Timing {
-        wall: median(wall),
-        cpu,
+        wall: median(timed.iter().map(|t| t.0).collect()),
+        cpu: cpu.map(median),
     })
 }
 
@@ -139,6 +155,11 @@ fn record(
 }
 
 pub fn run(a: BenchArgs) -> Result<String> {
+    let threads = a.threads.clone();
+    threads.install(|| bench(a))
+}
+
+fn bench(a: BenchArgs) -> Result<String> {
     let n = if a.quick { 100_000 } else { 1_000_000 };
     let suffix = if a.quick { "_quick" } else { "" };
     let mut out = JsonMap::new();
@@ -146,44 +167,53 @@ pub fn run(a: BenchArgs) -> Result<String> {
 
     eprintln!("bench: generating {n} x 48 sequences");
     let seqs = synthetic_sequences(n, 48, 1);
-    let pca = time(a.repeat, || {
-        Ok(PcaModel::fit(
-            &seqs,
-            48,
-            Normalize::Columns,
-            ComponentSelection::Variance(0.8),
-        )?)
-    })?;
+    let pca = time(
+        a.repeat,
+        || (),
+        |_| {
+            Ok(PcaModel::fit(
+                &seqs,
+                48,
+                Normalize::Columns,
+                ComponentSelection::Variance(0.8),
+            )?)
+        },
+    )?;
     record(&mut out, &mut cpu, &format!("pca_fit_{n}x48{suffix}"), pca);
 
     eprintln!("bench: generating {n} x 10 scores, 117 centres");
     let (scores, centres) = synthetic_scores(n, 10, 117, 2);
-    let mut assignments = vec![0u32; n];
-    let mut new_centres = vec![0.0; centres.len()];
-    let mut pass = |clear_hint: bool| -> Result<_> {
-        if clear_hint {
-            assignments.fill(u32::MAX);
-        }
+    let pass = |(assignments, new_centres): &mut (Vec<u32>, Vec<f64>)| -> Result<_> {
         Ok(assign_and_update(
             &scores,
             10,
             &centres,
-            &mut assignments,
-            &mut new_centres,
+            assignments,
+            new_centres,
         )?)
     };
     // Cold: no previous assignment to use as a hint (what one scikit-learn Lloyd iteration
     // does). Clearing the hint (n u32 stores) is inside the timed closure.
-    let cold = time(a.repeat, || pass(true))?;
+    let buffers = || (vec![0u32; n], vec![0.0; centres.len()]);
+    let cold = time(a.repeat, buffers, |b| {
+        b.0.fill(u32::MAX);
+        pass(b)
+    })?;
     record(
         &mut out,
         &mut cpu,
         &format!("isodata_pass_{n}x10x117{suffix}"),
         cold,
     );
-    // Warm: the previous pass's assignment as the hint, as in ISODATA's later iterations (the
-    // centres here do not move between repeats, so this is the best case).
-    let warm = time(a.repeat, || pass(false))?;
+    // Warm: a cold pass's assignment as the hint, as in ISODATA's later iterations (the centres
+    // here do not move between passes, so every pass gives that assignment: the best case).
+    let mut hinted = (vec![u32::MAX; n], vec![0.0; centres.len()]);
+    pass(&mut hinted)?;
+    let warm = time(
+        a.repeat,
+        || (hinted.0.clone(), vec![0.0; centres.len()]),
+        pass,
+    )?;
     record(
         &mut out,
         &mut cpu,
@@ -205,30 +235,38 @@ pub fn run(a: BenchArgs) -> Result<String> {
         ..ExploreParams::default()
     };
     let settings = LearnSettings::default();
-    let explore_s = time(a.repeat, || {
-        Ok(explore(
-            &world,
-            RobotConfig::default(),
-            params.clone(),
-            sonarmap_core::DEFAULT_SEED,
-        )?)
-    })?;
+    let explore_s = time(
+        a.repeat,
+        || (),
+        |_| {
+            Ok(explore(
+                &world,
+                RobotConfig::default(),
+                params.clone(),
+                sonarmap_core::DEFAULT_SEED,
+            )?)
+        },
+    )?;
     let (dataset, _) = explore(
         &world,
         RobotConfig::default(),
         params.clone(),
         sonarmap_core::DEFAULT_SEED,
     )?;
-    let learn_s = time(a.repeat, || Ok(learn(&dataset, &settings)?))?;
-    let paper = time(a.repeat, || {
-        let (d, _) = explore(
-            &world,
-            RobotConfig::default(),
-            params.clone(),
-            sonarmap_core::DEFAULT_SEED,
-        )?;
-        Ok(learn(&d, &settings)?)
-    })?;
+    let learn_s = time(a.repeat, || (), |_| Ok(learn(&dataset, &settings)?))?;
+    let paper = time(
+        a.repeat,
+        || (),
+        |_| {
+            let (d, _) = explore(
+                &world,
+                RobotConfig::default(),
+                params.clone(),
+                sonarmap_core::DEFAULT_SEED,
+            )?;
+            Ok(learn(&d, &settings)?)
+        },
+    )?;
     record(&mut out, &mut cpu, "explore_3000", explore_s);
     record(&mut out, &mut cpu, "learn_3000", learn_s);
     record(&mut out, &mut cpu, "paper_run_3000", paper);

@@ -2,6 +2,7 @@
 
 use anyhow::{Context, Result};
 use sonarmap_core::dataset::Dataset;
+use sonarmap_core::par::{with_threads, Threads};
 use sonarmap_core::world::World;
 use std::io::{IsTerminal, Write};
 use std::path::Path;
@@ -90,5 +91,26 @@ impl Progress {
             let _ = writeln!(err);
         }
         let _ = err.flush();
+    }
+}
+
+/// `--threads`: how many threads a command's independent tasks run on.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ThreadsArgs {
+    /// Threads for the independent runs (0 = every core, at most 256). The results are the same
+    /// on any number.
+    #[arg(long, default_value_t = Threads::default().requested())]
+    pub threads: u32,
+}
+
+impl ThreadsArgs {
+    /// The checked count.
+    pub fn threads(&self) -> Result<Threads> {
+        Threads::new(self.threads).context("--threads")
+    }
+
+    /// Runs `f` with its independent tasks on `--threads` threads.
+    pub fn install<R: Send>(&self, f: impl FnOnce() -> Result<R> + Send) -> Result<R> {
+        with_threads(self.threads()?, f).context("--threads")?
     }
 }

@@ -7,7 +7,7 @@
 //! the ground-truth-grid oracle. All controllers get the same starts and simulator seeds. With
 //! `--history` it also prints `history_split_states`.
 
-use crate::common::{load_dataset, load_world, read_text, write_atomic};
+use crate::common::{load_dataset, load_world, read_text, write_atomic, ThreadsArgs};
 use crate::explore_cmd::SonarArgs;
 use anyhow::{bail, Context, Result};
 use clap::Args;
@@ -193,6 +193,8 @@ pub struct NavigateArgs {
     pub nav: NavOpts,
     #[command(flatten)]
     pub sonar: SonarArgs,
+    #[command(flatten)]
+    pub threads: ThreadsArgs,
 }
 
 pub fn parse_policy(s: &str) -> Result<PolicyKind> {
@@ -258,7 +260,10 @@ pub fn run(a: NavigateArgs) -> Result<String> {
             oracle(&a, &world, &map, &dataset, chosen)?,
         ));
     }
-    let comparison = compare_navigation(&task, &map, controllers)?;
+    // Every trial of every controller is a task of its own (`sonarmap_core::par`).
+    let comparison = a
+        .threads
+        .install(|| Ok(compare_navigation(&task, &map, controllers)?))?;
     if let Some(path) = &a.trace {
         let nav = make_nav(chosen)?;
         let t = trace_json(

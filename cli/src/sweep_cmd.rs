@@ -4,7 +4,7 @@
 //! Every run explores with several episodes and holds out every fifth episode *before* anything
 //! is tuned or learned; maps are learned on the rest.
 
-use crate::common::{load_world, write_atomic, Progress};
+use crate::common::{load_world, write_atomic, Progress, ThreadsArgs};
 use crate::navigate_cmd::summary_json;
 use anyhow::{bail, Context, Result};
 use clap::Args;
@@ -24,8 +24,11 @@ use sonarmap_core::nav::experiment::{
 use sonarmap_core::nav::navigator::requested_model;
 use sonarmap_core::nav::trial::{OraclePlan, PoseGrid};
 use sonarmap_core::nav::{Controller, NavSettings, Navigator, PolicyKind, RegionGoal, TrialParams};
+use sonarmap_core::par;
 use sonarmap_core::world::World;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
 use std::time::Instant;
 
 use plots::{plot_aliasing, plot_isodata, plot_navigation, plot_steps};
@@ -59,6 +62,8 @@ pub struct SweepArgs {
     /// Sequences explored per world for the navigation experiment (default 20000; quick 1500).
     #[arg(long)]
     pub nav_sequences: Option<u32>,
+    #[command(flatten)]
+    pub threads: ThreadsArgs,
 }
 
 /// The navigation goal of each bundled world: a dead end or junction where one can be reached
@@ -213,20 +218,31 @@ pub fn run(a: SweepArgs) -> Result<String> {
                "trials": cfg.trials, "budget": cfg.budget, "seed": cfg.seed, "quick": a.quick}),
     );
     let mut written = Vec::new();
-    let mut progress = Progress::new("sweep");
+    // The experiments are independent tasks (and so are the runs inside each, see `par`); their
+    // results are gathered in the order asked for.
+    let progress = Mutex::new(Progress::new("sweep"));
+    let done = AtomicU64::new(0);
     let total = wanted.len() as u64;
-    for (i, exp) in wanted.iter().enumerate() {
-        let (value, png) = match *exp {
-            "steps" => steps_experiment(&cfg)?,
-            "isodata" => isodata_experiment(&cfg)?,
-            "aliasing" => aliasing_experiment(&cfg)?,
-            _ => navigation_experiment(&cfg)?,
-        };
+    let outputs = a.threads.install(|| {
+        par::try_map(wanted.clone(), |exp| {
+            let out = match exp {
+                "steps" => steps_experiment(&cfg),
+                "isodata" => isodata_experiment(&cfg),
+                "aliasing" => aliasing_experiment(&cfg),
+                _ => navigation_experiment(&cfg),
+            }?;
+            let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
+            if let Ok(mut p) = progress.lock() {
+                p.update(finished, total);
+            }
+            Ok::<_, anyhow::Error>(out)
+        })
+    })?;
+    for (exp, (value, png)) in wanted.iter().zip(outputs) {
         let path = a.out.join(format!("{exp}.png"));
         write_atomic(&path, &png)?;
         written.push(path.display().to_string());
         results.insert((*exp).to_string(), value);
-        progress.update(i as u64 + 1, total);
     }
     let results = Value::Object(results);
     let path = a.out.join("results.json");
@@ -261,247 +277,308 @@ fn map_vs_random(task: &NavTask<'_>, map: &Map, train: &Dataset) -> Result<NavCo
 // (a) steps per sequence
 
 fn steps_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
-    let config = RobotConfig::default();
+    let worlds = cfg
+        .step_worlds
+        .iter()
+        .map(|&name| {
+            let goal = TASKS
+                .iter()
+                .find(|t| t.0 == name)
+                .map_or("dead-end", |t| t.1);
+            Ok((name, goal, cfg.world(name)?))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    // One task per (world, m).
+    let tasks: Vec<(usize, u32)> = (0..worlds.len())
+        .flat_map(|w| cfg.steps.iter().map(move |&m| (w, m)))
+        .collect();
+    let rows = par::try_map(tasks, |(w, m)| {
+        let (_, goal, world) = &worlds[w];
+        steps_row(cfg, world, goal, m)
+    })?;
+    let mut rows = rows.into_iter();
     let mut per_world = serde_json::Map::new();
     let mut series = Vec::new();
-    for &name in &cfg.step_worlds {
-        let world = cfg.world(name)?;
-        let goal = TASKS
-            .iter()
-            .find(|t| t.0 == name)
-            .map_or("dead-end", |t| t.1);
-        let mut rows = Vec::new();
-        for &m in &cfg.steps {
-            let (split, _) = cfg.data(&world, m, &AvoidParams::default())?;
-            let learned = learn_default(&split.train)?;
-            let map = &learned.map;
-            let ll = heldout_next_state(map, &split.test, 1.0)?;
-            let n = map.states.len() as f64;
-            let mean = ll.mean_ln();
-            // The same budget of travel (60 m) for every m; m = 1 never moves.
-            let nav = if m >= 2 {
-                let budget = (3 * cfg.budget).div_ceil(m - 1);
-                let task = cfg.task(&world, &config, goal, &AvoidParams::default(), budget)?;
-                match map_vs_random(&task, map, &split.train) {
-                    Ok(c) => Some((budget, c)),
-                    // Short sequences explore too little to ever start in a small goal region.
-                    Err(e) if e.to_string().contains("no training sequence starts there") => None,
-                    Err(e) => return Err(e),
-                }
-            } else {
-                None
-            };
-            rows.push(json!({
-                "steps": m,
-                "components": map.pca.kept(),
-                "cumulative": map.pca.cumulative_kept(),
-                "states": map.states.len(),
-                "train_sequences": split.train.len(),
-                "heldout_transitions": ll.transitions,
-                "heldout_unknown_rows": ll.unknown_rows,
-                "heldout_next_state_ln": mean,
-                "heldout_perplexity": mean.map(|m| (-m).exp()),
-                "heldout_perplexity_per_state": mean.map(|m| (-m).exp() / n),
-                "budget": nav.as_ref().map(|n| n.0),
-                "navigation": nav.as_ref().map(|n| comparison(&n.1)),
-            }));
-        }
-        series.push((name, rows.clone()));
+    for (name, goal, _) in &worlds {
+        let rows: Vec<Value> = rows.by_ref().take(cfg.steps.len()).collect();
+        series.push((*name, rows.clone()));
         per_world.insert(name.to_string(), json!({"goal": goal, "rows": rows}));
     }
     let png = plot_steps(&series)?;
     Ok((Value::Object(per_world), png))
 }
 
+/// The steps experiment's row of `world` at `m` steps per sequence.
+fn steps_row(cfg: &Config, world: &World, goal: &str, m: u32) -> Result<Value> {
+    let config = RobotConfig::default();
+    let (split, _) = cfg.data(world, m, &AvoidParams::default())?;
+    let learned = learn_default(&split.train)?;
+    let map = &learned.map;
+    let ll = heldout_next_state(map, &split.test, 1.0)?;
+    let n = map.states.len() as f64;
+    let mean = ll.mean_ln();
+    // The same budget of travel (60 m) for every m; m = 1 never moves.
+    let nav = if m >= 2 {
+        let budget = (3 * cfg.budget).div_ceil(m - 1);
+        let task = cfg.task(world, &config, goal, &AvoidParams::default(), budget)?;
+        match map_vs_random(&task, map, &split.train) {
+            Ok(c) => Some((budget, c)),
+            // Short sequences explore too little to ever start in a small goal region.
+            Err(e) if e.to_string().contains("no training sequence starts there") => None,
+            Err(e) => return Err(e),
+        }
+    } else {
+        None
+    };
+    Ok(json!({
+        "steps": m,
+        "components": map.pca.kept(),
+        "cumulative": map.pca.cumulative_kept(),
+        "states": map.states.len(),
+        "train_sequences": split.train.len(),
+        "heldout_transitions": ll.transitions,
+        "heldout_unknown_rows": ll.unknown_rows,
+        "heldout_next_state_ln": mean,
+        "heldout_perplexity": mean.map(|m| (-m).exp()),
+        "heldout_perplexity_per_state": mean.map(|m| (-m).exp() / n),
+        "budget": nav.as_ref().map(|n| n.0),
+        "navigation": nav.as_ref().map(|n| comparison(&n.1)),
+    }))
+}
+
 // ---------------------------------------------------------------------------------------------
 // (b) ISODATA parameters by held-out predictive likelihood
 
+/// The isodata experiment's results on one world: its JSON, the (one-step, forward, success)
+/// bars of the defaults and the automatic choice, and the candidates' (states, validation ln).
+struct IsodataWorld {
+    row: Value,
+    metrics: Vec<(f64, f64, f64)>,
+    candidates: Vec<(f64, f64)>,
+    winner: Option<f64>,
+}
+
 fn isodata_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
-    let config = RobotConfig::default();
+    let per = par::try_map(cfg.worlds.clone(), |(name, goal)| {
+        isodata_world(cfg, name, goal)
+    })?;
     let mut out = serde_json::Map::new();
     let mut bars = Vec::new();
     let mut candidates_plot = Vec::new();
-    for &(name, goal) in &cfg.worlds {
-        let world = cfg.world(name)?;
-        let (split, _) = cfg.data(&world, NAV_STEPS, &AvoidParams::default())?;
-        let manual = learn_default(&split.train)?;
-        let (auto, report) = learn_auto(&split.train, &LearnSettings::default(), &cfg.auto)
-            .context("isodata auto")?;
-        let task = cfg.task(&world, &config, goal, &AvoidParams::default(), cfg.budget)?;
-        let mut row = serde_json::Map::new();
-        let mut metrics = Vec::new();
-        for (label, learned) in [("defaults", &manual), ("auto", &auto)] {
-            let map = &learned.map;
-            let model = TransitionModel::from_map(map)?;
-            let (forward, one_step) =
-                heldout_densities(map, &model, &split.test, &BeliefParams::default())?;
-            let next = heldout_next_state(map, &split.test, 1.0)?;
-            let nav = map_vs_random(&task, map, &split.train)?;
-            metrics.push((
-                one_step.mean_ln().unwrap_or(f64::NAN),
-                forward.mean_ln().unwrap_or(f64::NAN),
-                rate(&nav, "map"),
-            ));
-            row.insert(
-                label.into(),
-                json!({
-                    "states": map.states.len(),
-                    "desired_clusters": map.settings.isodata.check().map(|p| p.desired_clusters()).ok(),
-                    "min_members": map.settings.isodata.check().map(|p| p.min_members()).ok(),
-                    "test_one_step_ln_per_transition": one_step.mean_ln(),
-                    "test_forward_ln_per_sequence": forward.mean_ln(),
-                    "test_next_state_ln": next.mean_ln(),
-                    "navigation": comparison(&nav),
-                }),
-            );
-        }
-        row.insert("validation".into(), serde_json::to_value(&report)?);
-        bars.push((name, metrics));
-        candidates_plot.push((
-            name,
-            report
-                .candidates
-                .iter()
-                .filter_map(|c| c.validation_ln.map(|v| (f64::from(c.states), v)))
-                .collect::<Vec<_>>(),
-            report.winner().map(|w| f64::from(w.states)),
-        ));
-        out.insert(name.to_string(), Value::Object(row));
+    for (&(name, _), w) in cfg.worlds.iter().zip(per) {
+        bars.push((name, w.metrics));
+        candidates_plot.push((name, w.candidates, w.winner));
+        out.insert(name.to_string(), w.row);
     }
     let png = plot_isodata(&candidates_plot, &bars)?;
     Ok((Value::Object(out), png))
 }
 
-// ---------------------------------------------------------------------------------------------
-// (c) perceptual aliasing: multi-peaked rows, and Baum-Welch refinement
-
-fn aliasing_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
+fn isodata_world(cfg: &Config, name: &str, goal: &str) -> Result<IsodataWorld> {
     let config = RobotConfig::default();
-    let mut out = serde_json::Map::new();
-    let mut bars = Vec::new();
-    let params = BeliefParams::default();
-    for &(name, goal) in &cfg.worlds {
-        let world = cfg.world(name)?;
-        let (split, _) = cfg.data(&world, NAV_STEPS, &AvoidParams::default())?;
-        let learned = learn_default(&split.train)?;
+    let world = cfg.world(name)?;
+    let (split, _) = cfg.data(&world, NAV_STEPS, &AvoidParams::default())?;
+    let manual = learn_default(&split.train)?;
+    let (auto, report) =
+        learn_auto(&split.train, &LearnSettings::default(), &cfg.auto).context("isodata auto")?;
+    let task = cfg.task(&world, &config, goal, &AvoidParams::default(), cfg.budget)?;
+    let mut row = serde_json::Map::new();
+    let mut metrics = Vec::new();
+    for (label, learned) in [("defaults", &manual), ("auto", &auto)] {
         let map = &learned.map;
-        let plain = TransitionModel::from_map(map)?;
-        let obs = ObservationModel::from_map(map, params.sigma_floor)?;
-        let episodes = episodes_of(map, &split.train, |_| true)?;
-        let (refined, report) = baum_welch(&plain, &obs, &params, &episodes, cfg.bw_iterations)?;
-        let (plain_fwd, plain_one) = heldout_densities(map, &plain, &split.test, &params)?;
-        let (bw_fwd, bw_one) = heldout_densities(map, &refined, &split.test, &params)?;
-        let (plain_multi, plain_h) = plain.aliasing_stats(0.2, 1.0);
-        let (bw_multi, bw_h) = refined.aliasing_stats(0.2, 1.0);
-        let assignments = classify_all(map, &split.train)?;
-        let task = cfg.task(&world, &config, goal, &AvoidParams::default(), cfg.budget)?;
-        let goal_w = region_goal(&task, map, &split.train, &assignments, GOAL_THRESHOLD)?;
-        let (_, clear) = requested_model(
-            map,
-            split.train.meta(),
-            &assignments,
-            &nav_settings().plan.actions,
-        )?;
-        let make = |model: &TransitionModel| -> Result<Controller> {
-            Ok(Controller::Map(Box::new(Navigator::with_models(
-                map,
-                model.clone(),
-                model.clone(),
-                Some(clear.clone()),
-                goal_w.clone(),
-                nav_settings(),
-            )?)))
-        };
-        let default = map_controller(
-            map,
-            &split.train,
-            &assignments,
-            goal_w.clone(),
-            nav_settings(),
-        )?;
-        let nav = compare_navigation(
-            &task,
-            map,
-            vec![
-                ("plain".into(), make(&plain)?),
-                ("baum_welch".into(), make(&refined)?),
-                ("default".into(), default),
-            ],
-        )?;
-        bars.push((
-            name,
-            [plain_multi, bw_multi],
-            [
-                plain_fwd.mean_ln().unwrap_or(f64::NAN),
-                bw_fwd.mean_ln().unwrap_or(f64::NAN),
-            ],
-            [
-                rate(&nav, "plain"),
-                rate(&nav, "baum_welch"),
-                rate(&nav, "random"),
-            ],
+        let model = TransitionModel::from_map(map)?;
+        let (forward, one_step) =
+            heldout_densities(map, &model, &split.test, &BeliefParams::default())?;
+        let next = heldout_next_state(map, &split.test, 1.0)?;
+        let nav = map_vs_random(&task, map, &split.train)?;
+        metrics.push((
+            one_step.mean_ln().unwrap_or(f64::NAN),
+            forward.mean_ln().unwrap_or(f64::NAN),
+            rate(&nav, "map"),
         ));
-        out.insert(
-            name.to_string(),
+        row.insert(
+            label.into(),
             json!({
                 "states": map.states.len(),
-                "rows_observed": map.graph.observed_rows().count(),
-                "plain": {"multi_peak_fraction": plain_multi, "mean_entropy_bits": plain_h,
-                          "graph_multi_peak_fraction": map.graph.multi_peak_fraction(),
-                          "test_forward_ln_per_sequence": plain_fwd.mean_ln(),
-                          "test_one_step_ln_per_transition": plain_one.mean_ln()},
-                "baum_welch": {"iterations": cfg.bw_iterations,
-                               "train_ln": report.log_likelihood,
-                               "multi_peak_fraction": bw_multi, "mean_entropy_bits": bw_h,
-                               "test_forward_ln_per_sequence": bw_fwd.mean_ln(),
-                               "test_one_step_ln_per_transition": bw_one.mean_ln()},
+                "desired_clusters": map.settings.isodata.check().map(|p| p.desired_clusters()).ok(),
+                "min_members": map.settings.isodata.check().map(|p| p.min_members()).ok(),
+                "test_one_step_ln_per_transition": one_step.mean_ln(),
+                "test_forward_ln_per_sequence": forward.mean_ln(),
+                "test_next_state_ln": next.mean_ln(),
                 "navigation": comparison(&nav),
             }),
         );
     }
+    row.insert("validation".into(), serde_json::to_value(&report)?);
+    Ok(IsodataWorld {
+        row: Value::Object(row),
+        metrics,
+        candidates: report
+            .candidates
+            .iter()
+            .filter_map(|c| c.validation_ln.map(|v| (f64::from(c.states), v)))
+            .collect(),
+        winner: report.winner().map(|w| f64::from(w.states)),
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// (c) perceptual aliasing: multi-peaked rows, and Baum-Welch refinement
+
+/// One world's bar of the aliasing plot: multi-peaked fractions, forward ln and success rates.
+type AliasBar<'a> = (&'a str, [f64; 2], [f64; 2], [f64; 3]);
+
+fn aliasing_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
+    let per = par::try_map(cfg.worlds.clone(), |(name, goal)| {
+        aliasing_world(cfg, name, goal)
+    })?;
+    let mut out = serde_json::Map::new();
+    let mut bars = Vec::new();
+    for (&(name, _), (row, bar)) in cfg.worlds.iter().zip(per) {
+        bars.push(bar);
+        out.insert(name.to_string(), row);
+    }
     let png = plot_aliasing(&bars)?;
     Ok((Value::Object(out), png))
+}
+
+fn aliasing_world<'a>(cfg: &Config, name: &'a str, goal: &str) -> Result<(Value, AliasBar<'a>)> {
+    let config = RobotConfig::default();
+    let params = BeliefParams::default();
+    let world = cfg.world(name)?;
+    let (split, _) = cfg.data(&world, NAV_STEPS, &AvoidParams::default())?;
+    let learned = learn_default(&split.train)?;
+    let map = &learned.map;
+    let plain = TransitionModel::from_map(map)?;
+    let obs = ObservationModel::from_map(map, params.sigma_floor)?;
+    let episodes = episodes_of(map, &split.train, |_| true)?;
+    let (refined, report) = baum_welch(&plain, &obs, &params, &episodes, cfg.bw_iterations)?;
+    let (plain_fwd, plain_one) = heldout_densities(map, &plain, &split.test, &params)?;
+    let (bw_fwd, bw_one) = heldout_densities(map, &refined, &split.test, &params)?;
+    let (plain_multi, plain_h) = plain.aliasing_stats(0.2, 1.0);
+    let (bw_multi, bw_h) = refined.aliasing_stats(0.2, 1.0);
+    let assignments = classify_all(map, &split.train)?;
+    let task = cfg.task(&world, &config, goal, &AvoidParams::default(), cfg.budget)?;
+    let goal_w = region_goal(&task, map, &split.train, &assignments, GOAL_THRESHOLD)?;
+    let (_, clear) = requested_model(
+        map,
+        split.train.meta(),
+        &assignments,
+        &nav_settings().plan.actions,
+    )?;
+    let make = |model: &TransitionModel| -> Result<Controller> {
+        Ok(Controller::Map(Box::new(Navigator::with_models(
+            map,
+            model.clone(),
+            model.clone(),
+            Some(clear.clone()),
+            goal_w.clone(),
+            nav_settings(),
+        )?)))
+    };
+    let default = map_controller(
+        map,
+        &split.train,
+        &assignments,
+        goal_w.clone(),
+        nav_settings(),
+    )?;
+    let nav = compare_navigation(
+        &task,
+        map,
+        vec![
+            ("plain".into(), make(&plain)?),
+            ("baum_welch".into(), make(&refined)?),
+            ("default".into(), default),
+        ],
+    )?;
+    let bar = (
+        name,
+        [plain_multi, bw_multi],
+        [
+            plain_fwd.mean_ln().unwrap_or(f64::NAN),
+            bw_fwd.mean_ln().unwrap_or(f64::NAN),
+        ],
+        [
+            rate(&nav, "plain"),
+            rate(&nav, "baum_welch"),
+            rate(&nav, "random"),
+        ],
+    );
+    let row = json!({
+        "states": map.states.len(),
+        "rows_observed": map.graph.observed_rows().count(),
+        "plain": {"multi_peak_fraction": plain_multi, "mean_entropy_bits": plain_h,
+                  "graph_multi_peak_fraction": map.graph.multi_peak_fraction(),
+                  "test_forward_ln_per_sequence": plain_fwd.mean_ln(),
+                  "test_one_step_ln_per_transition": plain_one.mean_ln()},
+        "baum_welch": {"iterations": cfg.bw_iterations,
+                       "train_ln": report.log_likelihood,
+                       "multi_peak_fraction": bw_multi, "mean_entropy_bits": bw_h,
+                       "test_forward_ln_per_sequence": bw_fwd.mean_ln(),
+                       "test_one_step_ln_per_transition": bw_one.mean_ln()},
+        "navigation": comparison(&nav),
+    });
+    Ok((row, bar))
 }
 
 // ---------------------------------------------------------------------------------------------
 // navigation on every world, with ablations and the oracle
 
 fn navigation_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
-    let config = RobotConfig::default();
+    let episodes = (cfg.nav_sequences / 333).max(cfg.episodes);
+    let steps_list = [NAV_STEPS, 4];
+    // One task per (steps, world).
+    let tasks: Vec<(u32, &str, &str)> = steps_list
+        .iter()
+        .flat_map(|&steps| cfg.worlds.iter().map(move |&(n, g)| (steps, n, g)))
+        .collect();
+    let per = par::try_map(tasks, |(steps, name, goal)| {
+        navigation_world(cfg, steps, episodes, name, goal)
+    })?;
+    let mut per = per.into_iter();
     let mut out = serde_json::Map::new();
     let mut bars = Vec::new();
-    let avoid = AvoidParams::default();
-    let episodes = (cfg.nav_sequences / 333).max(cfg.episodes);
-    for steps in [NAV_STEPS, 4] {
-        let steps_label = format!("m{steps}");
-        let mut per = serde_json::Map::new();
-        for &(name, goal) in &cfg.worlds {
-            let world = cfg.world(name)?;
-            let (split, bumps) = cfg.data_n(&world, steps, &avoid, cfg.nav_sequences, episodes)?;
-            let learned = learn_default(&split.train)?;
-            let map = &learned.map;
-            let assignments = classify_all(map, &split.train)?;
-            let task = cfg.task(&world, &config, goal, &avoid, cfg.budget)?;
-            let controllers = nav_controllers(&world, map, &split.train, &assignments, &task)?;
-            let nav = compare_navigation(&task, map, controllers)?;
-            bars.push((format!("{name} m={steps}"), nav.clone()));
-            let avoided = split.train.meta().iter().filter(|m| m.avoid).count() as f64
-                / split.train.len().max(1) as f64;
-            per.insert(
-                name.to_string(),
-                json!({"goal": goal, "states": map.states.len(), "exploration_bumps": bumps,
-                       "exploration_avoided_fraction": avoided,
-                       "controllers": comparison(&nav)}),
-            );
+    for steps in steps_list {
+        let mut worlds = serde_json::Map::new();
+        for (&(name, _), (row, nav)) in cfg.worlds.iter().zip(per.by_ref()) {
+            bars.push((format!("{name} m={steps}"), nav));
+            worlds.insert(name.to_string(), row);
         }
         out.insert(
-            steps_label,
+            format!("m{steps}"),
             json!({"steps": steps, "sequences": cfg.nav_sequences, "episodes": episodes,
-                   "worlds": Value::Object(per)}),
+                   "worlds": Value::Object(worlds)}),
         );
     }
     let png = plot_navigation(&bars)?;
     Ok((Value::Object(out), png))
+}
+
+/// The navigation experiment on one world at `steps` per sequence: its JSON and the comparison.
+fn navigation_world(
+    cfg: &Config,
+    steps: u32,
+    episodes: u32,
+    name: &str,
+    goal: &str,
+) -> Result<(Value, NavComparison)> {
+    let config = RobotConfig::default();
+    let avoid = AvoidParams::default();
+    let world = cfg.world(name)?;
+    let (split, bumps) = cfg.data_n(&world, steps, &avoid, cfg.nav_sequences, episodes)?;
+    let learned = learn_default(&split.train)?;
+    let map = &learned.map;
+    let assignments = classify_all(map, &split.train)?;
+    let task = cfg.task(&world, &config, goal, &avoid, cfg.budget)?;
+    let controllers = nav_controllers(&world, map, &split.train, &assignments, &task)?;
+    let nav = compare_navigation(&task, map, controllers)?;
+    let avoided = split.train.meta().iter().filter(|m| m.avoid).count() as f64
+        / split.train.len().max(1) as f64;
+    let row = json!({"goal": goal, "states": map.states.len(), "exploration_bumps": bumps,
+                     "exploration_avoided_fraction": avoided,
+                     "controllers": comparison(&nav)});
+    Ok((row, nav))
 }
 
 /// The controllers of the navigation experiment on `map` (learned from `train`): QMDP and

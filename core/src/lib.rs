@@ -14,7 +14,9 @@
 //! - Randomness is explicit: every draw comes from a [`rng::SimRng`] passed in, and trigonometry
 //!   goes through `libm`, so one seed reproduces a run bit for bit, natively and in the browser.
 //! - Core knows nothing of files, clocks, threads or the browser: it takes `&str`, bytes and values
-//!   and returns values.
+//!   and returns values. The one exception is [`par`]: with the `parallel` feature (the CLI's) it
+//!   spreads independent tasks over threads, with results in task order, so the output is the
+//!   same on any number of threads.
 
 pub mod dataset;
 pub mod digest;
@@ -24,6 +26,7 @@ pub mod geom;
 pub mod learn;
 pub mod model;
 pub mod nav;
+pub mod par;
 pub mod protocol;
 pub mod render;
 pub mod report;

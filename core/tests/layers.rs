@@ -25,6 +25,7 @@ enum May {
 /// `ARCHITECTURE.md`.
 const LAYERS: &[(&str, u32, May)] = &[
     ("rng", 0, May::Only(&[])),
+    ("par", 0, May::Only(&[])),
     ("geom", 1, May::Only(&["rng"])),
     ("robot", 2, May::Only(&["geom", "rng"])),
     ("world", 3, May::Only(&["robot", "geom", "rng"])),
@@ -56,14 +57,14 @@ const LAYERS: &[(&str, u32, May)] = &[
         "nav",
         7,
         May::Only(&[
-            "model", "learn", "explore", "dataset", "world", "robot", "geom", "rng",
+            "model", "learn", "explore", "dataset", "world", "robot", "geom", "rng", "par",
         ]),
     ),
     (
         "evaluate",
         8,
         May::Only(&[
-            "nav", "model", "learn", "explore", "dataset", "world", "robot", "geom", "rng",
+            "nav", "model", "learn", "explore", "dataset", "world", "robot", "geom", "rng", "par",
         ]),
     ),
     ("render", 9, May::AllBelow),

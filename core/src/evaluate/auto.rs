@@ -199,52 +199,61 @@ pub fn choose_isodata(
         .collect();
     let validation_episodes = episodes_scored_by(&validation, |_| true, score)?;
     let (actions, episodes) = fit.actions_and_episodes();
-    let mut candidates = Vec::new();
+    let grid: Vec<(u32, u32)> = auto
+        .desired_clusters
+        .iter()
+        .flat_map(|&kk| auto.min_members.iter().map(move |&m| (kk, m)))
+        .collect();
+    // Every candidate is a task of its own (`crate::par`); the winner is picked afterwards in
+    // grid order, so it does not depend on which finished first.
+    let scored = crate::par::try_map(grid, |(kk, min_members)| -> Result<_, AutoError> {
+        let params = base.isodata.desired_clusters(kk).min_members(min_members);
+        let checked = params.check()?;
+        let clustering = isodata::fit(&fit_scores, k, &checked)?;
+        let n = clustering.len();
+        let graph = TransitionGraph::from_sequences(
+            &clustering.assignments,
+            &actions,
+            &episodes,
+            n as u32,
+            fit.actions.len() as u32,
+        )
+        .map_err(MapError::from)?;
+        let members: Vec<f64> = clustering.sizes.iter().map(|&s| f64::from(s)).collect();
+        let model = TransitionModel::from_graph(&graph, &members)?;
+        let centres: Vec<f64> = clustering.centres.iter().flatten().copied().collect();
+        let obs = ObservationModel::new(k, centres, &clustering.spread, auto.sigma_floor)?;
+        let score = one_step_log_density(
+            &model,
+            &obs,
+            auto.transition_pseudocount,
+            &validation_episodes,
+        )?;
+        let marginal = marginal_log_density(&model, &obs, &validation_episodes)?;
+        let mean = match auto.criterion {
+            Criterion::Density => score.mean_ln(),
+            Criterion::Gain => score.mean_ln().zip(marginal.mean_ln()).map(|(c, m)| c - m),
+        };
+        let candidate = CandidateScore {
+            desired_clusters: kk,
+            min_members,
+            states: n as u32,
+            validation_ln: score.mean_ln(),
+            validation_marginal_ln: marginal.mean_ln(),
+        };
+        Ok((candidate, mean, score.terms))
+    })?;
+    let mut candidates = Vec::with_capacity(scored.len());
     let mut best: Option<(f64, usize)> = None;
     let mut transitions = 0;
-    for &kk in &auto.desired_clusters {
-        for &min_members in &auto.min_members {
-            let params = base.isodata.desired_clusters(kk).min_members(min_members);
-            let checked = params.check()?;
-            let clustering = isodata::fit(&fit_scores, k, &checked)?;
-            let n = clustering.len();
-            let graph = TransitionGraph::from_sequences(
-                &clustering.assignments,
-                &actions,
-                &episodes,
-                n as u32,
-                fit.actions.len() as u32,
-            )
-            .map_err(MapError::from)?;
-            let members: Vec<f64> = clustering.sizes.iter().map(|&s| f64::from(s)).collect();
-            let model = TransitionModel::from_graph(&graph, &members)?;
-            let centres: Vec<f64> = clustering.centres.iter().flatten().copied().collect();
-            let obs = ObservationModel::new(k, centres, &clustering.spread, auto.sigma_floor)?;
-            let score = one_step_log_density(
-                &model,
-                &obs,
-                auto.transition_pseudocount,
-                &validation_episodes,
-            )?;
-            let marginal = marginal_log_density(&model, &obs, &validation_episodes)?;
-            transitions = score.terms;
-            let mean = match auto.criterion {
-                Criterion::Density => score.mean_ln(),
-                Criterion::Gain => score.mean_ln().zip(marginal.mean_ln()).map(|(c, m)| c - m),
-            };
-            if let Some(m) = mean.filter(|m| m.is_finite()) {
-                if best.is_none_or(|(b, _)| m > b) {
-                    best = Some((m, candidates.len()));
-                }
+    for (candidate, mean, terms) in scored {
+        transitions = terms;
+        if let Some(m) = mean.filter(|m| m.is_finite()) {
+            if best.is_none_or(|(b, _)| m > b) {
+                best = Some((m, candidates.len()));
             }
-            candidates.push(CandidateScore {
-                desired_clusters: kk,
-                min_members,
-                states: n as u32,
-                validation_ln: score.mean_ln(),
-                validation_marginal_ln: marginal.mean_ln(),
-            });
         }
+        candidates.push(candidate);
     }
     let chosen = best.map_or(0, |b| b.1);
     let winner = &candidates[chosen];

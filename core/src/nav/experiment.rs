@@ -5,8 +5,8 @@
 use super::goal::{Goal, RegionGoal};
 use super::navigator::{NavSettings, Navigator};
 use super::trial::{
-    check_layout, explore_params_for, run_trials, start_poses, Controller, TrialParams, TrialStart,
-    TrialSummary,
+    check_layout, explore_params_for, run_trials_each, start_poses, Controller, TrialParams,
+    TrialStart, TrialSummary,
 };
 use super::NavError;
 use crate::dataset::Dataset;
@@ -94,7 +94,8 @@ pub fn region_goal(
 }
 
 /// Runs every `(name, controller)` of `controllers` and the random-turn baseline on one set of
-/// starts.
+/// starts (every trial of every controller a task of its own, see
+/// [`run_trials_each`](super::trial::run_trials_each)).
 pub fn compare_navigation(
     task: &NavTask<'_>,
     map: &Map,
@@ -103,22 +104,21 @@ pub fn compare_navigation(
     check_layout(map, task.config)?;
     let starts = task.starts()?;
     let explore = task.explore_params(map);
-    let mut out = Vec::new();
-    for (name, mut c) in controllers
+    let (names, controllers): (Vec<String>, Vec<Controller>) = controllers
         .into_iter()
         .chain(std::iter::once(("random".to_string(), Controller::Random)))
-    {
-        let s = run_trials(
-            task.world,
-            task.config,
-            &explore,
-            &task.region,
-            &starts,
-            &mut c,
-        )?;
-        out.push((name, s));
-    }
-    Ok(NavComparison { controllers: out })
+        .unzip();
+    let summaries = run_trials_each(
+        task.world,
+        task.config,
+        &explore,
+        &task.region,
+        &starts,
+        &controllers,
+    )?;
+    Ok(NavComparison {
+        controllers: names.into_iter().zip(summaries).collect(),
+    })
 }
 
 /// The default map controller: a [`Navigator`] from the training data.

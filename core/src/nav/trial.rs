@@ -414,22 +414,60 @@ pub fn run_trial(
     })
 }
 
-/// Trials from `starts` with one controller.
+/// Trials from `starts` with one controller (see [`run_trials_each`]).
 pub fn run_trials(
     world: &World,
     config: &RobotConfig,
     params: &ExploreParams,
     region: &RegionGoal,
     starts: &[TrialStart],
-    controller: &mut Controller,
+    controller: &Controller,
 ) -> Result<TrialSummary, NavError> {
-    let mut outcomes = Vec::with_capacity(starts.len());
-    for start in starts {
-        outcomes.push(run_trial(
-            world, config, params, region, start, controller, false,
-        )?);
+    let mut all = run_trials_each(
+        world,
+        config,
+        params,
+        region,
+        starts,
+        std::slice::from_ref(controller),
+    )?;
+    Ok(all.swap_remove(0))
+}
+
+/// Trials from every start of `starts` with every controller of `controllers`: one summary per
+/// controller, in order.
+///
+/// Each (controller, start) pair is one task of [`crate::par::map_init`]: the trial runs on a
+/// copy of its controller, which [`run_trial`] resets and reseeds from the start's seed, so a
+/// trial depends on nothing but its controller and its start, and the summaries are the same on
+/// any number of threads. The first error (in controller, then start order) is returned.
+pub fn run_trials_each(
+    world: &World,
+    config: &RobotConfig,
+    params: &ExploreParams,
+    region: &RegionGoal,
+    starts: &[TrialStart],
+    controllers: &[Controller],
+) -> Result<Vec<TrialSummary>, NavError> {
+    let tasks: Vec<(usize, &TrialStart)> = (0..controllers.len())
+        .flat_map(|c| starts.iter().map(move |s| (c, s)))
+        .collect();
+    // A thread's copies of the controllers, made when it first needs each.
+    let copies = || -> Vec<Option<Controller>> { vec![None; controllers.len()] };
+    let outcomes = crate::par::map_init(tasks, copies, |copies, (c, start)| {
+        let controller = copies[c].get_or_insert_with(|| controllers[c].clone());
+        run_trial(world, config, params, region, start, controller, false)
+    });
+    let mut outcomes = outcomes.into_iter();
+    let mut summaries = Vec::with_capacity(controllers.len());
+    for _ in controllers {
+        let mine = outcomes
+            .by_ref()
+            .take(starts.len())
+            .collect::<Result<Vec<_>, _>>()?;
+        summaries.push(summarize(mine, params.sequences));
     }
-    Ok(summarize(outcomes, params.sequences))
+    Ok(summaries)
 }
 
 /// Counts, rates and the Wilson interval of a list of outcomes.
