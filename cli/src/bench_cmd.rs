@@ -229,6 +229,19 @@ fn bench(a: BenchArgs) -> Result<String> {
     drop(seqs);
     drop(scores);
 
+    paper_runs(a.repeat, &mut out, &mut cpu)?;
+    if !cpu.is_empty() {
+        out.insert("cpu_seconds".into(), Value::Object(cpu));
+    }
+    Ok(Value::Object(out).to_string())
+}
+
+/// The paper-scale workloads on `corridors.json`: explore, learn, and both (3000 sequences).
+fn paper_runs(
+    repeat: u32,
+    out: &mut JsonMap<String, Value>,
+    cpu: &mut JsonMap<String, Value>,
+) -> Result<()> {
     let world = World::from_json(CORRIDORS).context("bundled corridors.json")?;
     let params = ExploreParams {
         sequences: 3000,
@@ -236,7 +249,7 @@ fn bench(a: BenchArgs) -> Result<String> {
     };
     let settings = LearnSettings::default();
     let explore_s = time(
-        a.repeat,
+        repeat,
         || (),
         |_| {
             Ok(explore(
@@ -253,9 +266,9 @@ fn bench(a: BenchArgs) -> Result<String> {
         params.clone(),
         sonarmap_core::DEFAULT_SEED,
     )?;
-    let learn_s = time(a.repeat, || (), |_| Ok(learn(&dataset, &settings)?))?;
+    let learn_s = time(repeat, || (), |_| Ok(learn(&dataset, &settings)?))?;
     let paper = time(
-        a.repeat,
+        repeat,
         || (),
         |_| {
             let (d, _) = explore(
@@ -267,11 +280,8 @@ fn bench(a: BenchArgs) -> Result<String> {
             Ok(learn(&d, &settings)?)
         },
     )?;
-    record(&mut out, &mut cpu, "explore_3000", explore_s);
-    record(&mut out, &mut cpu, "learn_3000", learn_s);
-    record(&mut out, &mut cpu, "paper_run_3000", paper);
-    if !cpu.is_empty() {
-        out.insert("cpu_seconds".into(), Value::Object(cpu));
-    }
-    Ok(Value::Object(out).to_string())
+    record(out, cpu, "explore_3000", explore_s);
+    record(out, cpu, "learn_3000", learn_s);
+    record(out, cpu, "paper_run_3000", paper);
+    Ok(())
 }

@@ -14,6 +14,7 @@ fn quick_sweep_writes_results_and_plots() {
         episodes: Some(5),
         trials: Some(3),
         nav_sequences: Some(600),
+        threads: crate::common::ThreadsArgs { threads: 2 },
     };
     let summary: Value = serde_json::from_str(&run(args).expect("sweep")).expect("json");
     assert_eq!(summary["files"].as_array().map(Vec::len), Some(5));

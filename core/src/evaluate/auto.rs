@@ -31,8 +31,8 @@ use crate::learn::{
     learn, sequence_scores, LearnSettings, Learned, MapError, PcaModel, TransitionGraph,
 };
 use crate::model::{
-    episodes_scored_by, marginal_log_density, one_step_log_density, ModelError, ObservationModel,
-    TransitionModel, DEFAULT_SIGMA_FLOOR,
+    episodes_scored_by, marginal_log_density, one_step_log_density, Episode, ModelError,
+    ObservationModel, TransitionModel, DEFAULT_SIGMA_FLOOR,
 };
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -206,42 +206,18 @@ pub fn choose_isodata(
         .collect();
     // Every candidate is a task of its own (`crate::par`); the winner is picked afterwards in
     // grid order, so it does not depend on which finished first.
-    let scored = crate::par::try_map(grid, |(kk, min_members)| -> Result<_, AutoError> {
-        let params = base.isodata.desired_clusters(kk).min_members(min_members);
-        let checked = params.check()?;
-        let clustering = isodata::fit(&fit_scores, k, &checked)?;
-        let n = clustering.len();
-        let graph = TransitionGraph::from_sequences(
-            &clustering.assignments,
-            &actions,
-            &episodes,
-            n as u32,
-            fit.actions.len() as u32,
-        )
-        .map_err(MapError::from)?;
-        let members: Vec<f64> = clustering.sizes.iter().map(|&s| f64::from(s)).collect();
-        let model = TransitionModel::from_graph(&graph, &members)?;
-        let centres: Vec<f64> = clustering.centres.iter().flatten().copied().collect();
-        let obs = ObservationModel::new(k, centres, &clustering.spread, auto.sigma_floor)?;
-        let score = one_step_log_density(
-            &model,
-            &obs,
-            auto.transition_pseudocount,
-            &validation_episodes,
-        )?;
-        let marginal = marginal_log_density(&model, &obs, &validation_episodes)?;
-        let mean = match auto.criterion {
-            Criterion::Density => score.mean_ln(),
-            Criterion::Gain => score.mean_ln().zip(marginal.mean_ln()).map(|(c, m)| c - m),
-        };
-        let candidate = CandidateScore {
-            desired_clusters: kk,
-            min_members,
-            states: n as u32,
-            validation_ln: score.mean_ln(),
-            validation_marginal_ln: marginal.mean_ln(),
-        };
-        Ok((candidate, mean, score.terms))
+    let inputs = CandidateInputs {
+        base,
+        auto,
+        k,
+        fit_scores: &fit_scores,
+        actions: &actions,
+        episodes: &episodes,
+        n_actions: fit.actions.len() as u32,
+        validation: &validation_episodes,
+    };
+    let scored = crate::par::try_map(grid, |(kk, min_members)| {
+        score_candidate(&inputs, kk, min_members)
     })?;
     let mut candidates = Vec::with_capacity(scored.len());
     let mut best: Option<(f64, usize)> = None;
@@ -273,6 +249,71 @@ pub fn choose_isodata(
         candidates,
     };
     Ok((settings, report))
+}
+
+/// What every candidate of [`choose_isodata`] is scored on.
+struct CandidateInputs<'a> {
+    base: &'a LearnSettings,
+    auto: &'a AutoIsodata,
+    /// PCA components kept.
+    k: usize,
+    fit_scores: &'a [f64],
+    actions: &'a [u32],
+    episodes: &'a [u32],
+    n_actions: u32,
+    validation: &'a [Episode],
+}
+
+/// One candidate of the grid: its score, its criterion value and the validation transitions.
+fn score_candidate(
+    inputs: &CandidateInputs<'_>,
+    kk: u32,
+    min_members: u32,
+) -> Result<(CandidateScore, Option<f64>, u64), AutoError> {
+    let params = inputs
+        .base
+        .isodata
+        .desired_clusters(kk)
+        .min_members(min_members);
+    let checked = params.check()?;
+    let clustering = isodata::fit(inputs.fit_scores, inputs.k, &checked)?;
+    let n = clustering.len();
+    let graph = TransitionGraph::from_sequences(
+        &clustering.assignments,
+        inputs.actions,
+        inputs.episodes,
+        n as u32,
+        inputs.n_actions,
+    )
+    .map_err(MapError::from)?;
+    let members: Vec<f64> = clustering.sizes.iter().map(|&s| f64::from(s)).collect();
+    let model = TransitionModel::from_graph(&graph, &members)?;
+    let centres: Vec<f64> = clustering.centres.iter().flatten().copied().collect();
+    let obs = ObservationModel::new(
+        inputs.k,
+        centres,
+        &clustering.spread,
+        inputs.auto.sigma_floor,
+    )?;
+    let score = one_step_log_density(
+        &model,
+        &obs,
+        inputs.auto.transition_pseudocount,
+        inputs.validation,
+    )?;
+    let marginal = marginal_log_density(&model, &obs, inputs.validation)?;
+    let mean = match inputs.auto.criterion {
+        Criterion::Density => score.mean_ln(),
+        Criterion::Gain => score.mean_ln().zip(marginal.mean_ln()).map(|(c, m)| c - m),
+    };
+    let candidate = CandidateScore {
+        desired_clusters: kk,
+        min_members,
+        states: n as u32,
+        validation_ln: score.mean_ln(),
+        validation_marginal_ln: marginal.mean_ln(),
+    };
+    Ok((candidate, mean, score.terms))
 }
 
 /// [`choose_isodata`], then [`learn`] on all of `dataset` with the winner.
