@@ -9,7 +9,7 @@
 //!   vectors of 10 dimensions against 117 centres, cold (no previous assignment, like one Lloyd
 //!   iteration); `isodata_pass_warm_...` the same pass with the previous assignments as hints;
 //! - `explore_3000`, `learn_3000` and `paper_run_3000`: the paper-scale run on `corridors.json`
-//!   (3000 sequences: explore, learn, and both).
+//!   (3000 sequences: explore, learn, and both; `--paper-only` runs just these).
 //!
 //! The repetitions of a workload are independent runs: they go to `--threads` threads (default
 //! every core), each run timed on the thread that does it. With several at once they share the
@@ -46,6 +46,10 @@ pub struct BenchArgs {
     /// Also write the synthetic inputs (raw little-endian f64) into this folder.
     #[arg(long)]
     pub write_data: Option<PathBuf>,
+    /// Only the paper-scale workloads (`explore_3000`, `learn_3000`, `paper_run_3000`): the
+    /// native reference of `cargo xtask bench-web`.
+    #[arg(long, conflicts_with_all = ["quick", "write_data"])]
+    pub paper_only: bool,
     #[command(flatten)]
     pub threads: ThreadsArgs,
 }
@@ -160,10 +164,26 @@ pub fn run(a: BenchArgs) -> Result<String> {
 }
 
 fn bench(a: BenchArgs) -> Result<String> {
-    let n = if a.quick { 100_000 } else { 1_000_000 };
-    let suffix = if a.quick { "_quick" } else { "" };
     let mut out = JsonMap::new();
     let mut cpu = JsonMap::new();
+    if !a.paper_only {
+        large_workloads(&a, &mut out, &mut cpu)?;
+    }
+    paper_runs(a.repeat, &mut out, &mut cpu)?;
+    if !cpu.is_empty() {
+        out.insert("cpu_seconds".into(), Value::Object(cpu));
+    }
+    Ok(Value::Object(out).to_string())
+}
+
+/// PCA and ISODATA on the large synthetic data.
+fn large_workloads(
+    a: &BenchArgs,
+    out: &mut JsonMap<String, Value>,
+    cpu: &mut JsonMap<String, Value>,
+) -> Result<()> {
+    let n = if a.quick { 100_000 } else { 1_000_000 };
+    let suffix = if a.quick { "_quick" } else { "" };
 
     eprintln!("bench: generating {n} x 48 sequences");
     let seqs = synthetic_sequences(n, 48, 1);
@@ -179,7 +199,7 @@ fn bench(a: BenchArgs) -> Result<String> {
             )?)
         },
     )?;
-    record(&mut out, &mut cpu, &format!("pca_fit_{n}x48{suffix}"), pca);
+    record(out, cpu, &format!("pca_fit_{n}x48{suffix}"), pca);
 
     eprintln!("bench: generating {n} x 10 scores, 117 centres");
     let (scores, centres) = synthetic_scores(n, 10, 117, 2);
@@ -200,8 +220,8 @@ fn bench(a: BenchArgs) -> Result<String> {
         pass(b)
     })?;
     record(
-        &mut out,
-        &mut cpu,
+        out,
+        cpu,
         &format!("isodata_pass_{n}x10x117{suffix}"),
         cold,
     );
@@ -215,8 +235,8 @@ fn bench(a: BenchArgs) -> Result<String> {
         pass,
     )?;
     record(
-        &mut out,
-        &mut cpu,
+        out,
+        cpu,
         &format!("isodata_pass_warm_{n}x10x117{suffix}"),
         warm,
     );
@@ -226,14 +246,7 @@ fn bench(a: BenchArgs) -> Result<String> {
         write_atomic(&dir.join(format!("scores_{n}x10.f64")), &raw_f64(&scores))?;
         write_atomic(&dir.join("centres_117x10.f64"), &raw_f64(&centres))?;
     }
-    drop(seqs);
-    drop(scores);
-
-    paper_runs(a.repeat, &mut out, &mut cpu)?;
-    if !cpu.is_empty() {
-        out.insert("cpu_seconds".into(), Value::Object(cpu));
-    }
-    Ok(Value::Object(out).to_string())
+    Ok(())
 }
 
 /// The paper-scale workloads on `corridors.json`: explore, learn, and both (3000 sequences).

@@ -5,9 +5,11 @@
 use crate::dataset::Dataset;
 use crate::geom::DVec2;
 use crate::learn::Map;
+#[cfg(feature = "png")]
+use crate::render::encode_png;
 use crate::render::figures::{self, TransitionPanel};
 use crate::render::scene;
-use crate::render::{encode_png, Pixmap, RenderError};
+use crate::render::{Pixmap, RenderError};
 use crate::world::World;
 use serde::Serialize;
 
@@ -29,7 +31,7 @@ pub struct Figures {
 /// The states shown in Fig. 7/8: the largest, ties by id.
 pub fn shown_states(map: &Map, n: usize) -> Vec<u32> {
     let mut ids: Vec<(u32, u32)> = map.states.iter().map(|s| (s.members, s.id)).collect();
-    ids.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
+    crate::order::sort_by(&mut ids, |a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
     ids.into_iter().take(n).map(|x| x.1).collect()
 }
 
@@ -225,7 +227,7 @@ pub fn transition_panel(map: &Map, state: u32) -> TransitionPanel {
         .flatten()
         .map(|(to, _)| to)
         .collect();
-    next.sort_unstable();
+    crate::order::sort(&mut next);
     next.dedup();
     let probs = used
         .iter()
@@ -258,7 +260,8 @@ pub fn fig8(map: &Map, states: &[u32]) -> Result<Pixmap, RenderError> {
     figures::fig8_transitions(&panels)
 }
 
-/// All four figures, PNG-encoded.
+/// All four figures, PNG-encoded (the `png` feature).
+#[cfg(feature = "png")]
 pub fn figures(
     dataset: &Dataset,
     map: &Map,

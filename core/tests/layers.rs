@@ -25,17 +25,31 @@ enum May {
 /// `ARCHITECTURE.md`.
 const LAYERS: &[(&str, u32, May)] = &[
     ("rng", 0, May::Only(&[])),
+    ("json", 0, May::Only(&[])),
+    ("order", 0, May::Only(&[])),
     ("par", 0, May::Only(&[])),
     ("geom", 1, May::Only(&["rng"])),
     ("robot", 2, May::Only(&["geom", "rng"])),
-    ("world", 3, May::Only(&["robot", "geom", "rng"])),
-    ("dataset", 3, May::Only(&["robot", "geom", "rng"])),
+    (
+        "world",
+        3,
+        May::Only(&["robot", "geom", "rng", "json", "order"]),
+    ),
+    (
+        "dataset",
+        3,
+        May::Only(&["robot", "geom", "rng", "json", "order"]),
+    ),
     (
         "explore",
         4,
-        May::Only(&["dataset", "world", "robot", "geom", "rng"]),
+        May::Only(&["dataset", "world", "robot", "geom", "rng", "order"]),
     ),
-    ("learn", 5, May::Only(&["dataset", "robot", "geom", "rng"])),
+    (
+        "learn",
+        5,
+        May::Only(&["dataset", "robot", "geom", "rng", "json", "order"]),
+    ),
     (
         "protocol",
         5,
@@ -44,27 +58,27 @@ const LAYERS: &[(&str, u32, May)] = &[
     (
         "model",
         6,
-        May::Only(&["learn", "dataset", "robot", "geom", "rng"]),
+        May::Only(&["learn", "dataset", "robot", "geom", "rng", "order"]),
     ),
     (
         "digest",
         6,
         May::Only(&[
-            "learn", "explore", "dataset", "world", "robot", "geom", "rng",
+            "learn", "explore", "dataset", "world", "robot", "geom", "rng", "json",
         ]),
     ),
     (
         "nav",
         7,
         May::Only(&[
-            "model", "learn", "explore", "dataset", "world", "robot", "geom", "rng", "par",
+            "model", "learn", "explore", "dataset", "world", "robot", "geom", "rng", "order", "par",
         ]),
     ),
     (
         "evaluate",
         8,
         May::Only(&[
-            "nav", "model", "learn", "explore", "dataset", "world", "robot", "geom", "rng", "par",
+            "nav", "model", "learn", "explore", "dataset", "world", "robot", "geom", "rng", "order", "par",
         ]),
     ),
     ("render", 9, May::AllBelow),

@@ -102,10 +102,11 @@ pub fn check_world_spec(spec: JsValue) -> Option<String> {
 /// Read a plain JS object (settings, a world spec, import options) into a serde type, naming the
 /// path of a bad value and any key the type does not know (`sonar.beam_width_deg: ...`).
 ///
-/// serde-wasm-bindgen reads the object into a `serde_json::Value` (no JSON text), which is then
-/// deserialized with `serde_path_to_error`. Deserializing the type straight from the JS object
-/// would not do: serde-wasm-bindgen reads a struct by looking up only the fields it declares, so
-/// `deny_unknown_fields` never sees a misspelt key and it would be ignored silently.
+/// serde-wasm-bindgen reads the object into a `serde_json::Value` (no JSON text; one
+/// instantiation for every type), which core's JSON reader (`sonarmap_core::json::from_value`) then reads into `T`.
+/// Deserializing `T` straight from the JS object would not do: serde-wasm-bindgen reads a struct
+/// by looking up only the fields it declares, so `deny_unknown_fields` would never see a misspelt
+/// key, and every type would carry a second deserializer in the module.
 pub(crate) fn from_plain<T: serde::de::DeserializeOwned>(
     value: &JsValue,
     context: &str,
@@ -113,25 +114,33 @@ pub(crate) fn from_plain<T: serde::de::DeserializeOwned>(
     read_plain(value, context).map_err(invalid)
 }
 
-/// [`from_plain`] with the message as text.
+/// [`from_plain`] with the message as text: core's one JSON reader over the tree.
 fn read_plain<T: serde::de::DeserializeOwned>(value: &JsValue, context: &str) -> Result<T, String> {
-    let tree: serde_json::Value = serde_wasm_bindgen::from_value(value.clone())
-        .map_err(|e| format!("{context}: not a plain object ({e})"))?;
-    serde_path_to_error::deserialize(tree).map_err(|e| {
-        let path = e.path().to_string();
-        let inner = e.into_inner();
-        if path == "." {
-            format!("{context}: {inner}")
-        } else {
-            format!("{context}: {path}: {inner}")
-        }
+    let tree = js_to_tree(value, context)?;
+    sonarmap_core::json::from_value(tree).map_err(|e| match e.path.as_deref() {
+        Some("(top level)") | None => format!("{context}: {}", e.message),
+        Some(path) => format!("{context}: {path}: {}", e.message),
     })
 }
 
-/// A value as a plain JS object (numbers, strings, arrays, objects; `None` as `null`), with the
-/// same shape as its JSON.
+/// A JS value as a JSON tree (the one place serde-wasm-bindgen deserializes).
+fn js_to_tree(value: &JsValue, context: &str) -> Result<serde_json::Value, String> {
+    serde_wasm_bindgen::from_value(value.clone())
+        .map_err(|e| format!("{context}: expected a plain object ({e})"))
+}
+
+/// A value as a plain JS object (numbers, strings, arrays, objects; `None` as `null`) with the
+/// shape of its JSON: `serde_json::to_value`, then serde-wasm-bindgen's JSON-compatible
+/// serializer over that tree (one instantiation for every type).
 pub(crate) fn to_plain<T: serde::Serialize + ?Sized>(value: &T) -> JsResult<JsValue> {
-    value
-        .serialize(&serde_wasm_bindgen::Serializer::json_compatible())
+    let tree =
+        serde_json::to_value(value).map_err(|e| invalid(format!("converting to JS: {e}")))?;
+    tree_to_js(&tree)
+}
+
+/// A JSON tree as a JS value (the one place serde-wasm-bindgen serializes).
+fn tree_to_js(tree: &serde_json::Value) -> JsResult<JsValue> {
+    use serde::Serialize;
+    tree.serialize(&serde_wasm_bindgen::Serializer::json_compatible())
         .map_err(|e| invalid(format!("converting to JS: {e}")))
 }

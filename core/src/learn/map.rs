@@ -5,7 +5,7 @@
 use super::graph::{GraphError, TransitionGraph};
 use super::isodata::{self, CheckedIsodataParams, Clustering, IsodataError, IsodataParams};
 use super::pca::{ComponentSelection, Normalize, PcaError, PcaModel};
-use crate::dataset::{ActionDef, Dataset};
+use crate::dataset::{check_layout, ActionDef, Dataset};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
@@ -98,8 +98,8 @@ pub enum MapError {
     Isodata(#[from] IsodataError),
     #[error("transition graph: {0}")]
     Graph(#[from] GraphError),
-    #[error("{path}: {message}")]
-    Json { path: String, message: String },
+    #[error("{0}")]
+    Json(#[from] crate::json::JsonError),
     #[error("not a map file: expected format {expected:?} version {version}, found {found:?} version {found_version}")]
     Format {
         expected: &'static str,
@@ -111,6 +111,13 @@ pub enum MapError {
     Inconsistent(String),
     #[error("sequence has {found} values, the map expects {expected}")]
     WrongLength { expected: u32, found: u32 },
+    /// The map and a dataset disagree on the layout ([`Map::check_fits`]).
+    #[error("the map does not fit the dataset: the map expects {what} {expected}, the dataset has {found}")]
+    LayoutMismatch {
+        what: &'static str,
+        expected: String,
+        found: String,
+    },
     #[error("smoothing: expected a finite number >= 0, found {0}")]
     BadSmoothing(f64),
     #[error("peak threshold: expected a number in (0, 1], found {0}")]
@@ -128,8 +135,61 @@ pub struct Learned {
     pub clustering: Clustering,
 }
 
+/// A stage of [`learn`], as reported to the progress callback of [`learn_with_progress`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum LearnStage {
+    /// Standardization, the correlation matrix (one pass over the data) and its eigenvectors.
+    Pca,
+    /// Every sequence projected onto the kept components.
+    Scores,
+    /// The ISODATA iterations.
+    Isodata,
+    /// The transition counts and each state's exemplars.
+    Graph,
+}
+
+impl LearnStage {
+    /// Its name on screen.
+    pub fn name(self) -> &'static str {
+        match self {
+            LearnStage::Pca => "PCA",
+            LearnStage::Scores => "scores",
+            LearnStage::Isodata => "ISODATA",
+            LearnStage::Graph => "graph",
+        }
+    }
+
+    /// The fractions of the whole run at which the stage starts and ends, about its share of
+    /// the time on a paper-scale run (ISODATA's passes over every score take nearly all of it).
+    fn span(self) -> (f64, f64) {
+        match self {
+            LearnStage::Pca => (0.0, 0.05),
+            LearnStage::Scores => (0.05, 0.07),
+            LearnStage::Isodata => (0.07, 0.97),
+            LearnStage::Graph => (0.97, 1.0),
+        }
+    }
+
+    /// The fraction of the whole run when this stage is `within` (0..=1) done.
+    fn overall(self, within: f64) -> f64 {
+        let (start, end) = self.span();
+        start + (end - start) * within.clamp(0.0, 1.0)
+    }
+}
+
 /// Learn a map from a dataset: PCA → scores → ISODATA → transition graph (DESIGN.md data flow).
 pub fn learn(dataset: &Dataset, settings: &LearnSettings) -> Result<Learned, MapError> {
+    learn_with_progress(dataset, settings, &mut |_, _| {})
+}
+
+/// [`learn`], calling `progress(stage, fraction)` as it goes: `fraction` is the share of the whole
+/// run done, from 0 at the start of PCA, rising after each ISODATA pass, to exactly 1 when the
+/// map is made (not called on an error after the settings are checked). Fractions never decrease.
+pub fn learn_with_progress(
+    dataset: &Dataset,
+    settings: &LearnSettings,
+    progress: &mut dyn FnMut(LearnStage, f64),
+) -> Result<Learned, MapError> {
     if dataset.is_empty() {
         return Err(MapError::EmptyDataset);
     }
@@ -140,6 +200,7 @@ pub fn learn(dataset: &Dataset, settings: &LearnSettings) -> Result<Learned, Map
         return Err(MapError::BadPeakThreshold(settings.peak_threshold));
     }
     let checked: CheckedIsodataParams = settings.isodata.check()?;
+    progress(LearnStage::Pca, 0.0);
     let p = dataset.dims();
     let pca = PcaModel::fit(
         dataset.readings(),
@@ -147,12 +208,17 @@ pub fn learn(dataset: &Dataset, settings: &LearnSettings) -> Result<Learned, Map
         settings.normalize,
         settings.selection,
     )?;
+    progress(LearnStage::Scores, LearnStage::Scores.overall(0.0));
     let k = pca.kept();
     let mut scores = pca.transform(dataset.readings())?;
     if settings.whiten {
         super::scale_scores(&mut scores, k, &pca.eigenvalues);
     }
-    let clustering = isodata::fit(&scores, k, &checked)?;
+    progress(LearnStage::Isodata, LearnStage::Isodata.overall(0.0));
+    let clustering = isodata::fit_with_progress(&scores, k, &checked, &mut |f| {
+        progress(LearnStage::Isodata, LearnStage::Isodata.overall(f))
+    })?;
+    progress(LearnStage::Graph, LearnStage::Graph.overall(0.0));
     let assignments = clustering.assignments.clone();
     let (actions, episodes) = dataset.actions_and_episodes();
     let graph = TransitionGraph::from_sequences(
@@ -180,6 +246,7 @@ pub fn learn(dataset: &Dataset, settings: &LearnSettings) -> Result<Learned, Map
         states,
         graph,
     };
+    progress(LearnStage::Graph, 1.0);
     Ok(Learned {
         map,
         assignments,
@@ -204,7 +271,7 @@ fn make_states(c: &Clustering, scores: &[f64], k: usize, exemplars: usize) -> Ve
         .enumerate()
         .map(|(j, mut m)| {
             // nearest first; ties by sequence id, so the order is defined
-            m.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            crate::order::sort_by(&mut m, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             State {
                 id: j as u32,
                 centre: c.centres[j].clone(),
@@ -224,11 +291,7 @@ impl Map {
 
     /// Parse and check a map file.
     pub fn from_json(text: &str) -> Result<Map, MapError> {
-        let de = &mut serde_json::Deserializer::from_str(text);
-        let map: Map = serde_path_to_error::deserialize(de).map_err(|e| MapError::Json {
-            path: e.path().to_string(),
-            message: e.into_inner().to_string(),
-        })?;
+        let map: Map = crate::json::from_text(text)?;
         if map.format != MAP_FORMAT || map.version != MAP_VERSION {
             return Err(MapError::Format {
                 expected: MAP_FORMAT,
@@ -238,6 +301,9 @@ impl Map {
             });
         }
         let k = map.pca.kept();
+        // A learned map's layout is within the dataset's caps; also keeps `p` from overflowing.
+        check_layout(map.layout.bearings_deg.len(), map.layout.steps)
+            .map_err(|e| MapError::Inconsistent(format!("layout: {e}")))?;
         let p = map.layout.bearings_deg.len() * map.layout.steps as usize;
         if map.pca.dims as usize != p {
             return Err(MapError::Inconsistent(format!(
@@ -296,6 +362,64 @@ impl Map {
             )));
         }
         Ok(map)
+    }
+
+    /// Checks that `dataset` has this map's layout, so the map can classify its sequences and
+    /// read its actions: the same sensor bearings (to 10⁻⁶°), steps per sequence, step length
+    /// and maximum range (to 10⁻⁹ cm), and action table (ids and labels). The error names the
+    /// first difference.
+    pub fn check_fits(&self, dataset: &Dataset) -> Result<(), MapError> {
+        let l = &self.layout;
+        let mismatch = |what, expected: String, found: String| {
+            Err(MapError::LayoutMismatch {
+                what,
+                expected,
+                found,
+            })
+        };
+        let same_bearings = l.bearings_deg.len() == dataset.bearings_deg.len()
+            && l.bearings_deg
+                .iter()
+                .zip(&dataset.bearings_deg)
+                .all(|(a, b)| (a - b).abs() <= 1e-6);
+        if !same_bearings {
+            return mismatch(
+                "sensor bearings (degrees)",
+                format!("{:?}", l.bearings_deg),
+                format!("{:?}", dataset.bearings_deg),
+            );
+        }
+        if l.steps != dataset.steps {
+            return mismatch(
+                "steps per sequence",
+                l.steps.to_string(),
+                dataset.steps.to_string(),
+            );
+        }
+        if (l.step_cm - dataset.step_cm).abs() > 1e-9 {
+            return mismatch(
+                "step length (cm)",
+                l.step_cm.to_string(),
+                dataset.step_cm.to_string(),
+            );
+        }
+        if (l.max_range_cm - dataset.max_range_cm).abs() > 1e-9 {
+            return mismatch(
+                "max range (cm)",
+                l.max_range_cm.to_string(),
+                dataset.max_range_cm.to_string(),
+            );
+        }
+        let labels = |a: &[ActionDef]| {
+            a.iter()
+                .map(|d| format!("{} {}", d.id, d.label))
+                .collect::<Vec<_>>()
+        };
+        let (ours, theirs) = (labels(&l.actions), labels(&dataset.actions));
+        if ours != theirs {
+            return mismatch("actions", format!("{ours:?}"), format!("{theirs:?}"));
+        }
+        Ok(())
     }
 
     /// Scores of one sequence (k values), whitened when the map was learned that way.

@@ -1,6 +1,6 @@
 //! The checked world: walls, obstacles, start pose, labelled regions and the spatial index.
 
-use super::free_space::FreeSpace;
+use super::free_space::{FloodGrid, FreeSpace};
 use super::spec::{PointSpec, RegionSpec, StartSpec, WorldSpec, SCHEMA_VERSION};
 use crate::geom::{DVec2, Segment, SegmentIndex};
 use crate::robot::Pose;
@@ -13,13 +13,10 @@ pub const DEFAULT_BODY_RADIUS_CM: f64 = 20.0;
 /// expected.
 #[derive(Debug, Error, Clone, PartialEq)]
 pub enum WorldError {
-    #[error("{path}: {message} (line {line}, column {column})")]
-    Json {
-        path: String,
-        message: String,
-        line: u32,
-        column: u32,
-    },
+    /// Not JSON, or JSON of the wrong shape (a syntax error names its line and column, a type
+    /// error the path of the bad value).
+    #[error("{0}")]
+    Json(#[from] crate::json::JsonError),
     #[error("schema_version: expected {expected}, found {found}")]
     SchemaVersion { expected: u32, found: u32 },
     #[error("units: expected \"cm\", found {found:?}")]
@@ -44,6 +41,32 @@ pub enum WorldError {
     EmptyLabel { path: String },
     #[error("body radius: expected a finite positive number of cm, found {found}")]
     BadRadius { found: f64 },
+    #[error(
+        "walls/obstacles/start: the world spans {} x {} cm, which needs {} free-space cells of \
+         {cell_cm} cm; expected at most {max_cells} (2^22, e.g. a 102 m square room)",
+        short_number(*.width_cm),
+        short_number(*.height_cm),
+        short_number(*.cells)
+    )]
+    TooLarge {
+        width_cm: f64,
+        height_cm: f64,
+        cell_cm: f64,
+        cells: f64,
+        max_cells: u64,
+    },
+}
+
+/// A number as plain digits up to a billion, in exponent form beyond (`1e308`, not 309 digits),
+/// and an overflow as what it is (`more than 1.8e308`, not `inf`).
+fn short_number(v: f64) -> String {
+    if v.is_infinite() {
+        "more than 1.8e308".into()
+    } else if v.abs() < 1e9 {
+        format!("{}", (v * 10.0).round() / 10.0)
+    } else {
+        format!("{v:e}")
+    }
 }
 
 /// A labelled ground-truth region.
@@ -142,7 +165,12 @@ impl World {
         }
         let start = Pose::new(x_cm, y_cm, heading_deg.to_radians());
 
-        let index = SegmentIndex::new(segments_of(&walls, &obstacles));
+        let segments = segments_of(&walls, &obstacles);
+        // The extent is checked before the index is built, so that no size of world can make
+        // either allocate more than their cell cap.
+        let (lo, hi) = segment_bounds(&segments);
+        FloodGrid::covering(lo, hi, start.position(), body_radius_cm)?;
+        let index = SegmentIndex::new(segments);
         let clearance = index
             .nearest_distance(start.position(), f64::INFINITY)
             .unwrap_or(f64::INFINITY);
@@ -157,7 +185,7 @@ impl World {
                 radius_cm: body_radius_cm,
             });
         }
-        let free = FreeSpace::flood(&index, start.position(), body_radius_cm);
+        let free = FreeSpace::flood(&index, start.position(), body_radius_cm)?;
         Ok(World {
             name: spec.name,
             description: spec.description,
@@ -232,7 +260,7 @@ impl World {
     /// Distinct region labels, sorted.
     pub fn region_labels(&self) -> Vec<String> {
         let mut v: Vec<String> = self.regions.iter().map(|r| r.label.clone()).collect();
-        v.sort();
+        crate::order::sort(&mut v);
         v.dedup();
         v
     }
@@ -240,30 +268,7 @@ impl World {
 
 /// Parse the JSON into the raw spec, naming the JSON path of any error.
 pub fn parse_spec(text: &str) -> Result<WorldSpec, WorldError> {
-    let de = &mut serde_json::Deserializer::from_str(text);
-    serde_path_to_error::deserialize(de).map_err(|e| {
-        let path = e.path().to_string();
-        let inner = e.into_inner();
-        let message = strip_position(&inner.to_string());
-        WorldError::Json {
-            path: if path == "." {
-                "(top level)".into()
-            } else {
-                path
-            },
-            message,
-            line: inner.line() as u32,
-            column: inner.column() as u32,
-        }
-    })
-}
-
-/// serde_json appends " at line L column C"; we report those as fields instead.
-fn strip_position(msg: &str) -> String {
-    match msg.rfind(" at line ") {
-        Some(i) => msg[..i].to_string(),
-        None => msg.to_string(),
-    }
+    Ok(crate::json::from_text(text)?)
 }
 
 fn points(v: &[PointSpec], path: &str, min: usize) -> Result<Vec<DVec2>, WorldError> {
@@ -326,6 +331,17 @@ pub fn segments_of(walls: &[Vec<DVec2>], obstacles: &[Vec<DVec2>]) -> Vec<Segmen
         }
     }
     segs
+}
+
+/// The bounding box (min, max) of the segments' end points (zero when there are none).
+fn segment_bounds(segments: &[Segment]) -> (DVec2, DVec2) {
+    if segments.is_empty() {
+        return (DVec2::ZERO, DVec2::ZERO);
+    }
+    segments.iter().fold(
+        (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY)),
+        |(lo, hi), s| (lo.min(s.a).min(s.b), hi.max(s.a).max(s.b)),
+    )
 }
 
 /// Even-odd point in polygon test.
@@ -428,7 +444,7 @@ mod tests {
         let e = err(&ROOM.replace("\"schema_version\": 1", "\"schema_version\": 2"));
         assert_eq!(e, "schema_version: expected 1, found 2");
         let e = err(&ROOM.replace("\"x_cm\": 100", "\"x_cm\": 1e999"));
-        assert!(e.starts_with("start.x_cm: "), "{e}");
+        assert_eq!(e, "not valid JSON: number out of range (line 4, column 30)");
     }
 
     #[test]
@@ -439,5 +455,80 @@ mod tests {
         let w = World::from_json(minimal).expect("minimal world");
         assert!(w.obstacles.is_empty() && w.regions.is_empty());
         assert!((w.start.heading_rad - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+    }
+
+    /// A square room of `side_cm` with the start in its middle, as in a file (about 200 bytes).
+    fn square_room(side_cm: f64) -> String {
+        format!(
+            r#"{{"schema_version":1,"name":"big","units":"cm",
+              "walls":[[[0,0],[{side_cm},0],[{side_cm},{side_cm}],[0,{side_cm}],[0,0]]],
+              "start":{{"x_cm":{h},"y_cm":{h},"heading_deg":0}}}}"#,
+            h = side_cm / 2.0
+        )
+    }
+
+    #[test]
+    fn a_world_too_large_for_the_free_space_grid_is_refused_by_its_extent() {
+        // 10 km square: 4e10 cells of 5 cm, refused before any grid is allocated.
+        let text = square_room(1e6);
+        assert!(text.len() < 350, "{}", text.len());
+        match World::from_json(&text) {
+            Err(WorldError::TooLarge {
+                width_cm,
+                height_cm,
+                cell_cm,
+                cells,
+                max_cells,
+            }) => {
+                assert_eq!((width_cm, height_cm, cell_cm), (1e6, 1e6, 5.0));
+                assert_eq!(cells, 200_002.0 * 200_002.0);
+                assert_eq!(max_cells, 1 << 22);
+            }
+            other => panic!("expected TooLarge, got {other:?}"),
+        }
+        assert_eq!(
+            err(&text),
+            "walls/obstacles/start: the world spans 1000000 x 1000000 cm, which needs \
+             4.0000800004e10 free-space cells of 5 cm; expected at most 4194304 (2^22, e.g. a \
+             102 m square room)"
+        );
+        // The largest square room that fits: 102 m is 2042 x 2042 cells with the margin; 103 m
+        // is 2062 x 2062, over 2^22.
+        let w = World::from_json(&square_room(10_200.0)).expect("102 m fits");
+        assert!(
+            w.free_space().cell_count() > 4_000_000,
+            "{}",
+            w.free_space().cell_count()
+        );
+        assert!(matches!(
+            World::from_json(&square_room(10_300.0)),
+            Err(WorldError::TooLarge { .. })
+        ));
+        // A smaller body radius means smaller cells: the same room is refused at 1 cm.
+        assert!(matches!(
+            World::from_json_with_radius(&square_room(5_000.0), 1.0),
+            Err(WorldError::TooLarge { cell_cm, .. }) if cell_cm == 1.0
+        ));
+    }
+
+    #[test]
+    fn a_wall_to_1e308_is_refused_not_an_overflow() {
+        for far in ["[1e308,0]", "[-1e308,0]", "[0,1.7976931348623157e308]"] {
+            let text = ROOM.replace("[500,0]", far);
+            let e = err(&text);
+            assert!(
+                e.starts_with("walls/obstacles/start: the world spans ")
+                    && e.contains("expected at most 4194304"),
+                "{far}: {e}"
+            );
+        }
+        // From -1e308 to 1e308 the span itself overflows to infinity.
+        let text = ROOM.replace("[0,0],[500,0]", "[-1e308,0],[1e308,0]");
+        assert_eq!(
+            err(&text),
+            "walls/obstacles/start: the world spans more than 1.8e308 x 400 cm, which needs more \
+             than 1.8e308 free-space cells of 5 cm; expected at most 4194304 (2^22, e.g. a 102 m \
+             square room)"
+        );
     }
 }
