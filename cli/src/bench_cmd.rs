@@ -219,12 +219,7 @@ fn large_workloads(
         b.0.fill(u32::MAX);
         pass(b)
     })?;
-    record(
-        out,
-        cpu,
-        &format!("isodata_pass_{n}x10x117{suffix}"),
-        cold,
-    );
+    record(out, cpu, &format!("isodata_pass_{n}x10x117{suffix}"), cold);
     // Warm: a cold pass's assignment as the hint, as in ISODATA's later iterations (the centres
     // here do not move between passes, so every pass gives that assignment: the best case).
     let mut hinted = (vec![u32::MAX; n], vec![0.0; centres.len()]);

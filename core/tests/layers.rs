@@ -78,7 +78,8 @@ const LAYERS: &[(&str, u32, May)] = &[
         "evaluate",
         8,
         May::Only(&[
-            "nav", "model", "learn", "explore", "dataset", "world", "robot", "geom", "rng", "order", "par",
+            "nav", "model", "learn", "explore", "dataset", "world", "robot", "geom", "rng",
+            "order", "par",
         ]),
     ),
     ("render", 9, May::AllBelow),
