@@ -27,6 +27,7 @@ const LAYERS: &[(&str, u32, May)] = &[
     ("rng", 0, May::Only(&[])),
     ("json", 0, May::Only(&[])),
     ("order", 0, May::Only(&[])),
+    ("par", 0, May::Only(&[])),
     ("geom", 1, May::Only(&["rng"])),
     ("robot", 2, May::Only(&["geom", "rng"])),
     (
@@ -70,14 +71,15 @@ const LAYERS: &[(&str, u32, May)] = &[
         "nav",
         7,
         May::Only(&[
-            "model", "learn", "explore", "dataset", "world", "robot", "geom", "rng", "order",
+            "model", "learn", "explore", "dataset", "world", "robot", "geom", "rng", "order", "par",
         ]),
     ),
     (
         "evaluate",
         8,
         May::Only(&[
-            "nav", "model", "learn", "explore", "dataset", "world", "robot", "geom", "rng", "order",
+            "nav", "model", "learn", "explore", "dataset", "world", "robot", "geom", "rng",
+            "order", "par",
         ]),
     ),
     ("render", 9, May::AllBelow),
