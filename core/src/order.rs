@@ -85,7 +85,7 @@ mod tests {
             for keys in [1, 2, 5, 1000] {
                 let v = pairs(&mut rng, n, keys);
                 let mut want = v.clone();
-                want.sort_by(|a, b| a.0.cmp(&b.0));
+                want.sort_by_key(|a| a.0);
                 let mut got = v.clone();
                 sort_by(&mut got, |a, b| a.0.cmp(&b.0));
                 assert_eq!(got, want, "sort_by, n {n}, keys {keys}");
