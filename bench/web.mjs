@@ -17,7 +17,7 @@
 import { execFileSync } from 'node:child_process';
 import { readFileSync } from 'node:fs';
 import { join } from 'node:path';
-import { serve, launch, open, idle, ROOT } from '../tests/helpers.mjs';
+import { serve, launch, open, idle, startFrames, stopFrames, ROOT } from '../tests/helpers.mjs';
 
 const RUNS = 5;
 const SEQUENCES = 3000;
@@ -80,28 +80,15 @@ async function learnFrames(page) {
   await page.check('#speed-instant');
   await page.click('#explore');
   await page.waitForFunction(() => window.sonarmap.state.dataset && !document.body.dataset.busy, null, { timeout: 300000, polling: 50 });
-  await page.evaluate(() => {
-    window.__frames = [];
-    window.__counting = true;
-    const tick = (t) => {
-      window.__frames.push(t);
-      if (window.__counting) requestAnimationFrame(tick);
-    };
-    requestAnimationFrame(tick);
-  });
+  await startFrames(page);
   const t = Date.now();
   await page.click('#learn');
   await page.waitForFunction(() => document.body.dataset.busy === 'learn' || window.sonarmap.state.map, null, { timeout: 10000 });
   await idle(page);
   const wall = Date.now() - t;
-  return page.evaluate((wall) => {
-    window.__counting = false;
-    const f = window.__frames;
-    let gap = 0;
-    for (let i = 1; i < f.length; i++) gap = Math.max(gap, f[i] - f[i - 1]);
-    const m = window.sonarmap.metrics;
-    return { n: f.length, gap, wall, exploreMs: m.exploreMs, learnMs: m.learnMs };
-  }, wall);
+  const frames = await stopFrames(page);
+  const m = await page.evaluate(() => window.sonarmap.metrics);
+  return { n: frames.n, gap: frames.maxGapMs, wall, exploreMs: m.exploreMs, learnMs: m.learnMs };
 }
 
 async function main() {

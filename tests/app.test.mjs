@@ -12,7 +12,7 @@ import { execFileSync } from 'node:child_process';
 import { mkdtempSync, readFileSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
-import { serve, launch, open, idle, shot, ROOT, SHOTS } from './helpers.mjs';
+import { serve, launch, open, idle, shot, startFrames, stopFrames, ROOT, SHOTS } from './helpers.mjs';
 
 const WORLD = 'corridors.json';
 const SEED = 7;
@@ -105,25 +105,11 @@ test('Explore 3000 + Learn map equals the native run, and the page keeps animati
     await shot(page.locator('#world-canvas'), '02-world-explored');
 
     // Count animation frames on the page while the worker learns.
-    await page.evaluate(() => {
-      window.__frames = [];
-      window.__counting = true;
-      const tick = (t) => {
-        window.__frames.push(t);
-        if (window.__counting) requestAnimationFrame(tick);
-      };
-      requestAnimationFrame(tick);
-    });
+    await startFrames(page);
     await page.click('#learn');
     await page.waitForFunction(() => document.body.dataset.busy === 'learn' || window.sonarmap.state.map, null, { timeout: 10000 });
     await idle(page);
-    const frames = await page.evaluate(() => {
-      window.__counting = false;
-      const f = window.__frames;
-      let gap = 0;
-      for (let i = 1; i < f.length; i++) gap = Math.max(gap, f[i] - f[i - 1]);
-      return { n: f.length, maxGapMs: gap, spanMs: f.length > 1 ? f[f.length - 1] - f[0] : 0 };
-    });
+    const frames = await stopFrames(page);
     const m = await page.evaluate(() => window.sonarmap.metrics);
     assert.ok(frames.n >= Math.max(5, (m.learnMs / 1000) * 10), `the page froze while learning: ${JSON.stringify(frames)} over ${m.learnMs} ms`);
     assert.ok(frames.maxGapMs < 1000, `a frame took ${frames.maxGapMs} ms`);

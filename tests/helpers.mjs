@@ -136,3 +136,27 @@ export async function shot(locator, name) {
   const top = Math.max(...counts.values());
   return { path, width, height, colors: counts.size, nonBackground: 1 - top / (width * height) };
 }
+
+/** Start counting the page's animation frames (stop with `stopFrames`). */
+export function startFrames(page) {
+  return page.evaluate(() => {
+    window.__frames = [];
+    window.__counting = true;
+    const tick = (t) => {
+      window.__frames.push(t);
+      if (window.__counting) requestAnimationFrame(tick);
+    };
+    requestAnimationFrame(tick);
+  });
+}
+
+/** Stop counting frames: `{n, maxGapMs, spanMs}` of the frames since `startFrames`. */
+export function stopFrames(page) {
+  return page.evaluate(() => {
+    window.__counting = false;
+    const f = window.__frames;
+    let gap = 0;
+    for (let i = 1; i < f.length; i++) gap = Math.max(gap, f[i] - f[i - 1]);
+    return { n: f.length, maxGapMs: gap, spanMs: f.length > 1 ? f[f.length - 1] - f[0] : 0 };
+  });
+}
