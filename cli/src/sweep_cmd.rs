@@ -15,6 +15,7 @@ use sonarmap_core::evaluate::heldout::{
     heldout_densities, heldout_next_state, split_by_episode, Split,
 };
 use sonarmap_core::explore::{AvoidParams, ExploreParams, Explorer, RobotConfig};
+use sonarmap_core::learn::isodata::IsodataParams;
 use sonarmap_core::learn::{learn, LearnSettings, Learned, Map};
 use sonarmap_core::model::hmm::{baum_welch, episodes_of};
 use sonarmap_core::model::{BeliefParams, ObservationModel, TransitionModel};
@@ -25,21 +26,32 @@ use sonarmap_core::nav::navigator::requested_model;
 use sonarmap_core::nav::trial::{OraclePlan, PoseGrid};
 use sonarmap_core::nav::{Controller, NavSettings, Navigator, PolicyKind, RegionGoal, TrialParams};
 use sonarmap_core::par;
+use sonarmap_core::robot::SonarModel;
 use sonarmap_core::world::World;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::Instant;
 
-use plots::{plot_aliasing, plot_isodata, plot_navigation, plot_steps};
+use plots::{plot_aliasing, plot_isodata, plot_navigation, plot_noise, plot_states, plot_steps};
+
+/// Every experiment, in the order of `docs/experiments.md`.
+const EXPERIMENTS: [&str; 6] = [
+    "steps",
+    "isodata",
+    "aliasing",
+    "navigation",
+    "noise",
+    "states",
+];
 
 #[derive(Args, Debug)]
 pub struct SweepArgs {
     /// Output folder: results.json and the plots.
     #[arg(long)]
     pub out: PathBuf,
-    /// Comma-separated experiments: steps, isodata, aliasing, navigation.
-    #[arg(long, default_value = "steps,isodata,aliasing,navigation")]
+    /// Comma-separated experiments: steps, isodata, aliasing, navigation, noise, states.
+    #[arg(long, default_value = "steps,isodata,aliasing,navigation,noise,states")]
     pub experiments: String,
     /// A reduced run (fewer sequences, trials and candidates) that finishes in seconds.
     #[arg(long)]
@@ -56,10 +68,11 @@ pub struct SweepArgs {
     /// Episodes per exploration (default 30; quick 10); every fifth is held out.
     #[arg(long)]
     pub episodes: Option<u32>,
-    /// Navigation trials per controller (default 50; quick 10).
+    /// Navigation trials per controller (default 50, noise experiment 200; quick 10).
     #[arg(long)]
     pub trials: Option<u32>,
-    /// Sequences explored per world for the navigation experiment (default 20000; quick 1500).
+    /// Sequences explored per world for the navigation and noise experiments (default 20000;
+    /// quick 1500).
     #[arg(long)]
     pub nav_sequences: Option<u32>,
     #[command(flatten)]
@@ -81,6 +94,27 @@ const TASKS: [(&str, &str); 4] = [
 /// experiment: with m = 4 the avoidance reverses the robot before most junctions).
 const NAV_STEPS: u32 = 3;
 
+/// Steps per sequence of the noise and states experiments: the paper's m = 4 (explore's default).
+const PAPER_STEPS: u32 = 4;
+
+/// The worlds of the states experiment: the bundled ones and the unseen ones (paths under
+/// `--worlds`, without `.json`).
+const STATE_WORLDS: [&str; 7] = [
+    "corridors",
+    "office",
+    "loop",
+    "lab",
+    "unseen/unseen-grid",
+    "unseen/unseen-long",
+    "unseen/unseen-rooms",
+];
+
+/// Training sequences of the states experiment's maps.
+const STATE_COUNTS: [u32; 4] = [300, 1000, 3000, 10000];
+
+/// Sequences per episode in the states experiment's exploration.
+const STATE_EPISODE_LENGTH: u32 = 250;
+
 struct Config {
     sequences: u32,
     episodes: u32,
@@ -94,6 +128,9 @@ struct Config {
     seed: u64,
     dir: PathBuf,
     nav_sequences: u32,
+    noise_trials: u32,
+    state_worlds: Vec<&'static str>,
+    state_counts: Vec<u32>,
 }
 
 impl Config {
@@ -128,7 +165,23 @@ impl Config {
             seed: a.seed,
             dir: a.worlds.clone(),
             nav_sequences: a.nav_sequences.unwrap_or(if q { 1500 } else { 20000 }),
+            noise_trials: a.trials.unwrap_or(if q { 10 } else { 200 }),
+            state_worlds: if q {
+                vec![STATE_WORLDS[0], STATE_WORLDS[4]]
+            } else {
+                STATE_WORLDS.to_vec()
+            },
+            state_counts: if q {
+                vec![STATE_COUNTS[0], STATE_COUNTS[2]]
+            } else {
+                STATE_COUNTS.to_vec()
+            },
         }
+    }
+
+    /// Episodes of the navigation and noise experiments' explorations (one per 333 sequences).
+    fn nav_episodes(&self) -> u32 {
+        (self.nav_sequences / 333).max(self.episodes)
     }
 
     fn world(&self, name: &str) -> Result<World> {
@@ -137,13 +190,15 @@ impl Config {
 
     /// Explore `world` with `steps` per sequence and `avoid`, then split by episode.
     fn data(&self, world: &World, steps: u32, avoid: &AvoidParams) -> Result<(Split, u64)> {
-        self.data_n(world, steps, avoid, self.sequences, self.episodes)
+        let config = RobotConfig::default();
+        self.data_n(world, &config, steps, avoid, self.sequences, self.episodes)
     }
 
-    /// [`data`](Self::data) with another size.
+    /// [`data`](Self::data) with another size and robot.
     fn data_n(
         &self,
         world: &World,
+        config: &RobotConfig,
         steps: u32,
         avoid: &AvoidParams,
         sequences: u32,
@@ -156,7 +211,7 @@ impl Config {
             avoid: avoid.clone(),
             ..ExploreParams::default()
         };
-        let mut e = Explorer::new(world, RobotConfig::default(), params, self.seed)?;
+        let mut e = Explorer::new(world, config.clone(), params, self.seed)?;
         e.run(|_, _| {});
         let bumps = e.stats().bumps;
         Ok((split_by_episode(&e.into_dataset(), 5), bumps))
@@ -207,8 +262,11 @@ pub fn run(a: SweepArgs) -> Result<String> {
     let cfg = Config::new(&a);
     let wanted: Vec<&str> = a.experiments.split(',').map(str::trim).collect();
     for w in &wanted {
-        if !["steps", "isodata", "aliasing", "navigation"].contains(w) {
-            bail!("--experiments: unknown experiment {w:?} (steps, isodata, aliasing, navigation)");
+        if !EXPERIMENTS.contains(w) {
+            bail!(
+                "--experiments: unknown experiment {w:?} ({})",
+                EXPERIMENTS.join(", ")
+            );
         }
     }
     let mut results = serde_json::Map::new();
@@ -229,6 +287,8 @@ pub fn run(a: SweepArgs) -> Result<String> {
                 "steps" => steps_experiment(&cfg),
                 "isodata" => isodata_experiment(&cfg),
                 "aliasing" => aliasing_experiment(&cfg),
+                "noise" => noise_experiment(&cfg),
+                "states" => states_experiment(&cfg),
                 _ => navigation_experiment(&cfg),
             }?;
             let finished = done.fetch_add(1, Ordering::Relaxed) + 1;
@@ -523,10 +583,279 @@ fn aliasing_world<'a>(cfg: &Config, name: &'a str, goal: &str) -> Result<(Value,
 }
 
 // ---------------------------------------------------------------------------------------------
+// (e) robustness to sensor noise
+
+/// One sonar setting of the noise experiment: its key in `results.json`, its plot label and the
+/// sonar.
+struct NoiseSetting {
+    key: &'static str,
+    label: &'static str,
+    sonar: SonarModel,
+}
+
+/// The noise experiment's settings: one factor at a time around the default sonar, then all the
+/// worst levels together.
+fn noise_settings() -> Vec<NoiseSetting> {
+    let with = |key, label, change: &dyn Fn(&mut SonarModel)| {
+        let mut sonar = SonarModel::default();
+        change(&mut sonar);
+        NoiseSetting { key, label, sonar }
+    };
+    vec![
+        with("defaults", "defaults", &|_| {}),
+        with("constant_5cm", "5 cm", &|s| s.noise_const_cm = 5.0),
+        with("constant_10cm", "10 cm", &|s| s.noise_const_cm = 10.0),
+        with("proportional_5pc", "5 %", &|s| s.noise_proportional = 0.05),
+        with("proportional_10pc", "10 %", &|s| {
+            s.noise_proportional = 0.10
+        }),
+        with("dropout_0", "drop 0", &|s| s.dropout_probability = 0.0),
+        with("dropout_5pc", "drop 5 %", &|s| s.dropout_probability = 0.05),
+        with("multipath", "multipath", &|s| s.multipath = true),
+        with("all_worst", "all worst", &|s| {
+            s.noise_const_cm = 10.0;
+            s.noise_proportional = 0.10;
+            s.dropout_probability = 0.05;
+            s.multipath = true;
+        }),
+    ]
+}
+
+/// One (world, setting) cell of the noise plot: components, states, held-out next-state ln and
+/// the navigation comparison (map, oracle_1m, random).
+type NoiseCell = ([f64; 3], NavComparison);
+
+fn noise_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
+    let episodes = cfg.nav_episodes();
+    let settings = noise_settings();
+    let worlds = cfg
+        .worlds
+        .iter()
+        .map(|&(name, goal)| Ok((name, goal, cfg.world(name)?)))
+        .collect::<Result<Vec<_>>>()?;
+    // One task per (world, setting).
+    let tasks: Vec<(usize, usize)> = (0..worlds.len())
+        .flat_map(|w| (0..settings.len()).map(move |s| (w, s)))
+        .collect();
+    let cells = par::try_map(tasks, |(w, s)| {
+        let (_, goal, world) = &worlds[w];
+        noise_row(cfg, world, goal, episodes, &settings[s])
+    })?;
+    let mut cells = cells.into_iter();
+    let mut out = serde_json::Map::new();
+    let mut plot = Vec::new();
+    for (name, goal, _) in &worlds {
+        let (rows, bars): (Vec<Value>, Vec<NoiseCell>) =
+            cells.by_ref().take(settings.len()).unzip();
+        plot.push((*name, bars));
+        out.insert(name.to_string(), json!({"goal": goal, "rows": rows}));
+    }
+    let labels: Vec<&str> = settings.iter().map(|s| s.label).collect();
+    let png = plot_noise(&labels, &plot)?;
+    let settings_json: Vec<Value> = settings
+        .iter()
+        .map(|s| {
+            json!({"key": s.key, "noise_const_cm": s.sonar.noise_const_cm,
+                   "noise_proportional": s.sonar.noise_proportional,
+                   "dropout_probability": s.sonar.dropout_probability,
+                   "multipath": s.sonar.multipath})
+        })
+        .collect();
+    Ok((
+        json!({"steps": PAPER_STEPS, "sequences": cfg.nav_sequences, "episodes": episodes,
+               "trials": cfg.noise_trials, "budget": cfg.budget, "settings": settings_json,
+               "worlds": Value::Object(out)}),
+        png,
+    ))
+}
+
+/// The noise experiment on one world with one sonar setting: explore, learn, score the held-out
+/// episodes and navigate, all with that sonar.
+fn noise_row(
+    cfg: &Config,
+    world: &World,
+    goal: &str,
+    episodes: u32,
+    setting: &NoiseSetting,
+) -> Result<(Value, NoiseCell)> {
+    let config = RobotConfig {
+        sonar: setting.sonar.clone(),
+        ..RobotConfig::default()
+    };
+    let avoid = AvoidParams::default();
+    let (split, bumps) = cfg.data_n(
+        world,
+        &config,
+        PAPER_STEPS,
+        &avoid,
+        cfg.nav_sequences,
+        episodes,
+    )?;
+    let learned = learn_default(&split.train)?;
+    let map = &learned.map;
+    let ll = heldout_next_state(map, &split.test, 1.0)?;
+    let assignments = classify_all(map, &split.train)?;
+    let mut task = cfg.task(world, &config, goal, &avoid, cfg.budget)?;
+    task.trials.trials = cfg.noise_trials;
+    let hard = region_goal(&task, map, &split.train, &assignments, GOAL_THRESHOLD)?;
+    let controllers = vec![
+        (
+            "map".to_string(),
+            map_controller(map, &split.train, &assignments, hard, nav_settings())?,
+        ),
+        (
+            "oracle_1m".to_string(),
+            oracle_controller(world, map, &split.train, &task)?,
+        ),
+    ];
+    let nav = compare_navigation(&task, map, controllers)?;
+    let mean = ll.mean_ln();
+    let avoided = split.train.meta().iter().filter(|m| m.avoid).count() as f64
+        / split.train.len().max(1) as f64;
+    let row = json!({
+        "setting": setting.key,
+        "components": map.pca.kept(),
+        "cumulative": map.pca.cumulative_kept(),
+        "states": map.states.len(),
+        "train_sequences": split.train.len(),
+        "heldout_transitions": ll.transitions,
+        "heldout_unknown_rows": ll.unknown_rows,
+        "heldout_next_state_ln": mean,
+        "heldout_perplexity": mean.map(|m| (-m).exp()),
+        "exploration_bumps": bumps,
+        "exploration_avoided_fraction": avoided,
+        "navigation": comparison(&nav),
+    });
+    let metrics = [
+        map.pca.kept() as f64,
+        map.states.len() as f64,
+        mean.unwrap_or(f64::NAN),
+    ];
+    Ok((row, (metrics, nav)))
+}
+
+// ---------------------------------------------------------------------------------------------
+// (f) where the state count comes from: states against sequences and world
+
+/// The ISODATA parameters of the states experiment's second series for `n` training sequences:
+/// `K` and `θ_N` scaled with the data from the defaults at 3000 (θ_S, θ_C fixed).
+fn scaled_isodata(n: u32) -> IsodataParams {
+    use sonarmap_core::learn::isodata::defaults::{DESIRED_CLUSTERS, MIN_MEMBERS};
+    let scale = |v: u32| ((f64::from(v) * f64::from(n) / 3000.0).round() as u32).max(1);
+    IsodataParams::default()
+        .desired_clusters(scale(DESIRED_CLUSTERS))
+        .min_members(scale(MIN_MEMBERS))
+}
+
+/// A world's name in the states experiment's output (its file name).
+fn world_label(path: &str) -> &str {
+    path.rsplit('/').next().unwrap_or(path)
+}
+
+fn states_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
+    let most = cfg.state_counts.iter().copied().max().unwrap_or(0);
+    // Enough that the four fifths of the episodes kept for training hold `most` sequences (early
+    // ended sequences start new episodes, so the held-out share varies a little).
+    let explored = most * 7 / 5;
+    let episodes = (explored / STATE_EPISODE_LENGTH).max(5);
+    let splits = par::try_map(cfg.state_worlds.clone(), |name| {
+        let world = cfg.world(name)?;
+        let config = RobotConfig::default();
+        let (split, _) = cfg.data_n(
+            &world,
+            &config,
+            PAPER_STEPS,
+            &AvoidParams::default(),
+            explored,
+            episodes,
+        )?;
+        Ok::<_, anyhow::Error>(split)
+    })?;
+    // One task per (world, sequences, series).
+    let tasks: Vec<(usize, u32, bool)> = (0..splits.len())
+        .flat_map(|w| {
+            cfg.state_counts
+                .iter()
+                .flat_map(move |&n| [(w, n, false), (w, n, true)])
+        })
+        .collect();
+    let cells = par::try_map(tasks, |(w, n, scaled)| states_cell(&splits[w], n, scaled))?;
+    let mut cells = cells.into_iter();
+    let mut out = serde_json::Map::new();
+    let mut plot = Vec::new();
+    for (&path, split) in cfg.state_worlds.iter().zip(&splits) {
+        let mut rows = Vec::new();
+        let mut points = Vec::new();
+        for &n in &cfg.state_counts {
+            let (fixed, scaled) = (
+                cells.next().context("states cell")?,
+                cells.next().context("states cell")?,
+            );
+            points.push((
+                f64::from(n),
+                fixed["components"].as_f64().unwrap_or(f64::NAN),
+                fixed["states"].as_f64().unwrap_or(f64::NAN),
+                scaled["states"].as_f64().unwrap_or(f64::NAN),
+            ));
+            rows.push(json!({"sequences": n, "components": fixed["components"],
+                             "cumulative": fixed["cumulative"],
+                             "fixed": fixed, "scaled": scaled}));
+        }
+        plot.push((world_label(path), points));
+        out.insert(
+            world_label(path).to_string(),
+            json!({"train_sequences": split.train.len(), "held_out_sequences": split.test.len(),
+                   "rows": rows}),
+        );
+    }
+    let png = plot_states(&plot)?;
+    Ok((
+        json!({"steps": PAPER_STEPS, "explored_sequences": explored, "episodes": episodes,
+               "counts": cfg.state_counts,
+               "scaled": "K = 60 n / 3000, theta_N = 8 n / 3000 (rounded, at least 1); theta_S, theta_C fixed",
+               "worlds": Value::Object(out)}),
+        png,
+    ))
+}
+
+/// One map of the states experiment: the first `n` training sequences of `split`, the default
+/// ISODATA parameters or (`scaled`) those of [`scaled_isodata`].
+fn states_cell(split: &Split, n: u32, scaled: bool) -> Result<Value> {
+    let train = split.train.filter(|i, _| i < n as usize);
+    if train.len() < n as usize {
+        bail!(
+            "states: {} training sequences, {n} wanted",
+            split.train.len()
+        );
+    }
+    let settings = LearnSettings {
+        isodata: if scaled {
+            scaled_isodata(n)
+        } else {
+            IsodataParams::default()
+        },
+        ..LearnSettings::default()
+    };
+    let learned = learn(&train, &settings).context("learn")?;
+    let map = &learned.map;
+    let ll = heldout_next_state(map, &split.test, 1.0)?;
+    let params = settings.isodata.check()?;
+    Ok(json!({
+        "components": map.pca.kept(),
+        "cumulative": map.pca.cumulative_kept(),
+        "states": map.states.len(),
+        "sequences_per_state": f64::from(n) / map.states.len().max(1) as f64,
+        "desired_clusters": params.desired_clusters(),
+        "min_members": params.min_members(),
+        "heldout_next_state_ln": ll.mean_ln(),
+    }))
+}
+
+// ---------------------------------------------------------------------------------------------
 // navigation on every world, with ablations and the oracle
 
 fn navigation_experiment(cfg: &Config) -> Result<(Value, Vec<u8>)> {
-    let episodes = (cfg.nav_sequences / 333).max(cfg.episodes);
+    let episodes = cfg.nav_episodes();
     let steps_list = [NAV_STEPS, 4];
     // One task per (steps, world).
     let tasks: Vec<(u32, &str, &str)> = steps_list
@@ -566,7 +895,7 @@ fn navigation_world(
     let config = RobotConfig::default();
     let avoid = AvoidParams::default();
     let world = cfg.world(name)?;
-    let (split, bumps) = cfg.data_n(&world, steps, &avoid, cfg.nav_sequences, episodes)?;
+    let (split, bumps) = cfg.data_n(&world, &config, steps, &avoid, cfg.nav_sequences, episodes)?;
     let learned = learn_default(&split.train)?;
     let map = &learned.map;
     let assignments = classify_all(map, &split.train)?;
@@ -644,6 +973,22 @@ fn nav_controllers(
         ),
         ("straight".to_string(), Controller::Fixed(0)),
     ];
+    controllers.push((
+        "oracle_1m".to_string(),
+        oracle_controller(world, map, train, task)?,
+    ));
+    Ok(controllers)
+}
+
+/// The oracle: the map controller's planner (default turn cost) on the ground-truth grid of
+/// 1 m x 30 deg cells, estimated from `train`, acting on the robot's true cell.
+fn oracle_controller(
+    world: &World,
+    map: &Map,
+    train: &Dataset,
+    task: &NavTask<'_>,
+) -> Result<Controller> {
+    let base = nav_settings().turn_cost_per_90_deg;
     let plan_params = nav_settings().plan.with_turn_cost(base, |x| {
         map.layout.actions.get(x as usize).and_then(|d| d.turn_deg)
     });
@@ -656,11 +1001,7 @@ fn nav_controllers(
         GOAL_THRESHOLD,
         &plan_params,
     )?;
-    controllers.push((
-        "oracle_1m".to_string(),
-        Controller::Oracle(Box::new(oracle)),
-    ));
-    Ok(controllers)
+    Ok(Controller::Oracle(Box::new(oracle)))
 }
 
 mod plots;

@@ -101,7 +101,7 @@ fn sweep_writes_the_same_files_on_one_and_two_threads() {
             "sweep",
             "--quick",
             "--experiments",
-            "steps,isodata,aliasing,navigation",
+            "steps,isodata,aliasing,navigation,noise,states",
             "--sequences",
             "600",
             "--nav-sequences",
@@ -125,6 +125,8 @@ fn sweep_writes_the_same_files_on_one_and_two_threads() {
         "isodata.png",
         "aliasing.png",
         "navigation.png",
+        "noise.png",
+        "states.png",
     ] {
         let a = std::fs::read(one.join(f)).expect("--threads 1 output");
         let b = std::fs::read(two.join(f)).expect("--threads 2 output");

@@ -7,7 +7,7 @@ use sonarmap_core::render::draw::{self, Marker, Pen};
 use sonarmap_core::render::plot::{Axes, Axis, Canvas, Corner, LegendEntry, LegendSymbol, Ticks};
 use sonarmap_core::render::{encode_png, PxRect, Rgba};
 
-use super::{ci, rate};
+use super::{ci, rate, NoiseCell};
 
 const W: u32 = 1200;
 
@@ -33,6 +33,7 @@ struct Line<'a> {
     dashed: bool,
 }
 
+#[allow(clippy::too_many_arguments)]
 fn line_panel(
     c: &mut Canvas,
     area: PxRect,
@@ -41,6 +42,7 @@ fn line_panel(
     y_label: &str,
     lines: &[Line<'_>],
     y_fixed: Option<(f64, f64)>,
+    corner: Corner,
 ) {
     let inner = c.panel(area, title);
     let (lo, hi) = y_fixed
@@ -65,7 +67,7 @@ fn line_panel(
             LegendSymbol::LineMarker(pen, Marker::circle(l.color, 7.0)),
         ));
     }
-    ax.legend(c, Corner::TopRight, &legend);
+    ax.legend(c, corner, &legend);
 }
 
 pub(super) fn plot_steps(series: &[(&str, Vec<Value>)]) -> Result<Vec<u8>> {
@@ -146,7 +148,16 @@ pub(super) fn plot_steps(series: &[(&str, Vec<Value>)]) -> Result<Vec<u8>> {
                 dashed: *dashed,
             })
             .collect();
-        line_panel(&mut c, *cell, title, x(), ylabel, &l, *fixed);
+        line_panel(
+            &mut c,
+            *cell,
+            title,
+            x(),
+            ylabel,
+            &l,
+            *fixed,
+            Corner::TopRight,
+        );
     }
     Ok(encode_png(&c.into_pixmap())?)
 }
@@ -163,7 +174,7 @@ fn bar_panel(
     values: &[Vec<f64>],
     whiskers: Option<&[Vec<(f64, f64)>]>,
     y_fixed: Option<(f64, f64)>,
-) {
+) -> Axes {
     let inner = c.panel(area, title);
     let (lo, hi) = y_fixed.unwrap_or_else(|| {
         let (lo, hi) = finite_range(values.iter().flatten().copied());
@@ -204,6 +215,7 @@ fn bar_panel(
         .map(|(i, s)| LegendEntry::new(s, LegendSymbol::Swatch(colors[i % colors.len()])))
         .collect();
     ax.legend(c, Corner::TopRight, &legend);
+    ax
 }
 
 /// A world's validation points (states, criterion) and the winner's state count.
@@ -393,5 +405,235 @@ pub(super) fn plot_navigation(bars: &[(String, NavComparison)]) -> Result<Vec<u8
         Some(&whiskers),
         Some((0.0, 125.0)),
     );
+    Ok(encode_png(&c.into_pixmap())?)
+}
+
+/// The noise plot: components, states, held-out next-state log-likelihood and the map's success
+/// per setting (one bar per world), then one panel per world with the map, random turns and the
+/// oracle, Wilson 95 % whiskers and a line 10 points below the map's success at the defaults.
+pub(super) fn plot_noise(labels: &[&str], worlds: &[(&str, Vec<NoiseCell>)]) -> Result<Vec<u8>> {
+    let panels = 4 + worlds.len();
+    let rows = panels.div_ceil(2);
+    let mut c = Canvas::new(W, 40 + 330 * rows as u32)?;
+    let area = c.title(
+        c.area().shrink(10.0),
+        "Sensor noise, one factor at a time (m = 4, held-out episodes; whiskers: Wilson 95 %)",
+    );
+    let cells = sonarmap_core::render::plot::grid_cells(area, panels, 2, 12.0);
+    let groups: Vec<String> = labels.iter().map(|l| l.to_string()).collect();
+    let names: Vec<&str> = worlds.iter().map(|w| w.0).collect();
+    // values[setting][world]
+    let by_setting = |f: &dyn Fn(&NoiseCell) -> f64| -> Vec<Vec<f64>> {
+        (0..labels.len())
+            .map(|s| worlds.iter().map(|w| f(&w.1[s])).collect())
+            .collect()
+    };
+    let titles = [
+        ("Components at 80 %", "components"),
+        ("States (ISODATA defaults)", "states"),
+        ("Held-out next-state log-likelihood", "nats per transition"),
+    ];
+    for (i, (title, y)) in titles.iter().enumerate() {
+        let values = by_setting(&|cell| cell.0[i]);
+        // Headroom above the bars (or above 0 for the negative log-likelihoods) for the legend.
+        let (lo, hi) = finite_range(values.iter().flatten().copied());
+        let range = if hi <= 0.0 {
+            let bottom = Axis::nice(lo, 0.0, "").min;
+            (bottom, -0.45 * bottom)
+        } else {
+            (0.0, Axis::nice(0.0, 1.45 * hi, "").max)
+        };
+        bar_panel(
+            &mut c,
+            cells[i],
+            title,
+            y,
+            &groups,
+            &names,
+            &values,
+            None,
+            Some(range),
+        );
+    }
+    let percent = |lo: f64, hi: f64| (lo * 100.0, hi * 100.0);
+    let whiskers_of = |who: &str| -> Vec<Vec<(f64, f64)>> {
+        (0..labels.len())
+            .map(|s| {
+                worlds
+                    .iter()
+                    .map(|w| {
+                        let (lo, hi) = ci(&w.1[s].1, who);
+                        percent(lo, hi)
+                    })
+                    .collect()
+            })
+            .collect()
+    };
+    bar_panel(
+        &mut c,
+        cells[3],
+        "Navigation success of the map",
+        "success (%)",
+        &groups,
+        &names,
+        &by_setting(&|cell| rate(&cell.1, "map") * 100.0),
+        Some(&whiskers_of("map")),
+        Some((0.0, 140.0)),
+    );
+    for (i, (name, row)) in worlds.iter().enumerate() {
+        noise_world_panel(&mut c, cells[4 + i], name, &groups, row);
+    }
+    Ok(encode_png(&c.into_pixmap())?)
+}
+
+/// One world's panel of the noise plot: the map, random turns and the oracle per setting, with
+/// whiskers and a dashed line 10 points below the map's success at the defaults (the first cell).
+fn noise_world_panel(
+    c: &mut Canvas,
+    area: PxRect,
+    name: &str,
+    groups: &[String],
+    row: &[NoiseCell],
+) {
+    let controllers = ["map", "random", "oracle_1m"];
+    let values: Vec<Vec<f64>> = row
+        .iter()
+        .map(|cell| {
+            controllers
+                .iter()
+                .map(|n| rate(&cell.1, n) * 100.0)
+                .collect()
+        })
+        .collect();
+    let whiskers: Vec<Vec<(f64, f64)>> = row
+        .iter()
+        .map(|cell| {
+            controllers
+                .iter()
+                .map(|n| {
+                    let (lo, hi) = ci(&cell.1, n);
+                    (lo * 100.0, hi * 100.0)
+                })
+                .collect()
+        })
+        .collect();
+    let ax = bar_panel(
+        c,
+        area,
+        &format!("{name}: navigation success (dashed: map at the defaults − 10)"),
+        "success (%)",
+        groups,
+        &["map", "random turns", "oracle (true 1 m cell)"],
+        &values,
+        Some(&whiskers),
+        Some((0.0, 140.0)),
+    );
+    if let Some(first) = row.first() {
+        let bar = rate(&first.1, "map") * 100.0 - 10.0;
+        if bar.is_finite() {
+            ax.hline(c, bar, Pen::dashed(draw::BLACK, 1.2), "");
+        }
+    }
+}
+
+/// One world's states-experiment points: (training sequences, components, states with the
+/// default ISODATA parameters, states with K and θ_N scaled with the data).
+pub(super) type StatesPoints<'a> = (&'a str, Vec<StatesPoint>);
+
+/// (training sequences, components, states (defaults), states (scaled)).
+pub(super) type StatesPoint = (f64, f64, f64, f64);
+
+/// The lines of one world per panel.
+type WorldLines = Vec<Vec<(f64, f64)>>;
+
+/// The states plot: states against training sequences at fixed ISODATA parameters and with K and
+/// θ_N scaled with the data (the same y range), components, and sequences per state.
+pub(super) fn plot_states(worlds: &[StatesPoints<'_>]) -> Result<Vec<u8>> {
+    let mut c = Canvas::new(W, 820)?;
+    let area = c.title(
+        c.area().shrink(10.0),
+        "Where the state count comes from: states against data and world (m = 4)",
+    );
+    let cells = sonarmap_core::render::plot::grid_cells(area, 4, 2, 12.0);
+    let counts: Vec<f64> = worlds
+        .first()
+        .map(|w| w.1.iter().map(|p| p.0).collect())
+        .unwrap_or_default();
+    let lo = counts.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = counts.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let x = || {
+        let ticks = counts
+            .iter()
+            .map(|&n| (n.log10(), format!("{n}")))
+            .collect();
+        Axis::new(
+            (lo * 0.7).log10(),
+            (hi * 1.4).log10(),
+            "training sequences n (log scale)",
+        )
+        .with_ticks(Ticks::Custom(ticks))
+        .with_grid(false)
+    };
+    let series = |f: &dyn Fn(&StatesPoint) -> f64| -> WorldLines {
+        worlds
+            .iter()
+            .map(|w| w.1.iter().map(|p| (p.0.log10(), f(p))).collect())
+            .collect()
+    };
+    let fixed = series(&|p| p.2);
+    let scaled = series(&|p| p.3);
+    let components = series(&|p| p.1);
+    let per_state = series(&|p| p.0 / p.2);
+    let (_, top) = finite_range(fixed.iter().chain(&scaled).flatten().map(|p| p.1));
+    let states_range = Some((0.0, Axis::nice(0.0, top, "").max));
+    // (title, y label, lines, fixed y range, dashed)
+    type StatesPanel<'a> = (&'a str, &'a str, &'a WorldLines, Option<(f64, f64)>, bool);
+    let panels: [StatesPanel<'_>; 4] = [
+        (
+            "States, ISODATA defaults fixed (K 60, θ_N 8, θ_S 0.6, θ_C 1)",
+            "states",
+            &fixed,
+            states_range,
+            false,
+        ),
+        (
+            "States, K and θ_N scaled with n (K = 60 n/3000, θ_N = 8 n/3000)",
+            "states",
+            &scaled,
+            states_range,
+            true,
+        ),
+        ("Components at 80 %", "components", &components, None, false),
+        (
+            "Training sequences per state (defaults fixed)",
+            "sequences per state",
+            &per_state,
+            None,
+            false,
+        ),
+    ];
+    for (cell, (title, y, points, range, dashed)) in cells.iter().zip(panels.iter()) {
+        let lines: Vec<Line<'_>> = worlds
+            .iter()
+            .zip(points.iter())
+            .enumerate()
+            .map(|(i, (w, p))| Line {
+                label: w.0.to_string(),
+                points: p,
+                color: draw::SERIES[i % draw::SERIES.len()],
+                dashed: *dashed,
+            })
+            .collect();
+        line_panel(
+            &mut c,
+            *cell,
+            title,
+            x(),
+            y,
+            &lines,
+            *range,
+            Corner::TopLeft,
+        );
+    }
     Ok(encode_png(&c.into_pixmap())?)
 }
