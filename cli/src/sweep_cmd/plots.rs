@@ -586,6 +586,9 @@ pub(super) fn plot_states(worlds: &[StatesPoints<'_>]) -> Result<Vec<u8>> {
     let per_state = series(&|p| p.0 / p.2);
     let (_, top) = finite_range(fixed.iter().chain(&scaled).flatten().map(|p| p.1));
     let states_range = Some((0.0, Axis::nice(0.0, top, "").max));
+    // Room above the lines for the legend.
+    let (_, most) = finite_range(components.iter().flatten().map(|p| p.1));
+    let components_range = Some((0.0, Axis::nice(0.0, 1.6 * most, "").max));
     // (title, y label, lines, fixed y range, dashed)
     type StatesPanel<'a> = (&'a str, &'a str, &'a WorldLines, Option<(f64, f64)>, bool);
     let panels: [StatesPanel<'_>; 4] = [
@@ -603,7 +606,13 @@ pub(super) fn plot_states(worlds: &[StatesPoints<'_>]) -> Result<Vec<u8>> {
             states_range,
             true,
         ),
-        ("Components at 80 %", "components", &components, None, false),
+        (
+            "Components at 80 %",
+            "components",
+            &components,
+            components_range,
+            false,
+        ),
         (
             "Training sequences per state (defaults fixed)",
             "sequences per state",
@@ -612,7 +621,9 @@ pub(super) fn plot_states(worlds: &[StatesPoints<'_>]) -> Result<Vec<u8>> {
             false,
         ),
     ];
-    for (cell, (title, y, points, range, dashed)) in cells.iter().zip(panels.iter()) {
+    for (k, (cell, (title, y, points, range, dashed))) in
+        cells.iter().zip(panels.iter()).enumerate()
+    {
         let lines: Vec<Line<'_>> = worlds
             .iter()
             .zip(points.iter())
@@ -632,7 +643,12 @@ pub(super) fn plot_states(worlds: &[StatesPoints<'_>]) -> Result<Vec<u8>> {
             y,
             &lines,
             *range,
-            Corner::TopLeft,
+            // The components lie in the upper half of their panel.
+            if k == 2 {
+                Corner::BottomRight
+            } else {
+                Corner::TopLeft
+            },
         );
     }
     Ok(encode_png(&c.into_pixmap())?)
