@@ -116,12 +116,21 @@ pub struct Heard {
     contacts: Vec<DVec2>,
     /// Index of the first point heard since the last forward move.
     here_from: usize,
+    /// Index of the first point of each scan taken since the last forward move.
+    scans_here: Vec<usize>,
     last_scan: Vec<f64>,
 }
+
+/// How many scans taken at one place (since the last forward move) a new sequence carries: four
+/// chained quarter turns look all around, and older scans at the same place only repeat them
+/// (without a cap, a robot that never drives forward, at one step per sequence, would carry
+/// every scan of its episode).
+pub const MAX_SCANS_AT_PLACE: usize = 4;
 
 impl Heard {
     /// The echoes of a scan at the current pose (added to what is remembered).
     pub fn add_scan(&mut self, behaviour: &Behaviour, scan: &[f64]) {
+        self.scans_here.push(self.points.len());
         for (sensor, &r) in behaviour.sensors.iter().zip(scan) {
             if r < behaviour.max_range_cm - 1e-9 {
                 sensor.echo_points(r, behaviour, &mut self.points);
@@ -137,11 +146,13 @@ impl Heard {
             p.x -= cm;
         }
         self.here_from = self.points.len();
+        self.scans_here.clear();
     }
 
     /// What a new sequence starts from: the points heard at the current place (since the last
-    /// forward move: a corner heard in one of these scans may lie in the blind strip between two
-    /// cones of the next one) and the remembered contacts within `reach_cm` of the body centre.
+    /// forward move, at most the last [`MAX_SCANS_AT_PLACE`] scans: a corner heard in one of
+    /// these scans may lie in the blind strip between two cones of the next one) and the
+    /// remembered contacts within `reach_cm` of the body centre.
     pub fn carried(&self, reach_cm: f64) -> Heard {
         let r2 = reach_cm * reach_cm;
         let contacts: Vec<DVec2> = self
@@ -150,12 +161,23 @@ impl Heard {
             .copied()
             .filter(|p| p.length_squared() <= r2)
             .collect();
-        let mut points = self.points[self.here_from.min(self.points.len())..].to_vec();
+        let oldest_kept = self
+            .scans_here
+            .len()
+            .checked_sub(MAX_SCANS_AT_PLACE)
+            .map_or(self.here_from, |k| self.scans_here[k].max(self.here_from));
+        let from = oldest_kept.min(self.points.len());
+        let mut points = self.points[from..].to_vec();
+        let scans_here = (self.scans_here.iter())
+            .filter(|&&s| s >= from)
+            .map(|&s| s - from)
+            .collect();
         points.extend_from_slice(&contacts);
         Heard {
             points,
             contacts,
             here_from: 0,
+            scans_here,
             last_scan: Vec::new(),
         }
     }
@@ -614,6 +636,34 @@ mod tests {
         assert!(!b.clears(&history, None, 30));
         assert!(b.clears(&heard(&b, &now), None, 30));
         assert!(b.free_run_cm(&history, 30) < 50.0);
+    }
+
+    #[test]
+    fn a_new_sequence_carries_the_last_scans_at_the_place_only() {
+        let b = behaviour();
+        let mut scan = vec![250.0; 12];
+        scan[0] = 100.0; // one echo per scan: its points are one block
+        let per_scan = heard(&b, &scan).points().len();
+        let mut h = Heard::default();
+        h.add_scan(&b, &scan);
+        h.moved_forward(20.0);
+        // Ten scans at one place, a 30° turn between each.
+        for _ in 0..10 {
+            h.add_scan(&b, &scan);
+            h.turned(30f64.to_radians());
+        }
+        let c = h.carried(b.clearance_cm());
+        assert_eq!(c.points().len(), MAX_SCANS_AT_PLACE * per_scan);
+        // They are the newest: the last scan, turned by 30°, is the last block.
+        let last = &h.points()[h.points().len() - per_scan..];
+        assert_eq!(&c.points()[c.points().len() - per_scan..], last);
+        // Carried again without new scans, nothing more is lost; two scans are kept whole.
+        assert_eq!(c.carried(b.clearance_cm()).points().len(), c.points().len());
+        let mut two = Heard::default();
+        two.add_scan(&b, &scan);
+        two.turned(1.0);
+        two.add_scan(&b, &scan);
+        assert_eq!(two.carried(b.clearance_cm()).points().len(), 2 * per_scan);
     }
 
     #[test]
