@@ -894,7 +894,8 @@ async function main() {
   if (!WebAssembly.validate(SIMD_PROBE)) {
     throw new Error('this browser does not support WebAssembly SIMD (simd128), which sonarmap needs: please use a current Chrome, Edge or Firefox, or Safari 16.4 or later');
   }
-  await init();
+  // The module compiled by index.html's inline script (or, if that script is missing, fetched here).
+  await init({ module_or_path: window.sonarmapModule ?? new URL('./pkg/sonarmap_wasm_bg.wasm', import.meta.url) });
   $('version').textContent = `sonarmap ${wasm.version()}`;
   state.defaults = wasm.defaults();
   fillDefaults(state.defaults);

@@ -163,3 +163,8 @@ export function getDataset() {
     return { csv: undefined, chunks: [] };
   });
 }
+
+// Open the database as soon as this module runs: index.html loads it on its own, ahead of app.js
+// and its imports, so the saved state is read while the rest of the page still loads. (A failure
+// here is met again, and reported, by the first read.)
+open().catch(() => {});

@@ -74,20 +74,20 @@ impl FloodGrid {
 }
 
 impl FreeSpace {
-    /// Flood-fill the free space reachable from `start` (refused if its grid would be too large,
-    /// see [`FloodGrid::covering`]).
-    pub fn flood(
+    /// Flood-fill the free space reachable from `start` over a grid already checked by
+    /// [`FloodGrid::covering`].
+    pub(crate) fn fill(
+        grid: FloodGrid,
         index: &SegmentIndex,
         start: DVec2,
         radius_cm: f64,
-    ) -> Result<FreeSpace, WorldError> {
-        let (lo, hi) = index.bounds();
+    ) -> FreeSpace {
         let FloodGrid {
             origin,
             cell_cm,
             cols,
             rows,
-        } = FloodGrid::covering(lo, hi, start, radius_cm)?;
+        } = grid;
         let mut fs = FreeSpace {
             origin,
             cell_cm,
@@ -134,7 +134,7 @@ impl FreeSpace {
             .filter(|&i| reachable[i as usize])
             .collect();
         fs.reachable = reachable;
-        Ok(fs)
+        fs
     }
 
     fn centre(&self, c: usize, r: usize) -> DVec2 {

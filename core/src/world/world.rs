@@ -4,6 +4,7 @@ use super::free_space::{FloodGrid, FreeSpace};
 use super::spec::{PointSpec, RegionSpec, StartSpec, WorldSpec, SCHEMA_VERSION};
 use crate::geom::{DVec2, Segment, SegmentIndex};
 use crate::robot::Pose;
+use std::sync::OnceLock;
 use thiserror::Error;
 
 /// Default body radius in cm (the free-space definition depends on it).
@@ -98,7 +99,11 @@ pub struct World {
     pub regions: Vec<Region>,
     body_radius_cm: f64,
     index: SegmentIndex,
-    free: FreeSpace,
+    /// The flood fill's grid, checked when the world was made.
+    grid: FloodGrid,
+    /// The free space, filled when first asked for: opening or editing a world in the page
+    /// draws it without waiting for the fill.
+    free: OnceLock<FreeSpace>,
 }
 
 impl World {
@@ -171,6 +176,9 @@ impl World {
         let (lo, hi) = segment_bounds(&segments);
         FloodGrid::covering(lo, hi, start.position(), body_radius_cm)?;
         let index = SegmentIndex::new(segments);
+        // The fill's grid, over the index's bounds.
+        let (lo, hi) = index.bounds();
+        let grid = FloodGrid::covering(lo, hi, start.position(), body_radius_cm)?;
         let clearance = index
             .nearest_distance(start.position(), f64::INFINITY)
             .unwrap_or(f64::INFINITY);
@@ -185,7 +193,6 @@ impl World {
                 radius_cm: body_radius_cm,
             });
         }
-        let free = FreeSpace::flood(&index, start.position(), body_radius_cm)?;
         Ok(World {
             name: spec.name,
             description: spec.description,
@@ -195,7 +202,8 @@ impl World {
             regions,
             body_radius_cm,
             index,
-            free,
+            grid,
+            free: OnceLock::new(),
         })
     }
 
@@ -237,7 +245,14 @@ impl World {
 
     /// The free space (reachable from the start, at least the body radius from every edge).
     pub fn free_space(&self) -> &FreeSpace {
-        &self.free
+        self.free.get_or_init(|| {
+            FreeSpace::fill(
+                self.grid,
+                &self.index,
+                self.start.position(),
+                self.body_radius_cm,
+            )
+        })
     }
 
     pub fn body_radius_cm(&self) -> f64 {
