@@ -44,6 +44,7 @@ Object.defineProperty(state, 'datasetCsv', {
 });
 let view = null;
 let worker = null;
+let compiledModule = null; // the WebAssembly.Module of pkg/, compiled once for page and worker
 // Navigate (navigate.js); created in main() once the helpers below exist.
 let nav = null;
 
@@ -135,6 +136,8 @@ const pending = new Map();
 
 function startWorker() {
   worker = new Worker(new URL('./worker.js', import.meta.url), { type: 'module' });
+  // The module the page compiled (index.html): a worker instantiates it without compiling again.
+  if (compiledModule) worker.postMessage({ type: 'module', module: compiledModule });
   worker.onmessage = (e) => {
     const { id, type } = e.data;
     const job = pending.get(id);
@@ -895,7 +898,10 @@ async function main() {
     throw new Error('this browser does not support WebAssembly SIMD (simd128), which sonarmap needs: please use a current Chrome, Edge or Firefox, or Safari 16.4 or later');
   }
   // The module compiled by index.html's inline script (or, if that script is missing, fetched here).
-  await init({ module_or_path: window.sonarmapModule ?? new URL('./pkg/sonarmap_wasm_bg.wasm', import.meta.url) });
+  // (If streaming compilation failed, e.g. a server that sends the wrong MIME type, init fetches
+  // the file itself and falls back to compiling it whole.)
+  compiledModule = await (window.sonarmapModule || Promise.resolve(null)).catch(() => null);
+  await init({ module_or_path: compiledModule ?? new URL('./pkg/sonarmap_wasm_bg.wasm', import.meta.url) });
   $('version').textContent = `sonarmap ${wasm.version()}`;
   state.defaults = wasm.defaults();
   fillDefaults(state.defaults);

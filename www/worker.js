@@ -3,9 +3,11 @@
 // Messages out: {id, type: 'progress', done, total, stage} (exploring) | {id, type: 'progress',
 // stage, fraction} (learning: core's stages, fraction of the whole run in [0, 1]) |
 // {id, type: 'result', result} | {id, type: 'error', message}.
+// The page's first message is {type: 'module', module}: the WebAssembly.Module it compiled, so
+// the worker instantiates it instead of fetching and compiling the file again.
 import init, { World, Explorer, Dataset, learnMap } from './pkg/sonarmap_wasm.js';
 
-const ready = init();
+let ready = null;
 
 function explore(id, { worldJson, settings }) {
   const t0 = performance.now();
@@ -43,7 +45,12 @@ function learn(id, { csv, settings }) {
 
 onmessage = async (e) => {
   const { id, type } = e.data;
+  if (type === 'module') {
+    ready = init({ module_or_path: e.data.module });
+    return;
+  }
   try {
+    if (!ready) ready = init();
     await ready;
     if (type === 'explore') explore(id, e.data);
     else if (type === 'learn') learn(id, e.data);
