@@ -61,7 +61,7 @@ pub use area::{GoalArea, StartRule, TrialStart};
 pub use belief::Belief;
 pub use goal::{Goal, RegionGoal};
 pub use history::{HistoryModel, HistoryParams};
-pub use navigator::{NavSettings, Navigator, Planner, PolicyKind};
+pub use navigator::{NavSettings, Navigator, Planner, PolicyKind, DEFAULT_DECLARE_THRESHOLD};
 pub use plan::{plan, plan_from_returns, Plan, PlanParams, PlannedPath, TrainingRun};
 pub use trial::{run_trials, wilson_interval, Controller, TrialOutcome, TrialParams, TrialSummary};
 

@@ -129,7 +129,27 @@ pub struct NavSettings {
     /// ([`HistoryModel`]); needs the training data ([`Navigator::from_training`]) and value
     /// iteration. Default `None` (the map's own states).
     pub history: Option<HistoryParams>,
+    /// Declare arrival, and stop, once the belief's goal mass ([`Navigator::goal_belief`])
+    /// reaches this, in (0, 1]; `None`: never declare (the robot stops only on entering the goal,
+    /// as before declaring existed). Default [`DEFAULT_DECLARE_THRESHOLD`].
+    pub declare_threshold: Option<f64>,
 }
+
+/// The goal mass of the belief at which the robot declares arrival: 0.8, fixed by the reasoning
+/// below before any declaration was measured.
+///
+/// - A false declaration is worse than waiting: it ends the trial as a failure (the robot stops
+///   outside the goal), while one more sequence costs one sequence of a budget of 100. So the
+///   robot should declare only when being at the goal is clearly more likely than not; 0.8 is
+///   odds of 4 to 1.
+/// - It must be reachable: the filter mixes 1 % of the state frequencies into every prediction
+///   ([`BeliefParams::mix`]), so the mass on goal states tops out a little below 1, and states that
+///   look alike share the mass among themselves. A threshold of 0.95 or more would be reached
+///   only where a goal state is unlike every other state, which aliased maps rarely have.
+/// - Goal states are states whose training sequences start mostly (at least half) inside the
+///   goal ([`Goal::hardened`]), so even certainty of a goal state is not certainty of being
+///   inside; precision below 0.8 is expected, and is what the declared-arrival figures measure.
+pub const DEFAULT_DECLARE_THRESHOLD: f64 = 0.8;
 
 impl Default for NavSettings {
     fn default() -> Self {
@@ -142,6 +162,7 @@ impl Default for NavSettings {
             action_temperature: 0.0,
             seed: 0,
             history: None,
+            declare_threshold: Some(DEFAULT_DECLARE_THRESHOLD),
         }
     }
 }
@@ -363,6 +384,15 @@ impl Navigator {
         plan: Plan,
         settings: NavSettings,
     ) -> Result<Navigator, NavError> {
+        if let Some(t) = settings.declare_threshold {
+            if !(t > 0.0 && t <= 1.0) {
+                return Err(NavError::Invalid {
+                    field: "declare_threshold",
+                    expected: "a number in (0, 1], or none to never declare",
+                    found: t.to_string(),
+                });
+            }
+        }
         let obs = ObservationModel::from_map(map, settings.belief.sigma_floor)?;
         let belief = Belief::new(executed_model.prior());
         let rng = SimRng::seed_from_u64(settings.seed);
@@ -549,6 +579,26 @@ impl Navigator {
         } else {
             self.belief.probabilities()
         }
+    }
+
+    /// The belief's mass on the goal, `Σ_s b(s) g(s)` over the map's states (the mass on the goal
+    /// states for a hardened goal).
+    pub fn goal_belief(&self) -> f64 {
+        self.belief()
+            .iter()
+            .zip(self.goal.weights())
+            .map(|(b, g)| b * g)
+            .sum()
+    }
+
+    /// Whether the robot declares arrival now: it has observed a sequence since the last reset
+    /// and the goal mass of its belief has reached [`NavSettings::declare_threshold`].
+    pub fn declares_arrival(&self) -> bool {
+        self.steps > 0
+            && self
+                .settings
+                .declare_threshold
+                .is_some_and(|t| self.goal_belief() >= t)
     }
 
     /// The most probable state of the belief (of [`belief`](Self::belief)).
