@@ -10,6 +10,7 @@
 //! area::GoalArea (region, disc, state) ─> Goal; area::start_poses: starts away from the goal
 //! trial::run_trials: start poses ≥ 3 m from the goal, the robot drives until it is inside
 //! run::NavRun: one run the page animates, sequence by sequence
+//! wall::WallFollower: the right-hand wall-following baseline (sonar only, no map)
 //! ```
 //!
 //! ## The model the robot plans and localises with
@@ -56,6 +57,7 @@ pub mod navigator;
 pub mod plan;
 pub mod run;
 pub mod trial;
+pub mod wall;
 
 pub use area::{GoalArea, StartRule, TrialStart};
 pub use belief::Belief;
@@ -64,6 +66,7 @@ pub use history::{HistoryModel, HistoryParams};
 pub use navigator::{NavSettings, Navigator, Planner, PolicyKind, DEFAULT_DECLARE_THRESHOLD};
 pub use plan::{plan, plan_from_returns, Plan, PlanParams, PlannedPath, TrainingRun};
 pub use trial::{run_trials, wilson_interval, Controller, TrialOutcome, TrialParams, TrialSummary};
+pub use wall::{WallFollower, WallParams};
 
 use crate::explore::ExploreError;
 use crate::learn::MapError;

@@ -11,6 +11,7 @@
 use super::area::StartRule;
 use super::goal::{distance_to_any, inside_any, RegionGoal};
 use super::navigator::Navigator;
+use super::wall::WallFollower;
 use super::NavError;
 use crate::explore::{ExploreParams, Explorer, RobotConfig};
 use crate::learn::Map;
@@ -28,6 +29,8 @@ pub enum Controller {
     Random,
     /// Always ask for the same turn (degrees); 0 = go straight until avoidance turns.
     Fixed(i32),
+    /// A sonar-only right-hand wall follower ([`WallFollower`]), no map.
+    WallFollow(Box<WallFollower>),
     /// A diagnostic upper bound: the same planner on a ground-truth discretisation of the pose
     /// ([`PoseGrid`]), acting on the true cell of each sequence's start. The robot never knows
     /// its pose; this shows what perfect localisation on that grid would give.
@@ -354,6 +357,7 @@ pub fn run_trial(
                 let turn = *turn;
                 explorer.step_sequence_with(|_| turn)
             }
+            Controller::WallFollow(wall) => explorer.step_sequence_with(|r| wall.choose(r)),
             Controller::Oracle(oracle) => {
                 let cell = oracle.grid.cell(&explorer.pose()) as usize;
                 let a = oracle.plan.policy().get(cell).copied().unwrap_or(0);
