@@ -70,10 +70,11 @@ test('Navigate: click a goal, the robot goes there with its belief shown; same s
     });
     const first = await navigateTo(page, goal[0], goal[1]);
     console.log(`# navigate corridors dead-end (m = 3, 6000 sequences, seed 7): ${first.result} after ${first.status.sequences} sequences`);
-    assert.ok(['reached', 'budget'].includes(first.result), `run ended: ${JSON.stringify(first)}`);
+    assert.ok(['reached', 'declared', 'budget'].includes(first.result), `run ended: ${JSON.stringify(first)}`);
     assert.ok(first.status.sequences > 0, 'the robot moved');
     assert.ok(first.status.goal_states.length > 0, 'the goal has states');
-    assert.match(first.text, /Reached the goal in \d+ sequences|Not reached within the budget/);
+    assert.match(first.text, /Reached the goal in \d+ sequences|Arrived \(declared, belief \d\.\d\d\) after \d+ sequences|Not reached within the budget/);
+    assert.equal(first.status.declared, first.result === 'declared');
     // The picture: the path, the robot, red belief discs and the green goal.
     const s = await shot(page.locator('#world-canvas'), 'navigate-world');
     assert.ok(s.colors > 20, 'world view drawn');
@@ -105,7 +106,7 @@ test('Navigate: click a goal, the robot goes there with its belief shown; same s
     await idle(page, 120000);
     const byState = await page.evaluate(() => ({ result: document.body.dataset.navResult, status: window.sonarmap.nav.result }));
     console.log(`# navigate to state ${byState.status.goal_states}: ${byState.result} after ${byState.status.sequences} sequences`);
-    assert.ok(['reached', 'budget'].includes(byState.result));
+    assert.ok(['reached', 'declared', 'budget'].includes(byState.result));
     assert.equal(byState.status.goal_states.length, 1);
     assert.deepEqual(errors, []);
   } finally {

@@ -140,12 +140,15 @@ export class Navigation {
     this.app.markDirty();
     const s = this.describe();
     if (s.done) {
-      const text = s.reached
-        ? `Reached the goal in ${s.sequences} sequences.`
-        : `Not reached within the budget of ${s.budget} sequences.`;
+      // core's RunStatus: a declared arrival ends the run too; `reached` says whether it was right.
+      const text = s.declared
+        ? `Arrived (declared, belief ${s.goal_belief.toFixed(2)}) after ${s.sequences} sequences, ${s.reached ? 'inside the goal' : 'but not at the goal'}.`
+        : s.reached
+          ? `Reached the goal in ${s.sequences} sequences.`
+          : `Not reached within the budget of ${s.budget} sequences.`;
       this.keepPicture = true;
       this.stop(`${text} Press Navigate for another goal.`);
-      document.body.dataset.navResult = s.reached ? 'reached' : 'budget';
+      document.body.dataset.navResult = s.declared ? 'declared' : s.reached ? 'reached' : 'budget';
     }
   }
 

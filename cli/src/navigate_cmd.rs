@@ -22,7 +22,8 @@ use sonarmap_core::nav::goal::DEFAULT_GOAL_THRESHOLD;
 use sonarmap_core::nav::trial::{check_layout, run_trial, DEFAULT_TRIAL_SEED};
 use sonarmap_core::nav::{
     Controller, Goal, GoalArea, HistoryParams, NavSettings, Navigator, PlanParams, Planner,
-    PolicyKind, RegionGoal, TrialParams, TrialSummary,
+    PolicyKind, RegionGoal, TrialParams, TrialSummary, WallFollower, WallParams,
+    DEFAULT_DECLARE_THRESHOLD,
 };
 use sonarmap_core::world::World;
 use std::collections::BTreeMap;
@@ -91,6 +92,14 @@ pub struct NavOpts {
     /// Pseudo-counts of a state's own row in each history-split row (κ).
     #[arg(long, default_value_t = history().backoff)]
     pub history_backoff: f64,
+    /// The robot declares arrival, and stops, when its belief's mass on the goal reaches this
+    /// (a value above 1 never declares).
+    #[arg(long, default_value_t = DEFAULT_DECLARE_THRESHOLD)]
+    pub declare_threshold: f64,
+    /// Never declare arrival: a trial ends only on entering the goal or at the budget (the
+    /// figures from before declaring existed).
+    #[arg(long)]
+    pub no_declare: bool,
 }
 
 impl NavOpts {
@@ -129,6 +138,8 @@ impl NavOpts {
                 }),
                 _ => None,
             },
+            declare_threshold: (!self.no_declare && self.declare_threshold <= 1.0)
+                .then_some(self.declare_threshold),
             ..nav()
         }
     }
@@ -254,6 +265,13 @@ pub fn run(a: NavigateArgs) -> Result<String> {
         controllers.push((policy.name().to_string(), Controller::Map(Box::new(nav))));
     }
     controllers.push((STRAIGHT.to_string(), Controller::Fixed(0)));
+    let wall = WallFollower::new(
+        &config.ring,
+        map.layout.steps,
+        map.layout.step_cm,
+        WallParams::default(),
+    )?;
+    controllers.push((WALL.to_string(), Controller::WallFollow(Box::new(wall))));
     if a.oracle_cell_cm > 0.0 {
         controllers.push((
             ORACLE.to_string(),
@@ -332,6 +350,7 @@ fn comparison_json(
         obj.insert("policy".into(), json!(chosen.name()));
         obj.insert("baseline_random".into(), summary_json(random));
         obj.insert("baseline_straight".into(), summary_json(summary(STRAIGHT)?));
+        obj.insert("baseline_wall".into(), summary_json(summary(WALL)?));
         if let Some(o) = comparison.get(ORACLE) {
             obj.insert("oracle_grid".into(), summary_json(o));
         }
@@ -356,6 +375,7 @@ fn comparison_json(
 
 /// Names of the baselines in the comparison.
 const STRAIGHT: &str = "straight";
+const WALL: &str = "wall";
 const ORACLE: &str = "oracle_grid";
 
 /// The diagnostic oracle: the chosen policy's planner on a ground-truth grid of

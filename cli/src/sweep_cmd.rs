@@ -24,7 +24,10 @@ use sonarmap_core::nav::experiment::{
 };
 use sonarmap_core::nav::navigator::requested_model;
 use sonarmap_core::nav::trial::{OraclePlan, PoseGrid};
-use sonarmap_core::nav::{Controller, NavSettings, Navigator, PolicyKind, RegionGoal, TrialParams};
+use sonarmap_core::nav::{
+    Controller, NavSettings, Navigator, PolicyKind, RegionGoal, TrialParams, WallFollower,
+    WallParams,
+};
 use sonarmap_core::par;
 use sonarmap_core::robot::SonarModel;
 use sonarmap_core::world::World;
@@ -313,9 +316,14 @@ pub fn run(a: SweepArgs) -> Result<String> {
     .to_string())
 }
 
-/// The default settings of the map controller.
+/// The default settings of the map controller, without declaring arrival: the sweep measures
+/// entering the goal, as its figures in `docs/experiments.md` always have (`sonarmap navigate`
+/// reports declarations).
 fn nav_settings() -> NavSettings {
-    NavSettings::default()
+    NavSettings {
+        declare_threshold: None,
+        ..NavSettings::default()
+    }
 }
 
 /// Region goal threshold used throughout (`sonarmap navigate`'s default).
@@ -972,6 +980,15 @@ fn nav_controllers(
             )?)),
         ),
         ("straight".to_string(), Controller::Fixed(0)),
+        (
+            "wall".to_string(),
+            Controller::WallFollow(Box::new(WallFollower::new(
+                &task.config.ring,
+                map.layout.steps,
+                map.layout.step_cm,
+                WallParams::default(),
+            )?)),
+        ),
     ];
     controllers.push((
         "oracle_1m".to_string(),

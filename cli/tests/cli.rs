@@ -282,3 +282,107 @@ fn bad_input_gives_one_line_errors_and_no_partial_files() {
     ]));
     assert!(e.contains("--normalize"), "{e}");
 }
+
+/// With declaring off, `navigate` prints what it printed before the robot declared arrival
+/// (`cli/tests/data/navigate_before_declaring.json`, from the commit before declaring existed,
+/// 4f42cde, with the commands below), plus the wall-following baseline; with declaring on, the
+/// map policies add their declarations and the baselines stay as they were.
+#[test]
+fn navigate_without_declaring_prints_what_it_printed_before() {
+    let d = tmp("declare");
+    let data = d.join("data.csv");
+    let map = d.join("map.json");
+    let utf8 = |p: &Path| p.to_str().expect("utf8").to_string();
+    json_of(&run(&[
+        "explore",
+        "--world",
+        "worlds/lab.json",
+        "--sequences",
+        "800",
+        "--seed",
+        "3",
+        "--out",
+        &utf8(&data),
+    ]));
+    json_of(&run(&[
+        "learn",
+        "--data",
+        &utf8(&data),
+        "--out",
+        &utf8(&map),
+    ]));
+    let navigate = |extra: &[&str]| {
+        let map = utf8(&map);
+        let mut args = vec![
+            "navigate",
+            "--world",
+            "worlds/lab.json",
+            "--map",
+            &map,
+            "--goal-region",
+            "corner#3",
+            "--trials",
+            "8",
+            "--seed",
+            "11",
+            "--budget",
+            "40",
+            "--oracle-cell-cm",
+            "100",
+        ];
+        args.extend_from_slice(extra);
+        json_of(&run(&args))
+    };
+    let before =
+        std::fs::read_to_string(root().join("cli/tests/data/navigate_before_declaring.json"))
+            .expect("fixture");
+    for off in [&["--no-declare"][..], &["--declare-threshold", "2"][..]] {
+        let mut now = navigate(off);
+        let wall = now
+            .as_object_mut()
+            .and_then(|o| o.remove("baseline_wall"))
+            .expect("baseline_wall");
+        assert_eq!(wall["trials"], 8, "{wall}");
+        assert_eq!(now.to_string(), before.trim(), "{off:?}");
+    }
+    let on = navigate(&[]);
+    let before: Value = serde_json::from_str(&before).expect("json");
+    for key in ["baseline_random", "baseline_straight", "oracle_grid"] {
+        assert_eq!(on[key], before[key], "{key}");
+        assert!(
+            on[key].get("declared_rate").is_none(),
+            "{key} has no belief"
+        );
+    }
+    for policy in ["qmdp", "nearest", "most_likely"] {
+        let p = &on["policies"][policy];
+        let (declared, inside) = (p["declared"].as_u64(), p["declared_inside"].as_u64());
+        let (Some(declared), Some(inside)) = (declared, inside) else {
+            panic!("{policy}: {p}");
+        };
+        assert!(inside <= declared && declared <= 8, "{p}");
+        assert_eq!(p["declared_rate"].as_f64(), Some(declared as f64 / 8.0));
+        if declared == 0 {
+            assert!(p["declared_precision"].is_null(), "{p}");
+        } else {
+            assert_eq!(
+                p["declared_precision"].as_f64(),
+                Some(inside as f64 / declared as f64)
+            );
+        }
+    }
+    assert_eq!(on["declared_rate"], on["policies"]["qmdp"]["declared_rate"]);
+    let e = one_line_error(&run(&[
+        "navigate",
+        "--world",
+        "worlds/lab.json",
+        "--map",
+        &utf8(&map),
+        "--goal-region",
+        "corner#3",
+        "--declare-threshold",
+        "0",
+    ]));
+    assert!(e.contains("declare_threshold"), "{e}");
+    let _ = std::fs::remove_dir_all(&d);
+}

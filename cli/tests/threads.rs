@@ -83,11 +83,12 @@ fn navigate_prints_the_same_bytes_on_one_and_two_threads() {
         String::from_utf8_lossy(&two),
         "navigate --threads 1 vs 2"
     );
-    // Every controller ran its 8 trials (map policies, straight, oracle and random).
+    // Every controller ran its 8 trials (map policies, straight, wall, oracle and random).
     let j: serde_json::Value = serde_json::from_slice(&one).expect("json");
     assert_eq!(j["trials"], 8, "{j}");
     assert_eq!(j["baseline_random"]["trials"], 8, "{j}");
     assert_eq!(j["oracle_grid"]["trials"], 8, "{j}");
+    assert_eq!(j["baseline_wall"]["trials"], 8, "{j}");
     assert_eq!(j["policies"]["nearest"]["trials"], 8, "{j}");
     let _ = std::fs::remove_dir_all(&d);
 }

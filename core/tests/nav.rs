@@ -273,6 +273,16 @@ fn requested_turn_model_and_navigator_api() {
     assert!(nav.step(&[0.0; 3]).is_err(), "wrong length is an error");
     nav.reset();
     assert_eq!(nav.steps(), 0);
+    assert!(!nav.declares_arrival(), "no declaration before a sequence");
+    // The declare threshold is a goal mass in (0, 1].
+    for bad in [0.0, 1.5, f64::NAN] {
+        let settings = NavSettings {
+            declare_threshold: Some(bad),
+            ..NavSettings::default()
+        };
+        let goal = Goal::state(map.states.len() as u32, 0).expect("goal");
+        assert!(Navigator::new(map, goal, settings).is_err(), "{bad}");
+    }
 }
 
 #[test]
@@ -309,10 +319,54 @@ fn navigation_on_a_tiny_world_reaches_the_goal_and_beats_random_turns() {
     )
     .expect("goal")
     .hardened(0.5);
+    // Entering the goal, as measured before the robot declared arrival.
+    let passing = NavSettings {
+        declare_threshold: None,
+        ..NavSettings::default()
+    };
     let controller =
+        map_controller(map, &data, &assignments, goal.clone(), passing).expect("controller");
+    let declaring =
         map_controller(map, &data, &assignments, goal, NavSettings::default()).expect("controller");
-    let result = compare_navigation(&task, map, vec![("map".into(), controller)]).expect("trials");
+    let result = compare_navigation(
+        &task,
+        map,
+        vec![("map".into(), controller), ("declaring".into(), declaring)],
+    )
+    .expect("trials");
     let map_s = result.get("map").expect("map");
+    assert!(
+        map_s.declaration.is_none(),
+        "no declarations without a threshold"
+    );
+    // Declaring changes nothing about entering but that a robot declaring before it enters stops
+    // there: every trial entered with declaring is entered without it in as many sequences, and
+    // every trial it loses ends in a declaration outside the goal.
+    let with = result.get("declaring").expect("declaring");
+    for (on, off) in with.outcomes.iter().zip(&map_s.outcomes) {
+        assert_eq!(on.start, off.start);
+        if on.success {
+            assert!(
+                off.success && on.sequences == off.sequences,
+                "{on:?} {off:?}"
+            );
+        } else if off.success {
+            assert!(on.declared.is_some_and(|d| !d.inside), "{on:?}");
+        }
+        if let Some(d) = on.declared {
+            assert!(d.goal_belief >= sonarmap_core::nav::DEFAULT_DECLARE_THRESHOLD);
+            assert!(d.sequences >= on.sequences || !on.success, "{on:?}");
+        }
+    }
+    // Measured: 89 of 100 declared, 36 of them inside (precision 0.40), and 36 entered against
+    // 60 without declaring: on this short, aliased corridor the belief is often sure of the goal
+    // states elsewhere, and false declarations cost 24 successes.
+    let d = with.declaration.clone().expect("declarations");
+    assert!(
+        d.declared >= 75 && (25..=50).contains(&d.declared_inside),
+        "{d:?}"
+    );
+    assert!(with.successes < map_s.successes, "{}", with.successes);
     let random = result.get("random").expect("random");
     assert!(
         map_s.success_rate >= 0.5 && map_s.successes >= random.successes + 20,

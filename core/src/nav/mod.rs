@@ -65,7 +65,10 @@ pub use goal::{Goal, RegionGoal};
 pub use history::{HistoryModel, HistoryParams};
 pub use navigator::{NavSettings, Navigator, Planner, PolicyKind, DEFAULT_DECLARE_THRESHOLD};
 pub use plan::{plan, plan_from_returns, Plan, PlanParams, PlannedPath, TrainingRun};
-pub use trial::{run_trials, wilson_interval, Controller, TrialOutcome, TrialParams, TrialSummary};
+pub use trial::{
+    run_trials, wilson_interval, Controller, Declaration, DeclarationSummary, TrialOutcome,
+    TrialParams, TrialSummary,
+};
 pub use wall::{WallFollower, WallParams};
 
 use crate::explore::ExploreError;

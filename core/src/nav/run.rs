@@ -5,7 +5,9 @@
 //! A disc or state goal's states come from the training data ([`GoalArea::goal`], hardened at
 //! one half). A disc is reached when the robot's true position comes within its radius (checked
 //! at the snapshots and turns of the latest sequence), a state when the latest sequence is
-//! classified as that state. Without a given start, the run starts by [`StartRule::SingleRun`]:
+//! classified as that state. The run also ends when the robot declares arrival (the belief's goal
+//! mass reaches [`NavSettings::declare_threshold`]); [`RunStatus::reached`] then says whether the
+//! declaration was right. Without a given start, the run starts by [`StartRule::SingleRun`]:
 //! a free pose at least `min_start_distance_cm` from the goal if one of 200 draws is, else the
 //! farthest of them.
 
@@ -100,7 +102,12 @@ pub struct RunStatus {
     pub sequences: u32,
     pub budget: u32,
     pub reached: bool,
-    /// The run is over (reached, or the budget is spent).
+    /// The robot declared arrival: the belief's goal mass reached the declare threshold
+    /// ([`NavSettings::declare_threshold`]) and it stopped.
+    pub declared: bool,
+    /// The belief's goal mass ([`Navigator::goal_belief`]).
+    pub goal_belief: f64,
+    /// The run is over (reached, declared, or the budget is spent).
     pub done: bool,
     /// The most probable state and its probability.
     pub believed_state: u32,
@@ -128,6 +135,7 @@ pub struct NavRun<W: Borrow<World> = Arc<World>> {
     budget: u32,
     sequences: u32,
     reached: bool,
+    declared: bool,
     requested_deg: Option<i32>,
     executed_deg: Option<i32>,
     avoided: bool,
@@ -218,6 +226,7 @@ impl<W: Borrow<World>> NavRun<W> {
             budget: settings.budget,
             sequences: 0,
             reached,
+            declared: false,
             requested_deg: None,
             executed_deg: None,
             avoided: false,
@@ -272,6 +281,7 @@ impl<W: Borrow<World>> NavRun<W> {
             .and_then(|d| d.turn_deg)
             .map(|d| libm::round(d) as i32);
         self.avoided = meta.avoid;
+        self.declared = self.nav.declares_arrival();
         self.reached = match self.area {
             GoalArea::State(s) => self.nav.nearest_state() == Some(s),
             _ => {
@@ -289,9 +299,9 @@ impl<W: Borrow<World>> NavRun<W> {
         Ok(true)
     }
 
-    /// Whether the goal was reached or the budget spent.
+    /// Whether the goal was reached, arrival declared or the budget spent.
     pub fn is_done(&self) -> bool {
-        self.reached || self.sequences >= self.budget
+        self.reached || self.declared || self.sequences >= self.budget
     }
 
     /// The run's status.
@@ -301,6 +311,8 @@ impl<W: Borrow<World>> NavRun<W> {
             sequences: self.sequences,
             budget: self.budget,
             reached: self.reached,
+            declared: self.declared,
+            goal_belief: self.nav.goal_belief(),
             done: self.is_done(),
             believed_state: believed,
             believed_p: self

@@ -37,6 +37,15 @@ pub enum Controller {
     Oracle(Box<OraclePlan>),
 }
 
+impl Controller {
+    /// Whether the controller declares arrival (a map navigator with a
+    /// [`declare_threshold`](super::NavSettings::declare_threshold)); the baselines and the
+    /// oracle have no belief and never do.
+    pub fn declares(&self) -> bool {
+        matches!(self, Controller::Map(nav) if nav.settings().declare_threshold.is_some())
+    }
+}
+
 /// A ground-truth grid over poses: square cells of `cell_cm` and `heading_bins` heading sectors.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PoseGrid {
@@ -178,9 +187,13 @@ pub use super::area::TrialStart;
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrialOutcome {
     pub start: Pose,
+    /// The robot entered the goal (at a snapshot or after a turn).
     pub success: bool,
-    /// Sequences recorded until the goal was reached (or the budget).
+    /// Sequences recorded until the goal was entered (or until the robot stopped: the budget
+    /// or a declaration).
     pub sequences: u32,
+    /// The robot declared arrival and stopped (controllers that [declare](Controller::declares)).
+    pub declared: Option<Declaration>,
     /// Sequences whose turn collision avoidance replaced.
     pub avoidances: u32,
     /// Where the robot ended.
@@ -189,6 +202,18 @@ pub struct TrialOutcome {
     pub trace: Vec<TraceStep>,
     /// Body-centre positions at every snapshot and after every turn, when traced.
     pub trail: Vec<crate::geom::DVec2>,
+}
+
+/// A declared arrival: the belief's goal mass reached the threshold after a sequence, and the
+/// robot stopped there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Declaration {
+    /// Sequences recorded until the declaration.
+    pub sequences: u32,
+    /// The goal mass of the belief then ([`Navigator::goal_belief`]).
+    pub goal_belief: f64,
+    /// Whether the robot's true position where it stopped is inside a goal polygon.
+    pub inside: bool,
 }
 
 /// One sequence of a traced trial.
@@ -222,8 +247,24 @@ pub struct TrialSummary {
     pub mean_sequences: Option<f64>,
     /// Mean sequences over all trials, a failure counting as the budget.
     pub mean_sequences_all: f64,
+    /// Declared arrivals, for a controller that declares (absent from the JSON otherwise).
+    #[serde(flatten)]
+    pub declaration: Option<DeclarationSummary>,
     #[serde(skip)]
     pub outcomes: Vec<TrialOutcome>,
+}
+
+/// How often a controller declared arrival, and how often it was right.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct DeclarationSummary {
+    /// Trials in which the robot declared arrival (and stopped).
+    pub declared: u32,
+    /// Of those, the ones where it stopped inside the goal.
+    pub declared_inside: u32,
+    /// `declared / trials`.
+    pub declared_rate: f64,
+    /// `declared_inside / declared`; `None` (null) when it never declared.
+    pub declared_precision: Option<f64>,
 }
 
 /// The Wilson score interval for `successes` out of `n` at normal quantile `z` (1.96 for 95 %).
@@ -296,9 +337,6 @@ pub fn start_poses(
     super::area::start_poses(world, |p| distance_to_any(&polygons, p), n, rule, seed)
 }
 
-/// One trial from `start`.
-///
-/// With `trace`, the outcome lists every sequence ([`TraceStep`]).
 /// One sequence driven by `nav`: the robot records a sequence, the navigator updates its belief
 /// and asks for a turn, avoidance may override it, and the navigator is told what was executed.
 /// Returns the new sequence's index in the explorer's dataset and the action the navigator chose,
@@ -312,7 +350,11 @@ pub fn navigated_sequence<W: Borrow<World>>(
     let index = explorer.step_sequence_with(|readings| match nav.step(readings) {
         Ok(a) => {
             chosen = a;
-            nav.turn_deg(a).unwrap_or(0)
+            if nav.declares_arrival() {
+                0 // it stops here: no turn asked for (avoidance may still turn in place)
+            } else {
+                nav.turn_deg(a).unwrap_or(0)
+            }
         }
         Err(e) => {
             failure = Some(e);
@@ -329,6 +371,12 @@ pub fn navigated_sequence<W: Borrow<World>>(
     Ok(Some((i, chosen)))
 }
 
+/// One trial from `start`: until the robot enters the goal, or the budget is spent. A controller
+/// that [declares](Controller::declares) goes on after entering until it declares arrival (or the
+/// budget): it stops where it declares, so a declaration before entering ends the trial as a
+/// failure. Success and its sequences are those of entering either way.
+///
+/// With `trace`, the outcome lists every sequence ([`TraceStep`]).
 pub fn run_trial(
     world: &World,
     config: &RobotConfig,
@@ -345,11 +393,14 @@ pub fn run_trial(
         nav.reset();
         nav.reseed(start.seed ^ 0x5eed_0fa1_1ac7);
     }
+    let declares = controller.declares();
     let mut checked = 0;
     let mut success = inside_any(&polygons, start.pose.position());
+    let mut entered_at = 0;
+    let mut declared = None;
     let mut sequences = 0;
     let mut steps = Vec::new();
-    while !success {
+    while (declares || !success) && declared.is_none() {
         let mut chosen = None;
         let index = match controller {
             Controller::Random => explorer.step_sequence(),
@@ -397,16 +448,29 @@ pub fn run_trial(
             }
         }
         let trail = explorer.trail();
-        success = trail[checked..]
-            .iter()
-            .any(|p| p.is_finite() && inside_any(&polygons, *p));
+        if !success {
+            success = trail[checked..]
+                .iter()
+                .any(|p| p.is_finite() && inside_any(&polygons, *p));
+            entered_at = sequences;
+        }
         checked = trail.len();
+        if let Controller::Map(nav) = controller {
+            if nav.declares_arrival() {
+                declared = Some(Declaration {
+                    sequences,
+                    goal_belief: nav.goal_belief(),
+                    inside: inside_any(&polygons, explorer.pose().position()),
+                });
+            }
+        }
     }
     let avoidances = explorer.dataset().meta().iter().filter(|m| m.avoid).count() as u32;
     Ok(TrialOutcome {
         start: start.pose,
         success,
-        sequences,
+        sequences: if success { entered_at } else { sequences },
+        declared,
         avoidances,
         end: explorer.pose(),
         trace: steps,
@@ -464,18 +528,19 @@ pub fn run_trials_each(
     });
     let mut outcomes = outcomes.into_iter();
     let mut summaries = Vec::with_capacity(controllers.len());
-    for _ in controllers {
+    for controller in controllers {
         let mine = outcomes
             .by_ref()
             .take(starts.len())
             .collect::<Result<Vec<_>, _>>()?;
-        summaries.push(summarize(mine, params.sequences));
+        summaries.push(summarize(mine, params.sequences, controller.declares()));
     }
     Ok(summaries)
 }
 
-/// Counts, rates and the Wilson interval of a list of outcomes.
-pub fn summarize(outcomes: Vec<TrialOutcome>, budget: u32) -> TrialSummary {
+/// Counts, rates and the Wilson interval of a list of outcomes, and with `declares` their
+/// declared arrivals.
+pub fn summarize(outcomes: Vec<TrialOutcome>, budget: u32, declares: bool) -> TrialSummary {
     let trials = outcomes.len() as u32;
     let successes = outcomes.iter().filter(|o| o.success).count() as u32;
     let success_rate = if trials == 0 {
@@ -500,6 +565,24 @@ pub fn summarize(outcomes: Vec<TrialOutcome>, budget: u32) -> TrialSummary {
             .sum::<f64>()
             / f64::from(trials)
     };
+    let declaration = declares.then(|| {
+        let declared = outcomes.iter().filter(|o| o.declared.is_some()).count() as u32;
+        let declared_inside = outcomes
+            .iter()
+            .filter(|o| o.declared.is_some_and(|d| d.inside))
+            .count() as u32;
+        DeclarationSummary {
+            declared,
+            declared_inside,
+            declared_rate: if trials == 0 {
+                0.0
+            } else {
+                f64::from(declared) / f64::from(trials)
+            },
+            declared_precision: (declared > 0)
+                .then(|| f64::from(declared_inside) / f64::from(declared)),
+        }
+    });
     TrialSummary {
         trials,
         successes,
@@ -507,6 +590,7 @@ pub fn summarize(outcomes: Vec<TrialOutcome>, budget: u32) -> TrialSummary {
         success_ci95: wilson_interval(successes, trials, 1.96),
         mean_sequences,
         mean_sequences_all,
+        declaration,
         outcomes,
     }
 }
