@@ -912,6 +912,17 @@ async function main() {
   });
   wire();
 
+  // A first visit (nothing saved, by store.js's flag) draws the default world at once; the saved
+  // state, empty then, is read while it shows.
+  if (!store.maybeSaved()) {
+    const text = await early.defaultWorld;
+    if (text !== null && !state.world) {
+      resizeCanvas(false);
+      await setWorld(wasm.World.fromJson(text), `bundled:${DEFAULT_WORLD}`, { persist: false });
+      drawWorld();
+    }
+  }
+
   const [[saved, savedWorld, savedKey, savedDataset, savedMap], worldList] = await Promise.all([early.saved, early.worldList]);
   const sel = $('world-select');
   for (const f of worldList) sel.add(new Option(f.replace(/\.json$/, ''), `bundled:${f}`));
@@ -939,8 +950,9 @@ async function main() {
   if (!world) {
     const file = worldList.includes(DEFAULT_WORLD) ? DEFAULT_WORLD : worldList[0];
     if (!file) throw new Error('no bundled worlds found (pkg/worlds/index.json): run `cargo xtask build-web`');
-    const text = file === DEFAULT_WORLD ? await early.defaultWorld : null;
-    world = text !== null ? wasm.World.fromJson(text) : await loadBundledWorld(file);
+    const drawn = state.world && state.worldKey === `bundled:${file}` ? state.world : null;
+    const text = drawn || file !== DEFAULT_WORLD ? null : await early.defaultWorld;
+    world = drawn || (text !== null ? wasm.World.fromJson(text) : await loadBundledWorld(file));
     key = `bundled:${file}`;
   }
   const saving = setWorld(world, key || 'custom', { persist: !savedWorld });

@@ -97,6 +97,27 @@ function failed(what, e) {
   report({ kind: 'failed', message: `${what} failed (${why})` });
 }
 
+// A flag in localStorage (synchronous, unlike IndexedDB) that something was saved: on a first
+// visit the page draws its default world without waiting for the database to answer.
+const SAVED_FLAG = 'sonarmap.saved';
+
+function markSaved() {
+  try {
+    localStorage.setItem(SAVED_FLAG, '1');
+  } catch {
+    // No localStorage (some private modes): `maybeSaved` then says true, and the page waits.
+  }
+}
+
+/** Whether anything may have been saved (false only when surely nothing was). */
+export function maybeSaved() {
+  try {
+    return localStorage.getItem(SAVED_FLAG) !== null;
+  } catch {
+    return true;
+  }
+}
+
 /** The value saved under `key` (undefined when none or unreadable). */
 export function get(key) {
   return tx([STATE], 'readonly', (s) => s[STATE].get(key)).catch((e) => {
@@ -107,7 +128,10 @@ export function get(key) {
 
 /** Save `value` under `key`; resolves to whether it was saved. */
 export function set(key, value) {
-  return tx([STATE], 'readwrite', (s) => s[STATE].put(value, key)).then(() => true, (e) => {
+  return tx([STATE], 'readwrite', (s) => s[STATE].put(value, key)).then(() => {
+    markSaved();
+    return true;
+  }, (e) => {
     failed(`Saving the ${key}`, e);
     return false;
   });
@@ -125,7 +149,14 @@ export function clear() {
   return tx([STATE, CHUNKS], 'readwrite', (s) => {
     s[CHUNKS].clear();
     return s[STATE].clear();
-  }).then(() => true, (e) => {
+  }).then(() => {
+    try {
+      localStorage.removeItem(SAVED_FLAG);
+    } catch {
+      // nothing to remove
+    }
+    return true;
+  }, (e) => {
     failed('Forgetting the saved data', e);
     return false;
   });
