@@ -6,32 +6,7 @@
 //   node bench/web_ab.mjs /tmp/www-before www [--rounds 7]
 //
 // Environment: CHROMIUM (as for the browser tests).
-import { createServer } from 'node:http';
-import { readFileSync, statSync } from 'node:fs';
-import { resolve, join, extname } from 'node:path';
-import { launch, open } from '../tests/helpers.mjs';
-
-const MIME = {
-  '.html': 'text/html; charset=utf-8', '.js': 'text/javascript; charset=utf-8', '.css': 'text/css; charset=utf-8',
-  '.json': 'application/json', '.wasm': 'application/wasm',
-};
-
-function serve(root) {
-  return new Promise((ok) => {
-    const server = createServer((req, res) => {
-      let file = resolve(root, '.' + decodeURIComponent(new URL(req.url, 'http://x').pathname));
-      if (!file.startsWith(resolve(root))) { res.writeHead(403).end(); return; }
-      try {
-        if (statSync(file).isDirectory()) file = join(file, 'index.html');
-        const body = readFileSync(file);
-        res.writeHead(200, { 'Content-Type': MIME[extname(file)] || 'application/octet-stream', 'Cache-Control': 'no-cache' });
-        res.end(body);
-      } catch {
-        res.writeHead(404).end();
-      }
-    }).listen(0, '127.0.0.1', () => ok({ url: `http://127.0.0.1:${server.address().port}/`, server }));
-  });
-}
+import { launch, open, serveDir } from '../tests/helpers.mjs';
 
 const args = process.argv.slice(2);
 const r = args.indexOf('--rounds');
@@ -40,7 +15,7 @@ if (!args.length || !(rounds > 0)) {
   console.error('usage: node bench/web_ab.mjs SITE_DIR [SITE_DIR ...] [--rounds N]');
   process.exit(2);
 }
-const sites = await Promise.all(args.map(serve));
+const sites = await Promise.all(args.map(serveDir));
 const ms = args.map(() => []);
 for (let i = 0; i < rounds; i++) {
   for (let k = 0; k < sites.length; k++) {
@@ -55,5 +30,5 @@ for (let i = 0; i < rounds; i++) {
 }
 const median = (v) => [...v].sort((a, b) => a - b)[Math.floor(v.length / 2)];
 args.forEach((dir, k) => console.log(`${dir}: first render median ${median(ms[k]).toFixed(0)} ms of ${ms[k].map((x) => x.toFixed(0)).join(', ')}`));
-for (const s of sites) s.server.close();
+await Promise.all(sites.map((s) => s.close()));
 process.exit(0);

@@ -33,10 +33,16 @@ const MIME = {
 /** The base URL of the app; starts a Node static server over www/ when none is given. */
 export async function serve() {
   if (process.env.SONARMAP_URL) return { url: process.env.SONARMAP_URL, close: async () => {} };
+  return serveDir(WWW);
+}
+
+/** A Node static server over the folder `root` (a site like www/): `{url, close}`. */
+export async function serveDir(root) {
+  const top = resolve(root);
   const server = createServer((req, res) => {
     const path = decodeURIComponent(new URL(req.url, 'http://x').pathname);
-    let file = resolve(WWW, '.' + path);
-    if (!file.startsWith(WWW)) { res.writeHead(403).end(); return; }
+    let file = resolve(top, '.' + path);
+    if (!file.startsWith(top)) { res.writeHead(403).end(); return; }
     try {
       if (statSync(file).isDirectory()) file = join(file, 'index.html');
       const body = readFileSync(file);
