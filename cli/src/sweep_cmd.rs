@@ -15,6 +15,7 @@ use sonarmap_core::evaluate::heldout::{
     heldout_densities, heldout_next_state, split_by_episode, Split,
 };
 use sonarmap_core::explore::{AvoidParams, ExploreParams, Explorer, RobotConfig};
+use sonarmap_core::learn::graph::LogLikelihood;
 use sonarmap_core::learn::isodata::IsodataParams;
 use sonarmap_core::learn::{learn, LearnSettings, Learned, Map};
 use sonarmap_core::model::hmm::{baum_welch, episodes_of};
@@ -398,20 +399,41 @@ fn steps_row(cfg: &Config, world: &World, goal: &str, m: u32) -> Result<Value> {
     } else {
         None
     };
-    Ok(json!({
-        "steps": m,
-        "components": map.pca.kept(),
-        "cumulative": map.pca.cumulative_kept(),
-        "states": map.states.len(),
-        "train_sequences": split.train.len(),
-        "heldout_transitions": ll.transitions,
-        "heldout_unknown_rows": ll.unknown_rows,
-        "heldout_next_state_ln": mean,
-        "heldout_perplexity": mean.map(|m| (-m).exp()),
-        "heldout_perplexity_per_state": mean.map(|m| (-m).exp() / n),
-        "budget": nav.as_ref().map(|n| n.0),
-        "navigation": nav.as_ref().map(|n| comparison(&n.1)),
-    }))
+    let mut row = map_fields(map, split.train.len(), &ll);
+    row.extend([
+        ("steps".into(), json!(m)),
+        (
+            "heldout_perplexity_per_state".into(),
+            json!(mean.map(|m| (-m).exp() / n)),
+        ),
+        ("budget".into(), json!(nav.as_ref().map(|n| n.0))),
+        (
+            "navigation".into(),
+            json!(nav.as_ref().map(|n| comparison(&n.1))),
+        ),
+    ]);
+    Ok(Value::Object(row))
+}
+
+/// What every row of a learned map reports: its size, its training set and the held-out
+/// next-state log-likelihood of `ll` (JSON objects are written with sorted keys, so a row's
+/// fields may come in any order).
+fn map_fields(
+    map: &Map,
+    train_sequences: usize,
+    ll: &LogLikelihood,
+) -> serde_json::Map<String, Value> {
+    let mean = ll.mean_ln();
+    serde_json::Map::from_iter([
+        ("components".to_string(), json!(map.pca.kept())),
+        ("cumulative".into(), json!(map.pca.cumulative_kept())),
+        ("states".into(), json!(map.states.len())),
+        ("train_sequences".into(), json!(train_sequences)),
+        ("heldout_transitions".into(), json!(ll.transitions)),
+        ("heldout_unknown_rows".into(), json!(ll.unknown_rows)),
+        ("heldout_next_state_ln".into(), json!(mean)),
+        ("heldout_perplexity".into(), json!(mean.map(|m| (-m).exp()))),
+    ])
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -720,20 +742,14 @@ fn noise_row(
     let mean = ll.mean_ln();
     let avoided = split.train.meta().iter().filter(|m| m.avoid).count() as f64
         / split.train.len().max(1) as f64;
-    let row = json!({
-        "setting": setting.key,
-        "components": map.pca.kept(),
-        "cumulative": map.pca.cumulative_kept(),
-        "states": map.states.len(),
-        "train_sequences": split.train.len(),
-        "heldout_transitions": ll.transitions,
-        "heldout_unknown_rows": ll.unknown_rows,
-        "heldout_next_state_ln": mean,
-        "heldout_perplexity": mean.map(|m| (-m).exp()),
-        "exploration_bumps": bumps,
-        "exploration_avoided_fraction": avoided,
-        "navigation": comparison(&nav),
-    });
+    let mut row = map_fields(map, split.train.len(), &ll);
+    row.extend([
+        ("setting".into(), json!(setting.key)),
+        ("exploration_bumps".into(), json!(bumps)),
+        ("exploration_avoided_fraction".into(), json!(avoided)),
+        ("navigation".into(), comparison(&nav)),
+    ]);
+    let row = Value::Object(row);
     let metrics = [
         map.pca.kept() as f64,
         map.states.len() as f64,
