@@ -364,6 +364,25 @@ pub(super) fn plot_aliasing(bars: &AliasBars<'_>) -> Result<Vec<u8>> {
     Ok(encode_png(&c.into_pixmap())?)
 }
 
+/// Success (%) and its Wilson interval (%) of each of `names` in each comparison: one group of
+/// bars per comparison.
+type Bars = (Vec<Vec<f64>>, Vec<Vec<(f64, f64)>>);
+fn success_bars<'a>(groups: impl Iterator<Item = &'a NavComparison>, names: &[&str]) -> Bars {
+    groups
+        .map(|c| {
+            let values = names.iter().map(|n| rate(c, n) * 100.0).collect();
+            let whiskers = names
+                .iter()
+                .map(|n| {
+                    let (lo, hi) = ci(c, n);
+                    (lo * 100.0, hi * 100.0)
+                })
+                .collect();
+            (values, whiskers)
+        })
+        .unzip()
+}
+
 pub(super) fn plot_navigation(bars: &[(String, NavComparison)]) -> Result<Vec<u8>> {
     let names = ["qmdp", "nearest", "straight", "oracle_1m", "random"];
     let mut c = Canvas::new(W, 520)?;
@@ -372,22 +391,7 @@ pub(super) fn plot_navigation(bars: &[(String, NavComparison)]) -> Result<Vec<u8
         "Navigation success with 95 % intervals (Wilson)",
     );
     let groups: Vec<String> = bars.iter().map(|b| b.0.clone()).collect();
-    let values: Vec<Vec<f64>> = bars
-        .iter()
-        .map(|b| names.iter().map(|n| rate(&b.1, n) * 100.0).collect())
-        .collect();
-    let whiskers: Vec<Vec<(f64, f64)>> = bars
-        .iter()
-        .map(|b| {
-            names
-                .iter()
-                .map(|n| {
-                    let (lo, hi) = ci(&b.1, n);
-                    (lo * 100.0, hi * 100.0)
-                })
-                .collect()
-        })
-        .collect();
+    let (values, whiskers) = success_bars(bars.iter().map(|b| &b.1), &names);
     bar_panel(
         &mut c,
         area,
@@ -496,27 +500,7 @@ fn noise_world_panel(
     row: &[NoiseCell],
 ) {
     let controllers = ["map", "random", "oracle_1m"];
-    let values: Vec<Vec<f64>> = row
-        .iter()
-        .map(|cell| {
-            controllers
-                .iter()
-                .map(|n| rate(&cell.1, n) * 100.0)
-                .collect()
-        })
-        .collect();
-    let whiskers: Vec<Vec<(f64, f64)>> = row
-        .iter()
-        .map(|cell| {
-            controllers
-                .iter()
-                .map(|n| {
-                    let (lo, hi) = ci(&cell.1, n);
-                    (lo * 100.0, hi * 100.0)
-                })
-                .collect()
-        })
-        .collect();
+    let (values, whiskers) = success_bars(row.iter().map(|cell| &cell.1), &controllers);
     let ax = bar_panel(
         c,
         area,
